@@ -1,0 +1,131 @@
+//! Conventions shared by both cores, defined once.
+//!
+//! - Inertial frame: local NED (x north, y east, z down), origin at home on the ground.
+//! - Body frame: FRD (x forward, y right, z down), origin at the centre of mass.
+//! - Attitude: unit quaternion `[w, x, y, z]` rotating body vectors into NED
+//!   (`v_ned = q * v_body`). ZYX Euler angles (yaw ψ, pitch θ, roll φ) are for display and
+//!   logs only.
+//! - SI units and radians everywhere inside; degrees only at the user-facing edge.
+
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// Standard gravity, m/s² (the value PX4 and ISA use).
+pub const GRAVITY_MPS2: f64 = 9.80665;
+
+/// WGS-84 semi-major axis, m.
+const WGS84_A_M: f64 = 6_378_137.0;
+/// WGS-84 first eccentricity squared.
+const WGS84_E2: f64 = 6.694_379_990_14e-3;
+
+/// ZYX Euler angles in radians (roll φ about x, pitch θ about y, yaw ψ about z).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Euler {
+    pub roll_rad: f64,
+    pub pitch_rad: f64,
+    pub yaw_rad: f64,
+}
+
+impl Euler {
+    /// The body-to-NED rotation R = Rz(ψ)·Ry(θ)·Rx(φ) as a quaternion.
+    pub fn to_quaternion(self) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_euler_angles(self.roll_rad, self.pitch_rad, self.yaw_rad)
+    }
+
+    /// ZYX angles of a body-to-NED quaternion; yaw in (−π, π].
+    pub fn from_quaternion(q: &UnitQuaternion<f64>) -> Self {
+        let (roll_rad, pitch_rad, yaw_rad) = q.euler_angles();
+        Self { roll_rad, pitch_rad, yaw_rad }
+    }
+}
+
+/// A geodetic position on WGS-84: latitude and longitude in degrees, altitude above mean sea
+/// level in metres (the geoid is taken as the ellipsoid; SITL needs no undulation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Geodetic {
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    pub alt_amsl_m: f64,
+}
+
+impl Geodetic {
+    /// Meridian and prime-vertical radii of curvature at this latitude, m.
+    fn radii_m(&self) -> (f64, f64) {
+        let s = self.lat_deg.to_radians().sin();
+        let w = (1.0 - WGS84_E2 * s * s).sqrt();
+        let r_prime_vertical = WGS84_A_M / w;
+        let r_meridian = WGS84_A_M * (1.0 - WGS84_E2) / (w * w * w);
+        (r_meridian, r_prime_vertical)
+    }
+
+    /// The point `ned_m` metres from this one (north, east, down), on the local tangent plane
+    /// scaled by the radii of curvature here: exact to millimetres over a few kilometres.
+    pub fn offset_ned(&self, ned_m: &Vector3<f64>) -> Geodetic {
+        let (rm, rn) = self.radii_m();
+        let lat_rad = self.lat_deg.to_radians();
+        Geodetic {
+            lat_deg: self.lat_deg + (ned_m.x / (rm + self.alt_amsl_m)).to_degrees(),
+            lon_deg: self.lon_deg
+                + (ned_m.y / ((rn + self.alt_amsl_m) * lat_rad.cos())).to_degrees(),
+            alt_amsl_m: self.alt_amsl_m - ned_m.z,
+        }
+    }
+
+    /// The NED offset of `other` from this point: the inverse of [`Geodetic::offset_ned`].
+    pub fn ned_to(&self, other: &Geodetic) -> Vector3<f64> {
+        let (rm, rn) = self.radii_m();
+        let lat_rad = self.lat_deg.to_radians();
+        Vector3::new(
+            (other.lat_deg - self.lat_deg).to_radians() * (rm + self.alt_amsl_m),
+            (other.lon_deg - self.lon_deg).to_radians() * (rn + self.alt_amsl_m) * lat_rad.cos(),
+            self.alt_amsl_m - other.alt_amsl_m,
+        )
+    }
+}
+
+/// The default home: 47.397742 N, 8.545594 E, 488 m AMSL (PX4 SITL's Zurich field).
+pub const DEFAULT_HOME: Geodetic =
+    Geodetic { lat_deg: 47.397742, lon_deg: 8.545594, alt_amsl_m: 488.0 };
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn euler_and_quaternion_agree() {
+        let e = Euler { roll_rad: 0.3, pitch_rad: -0.2, yaw_rad: 1.1 };
+        let q = e.to_quaternion();
+        let back = Euler::from_quaternion(&q);
+        assert!((back.roll_rad - e.roll_rad).abs() < 1e-12);
+        assert!((back.pitch_rad - e.pitch_rad).abs() < 1e-12);
+        assert!((back.yaw_rad - e.yaw_rad).abs() < 1e-12);
+        // The seed's explicit ZYX matrix, element by element.
+        let (sf, cf) = e.roll_rad.sin_cos();
+        let (st, ct) = e.pitch_rad.sin_cos();
+        let (sp, cp) = e.yaw_rad.sin_cos();
+        let r = q.to_rotation_matrix();
+        let m = r.matrix();
+        let expect = [
+            [ct * cp, sf * st * cp - cf * sp, cf * st * cp + sf * sp],
+            [ct * sp, sf * st * sp + cf * cp, cf * st * sp - sf * cp],
+            [-st, sf * ct, cf * ct],
+        ];
+        for (i, row) in expect.iter().enumerate() {
+            for (j, v) in row.iter().enumerate() {
+                assert!((m[(i, j)] - v).abs() < 1e-12, "R[{i}][{j}]");
+            }
+        }
+        assert!((m * m.transpose() - nalgebra::Matrix3::identity()).norm() < 1e-12);
+        assert!((m.determinant() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn geodetic_round_trip() {
+        let ned = Vector3::new(1234.5, -987.25, -30.0);
+        let p = DEFAULT_HOME.offset_ned(&ned);
+        assert!((p.alt_amsl_m - 518.0).abs() < 1e-12);
+        assert!((DEFAULT_HOME.ned_to(&p) - ned).norm() < 1e-9);
+        // One degree of latitude is about 111.2 km here.
+        let north = DEFAULT_HOME.offset_ned(&Vector3::new(111_200.0, 0.0, 0.0));
+        assert!((north.lat_deg - DEFAULT_HOME.lat_deg - 1.0).abs() < 0.01);
+    }
+}

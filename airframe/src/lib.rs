@@ -1,0 +1,2 @@
+//! Airframe.
+pub mod frames;

@@ -1,0 +1,1 @@
+//! MAVLink on the wire: endpoints, framing, lockstep bookkeeping.
