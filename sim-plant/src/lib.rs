@@ -1,1 +1,7 @@
-//! 6-DOF plant.
+//! The 6-DOF quadcopter plant: rigid body, rotors, motors, battery, environment (atmosphere,
+//! wind, ground), sensor models and the fault API. Pure: every function here is a
+//! deterministic function of (state, input, dt); no sockets, clocks or globals.
+
+pub mod environment;
+pub mod rng;
+pub mod sensors;
