@@ -34,7 +34,11 @@ impl Euler {
     /// ZYX angles of a body-to-NED quaternion; yaw in (−π, π].
     pub fn from_quaternion(q: &UnitQuaternion<f64>) -> Self {
         let (roll_rad, pitch_rad, yaw_rad) = q.euler_angles();
-        Self { roll_rad, pitch_rad, yaw_rad }
+        Self {
+            roll_rad,
+            pitch_rad,
+            yaw_rad,
+        }
     }
 }
 
@@ -83,8 +87,11 @@ impl Geodetic {
 }
 
 /// The default home: 47.397742 N, 8.545594 E, 488 m AMSL (PX4 SITL's Zurich field).
-pub const DEFAULT_HOME: Geodetic =
-    Geodetic { lat_deg: 47.397742, lon_deg: 8.545594, alt_amsl_m: 488.0 };
+pub const DEFAULT_HOME: Geodetic = Geodetic {
+    lat_deg: 47.397742,
+    lon_deg: 8.545594,
+    alt_amsl_m: 488.0,
+};
 
 #[cfg(test)]
 mod tests {
@@ -92,7 +99,11 @@ mod tests {
 
     #[test]
     fn euler_and_quaternion_agree() {
-        let e = Euler { roll_rad: 0.3, pitch_rad: -0.2, yaw_rad: 1.1 };
+        let e = Euler {
+            roll_rad: 0.3,
+            pitch_rad: -0.2,
+            yaw_rad: 1.1,
+        };
         let q = e.to_quaternion();
         let back = Euler::from_quaternion(&q);
         assert!((back.roll_rad - e.roll_rad).abs() < 1e-12);

@@ -1,0 +1,93 @@
+//! The airframe TOML schema, exactly as written in the files (units in every key).
+
+use serde::Deserialize;
+
+/// One airframe file, before validation.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AirframeFile {
+    pub name: String,
+    pub vehicle: String,
+    pub body: BodyFile,
+    pub rotor: RotorFile,
+    pub rotors: Vec<RotorPlacementFile>,
+    pub battery: BatteryFile,
+    pub gear: GearFile,
+    pub effects: EffectsFile,
+}
+
+/// `[body]`: mass, inertia about the CG in body FRD axes, linear drag.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyFile {
+    pub mass_kg: f64,
+    pub ixx_kgm2: f64,
+    pub iyy_kgm2: f64,
+    pub izz_kgm2: f64,
+    #[serde(default)]
+    pub ixy_kgm2: f64,
+    #[serde(default)]
+    pub ixz_kgm2: f64,
+    #[serde(default)]
+    pub iyz_kgm2: f64,
+    pub linear_drag_n_per_mps: f64,
+}
+
+/// `[rotor]`: the data every rotor shares.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RotorFile {
+    pub kt_n_per_radps2: f64,
+    pub kq_nm_per_radps2: f64,
+    pub jr_kgm2: f64,
+    pub diameter_m: f64,
+    pub omega_min_radps: f64,
+    pub omega_max_radps: f64,
+    pub tau_motor_s: f64,
+    pub rotor_drag_ns_per_m_rad: f64,
+}
+
+/// `[[rotors]]`: one rotor's hub position, spin and HIL channel.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RotorPlacementFile {
+    pub name: String,
+    pub x_m: f64,
+    pub y_m: f64,
+    pub z_m: f64,
+    pub spin: String,
+    pub channel: i64,
+}
+
+/// `[battery]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BatteryFile {
+    pub cells: i64,
+    pub capacity_mah: f64,
+    pub internal_resistance_ohm: f64,
+    pub drive_efficiency: f64,
+    pub avionics_current_a: f64,
+}
+
+/// `[gear]`: landing-gear contact points and the ground-contact law.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GearFile {
+    pub points_m: Vec<[f64; 3]>,
+    pub stiffness_n_per_m: f64,
+    pub damping_ns_per_m: f64,
+    pub friction_coeff: f64,
+    pub tangential_damping_ns_per_m: f64,
+}
+
+/// `[effects]`: the switches of everything beyond the core model.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EffectsFile {
+    pub rotor_drag: bool,
+    pub density_scaling: bool,
+    pub ground_effect: bool,
+    pub battery: bool,
+    pub ground_contact: bool,
+}
