@@ -20,7 +20,7 @@ pub fn omega_from_command(u: f64, armed: bool, omega_min_radps: f64, omega_max_r
 /// The normalized command that asks for `omega_radps` (the inverse map, clamped to 0..1).
 pub fn command_from_omega(omega_radps: f64, omega_min_radps: f64, omega_max_radps: f64) -> f64 {
     let span = omega_max_radps - omega_min_radps;
-    if !(span > 0.0) || !omega_radps.is_finite() {
+    if span.is_nan() || span <= 0.0 || !omega_radps.is_finite() {
         return 0.0;
     }
     ((omega_radps - omega_min_radps) / span).clamp(0.0, 1.0)
