@@ -1,0 +1,191 @@
+//! The equations of motion: forces and moments on the rigid body and the rotor speed lag.
+//!
+//! Newton in the body frame with the ω×v term, Euler's equations with the full inertia and
+//! the rotors' angular momentum h_r = Σ s_i·Jr·Ω_i·z_B (s_i = −1 for CCW, +1 for CW):
+//!
+//!   m·(v̇ + ω×v) = F_B
+//!   I·ω̇ + ω×(I·ω) + ω×h_r + ḣ_r = τ_B
+//!
+//! so the rotor gyroscopic torque is −ω×h_r and the spin-up reaction torque is −ḣ_r
+//! (derived for this spin convention; the seed's §8.3 has the opposite sign's formula).
+//! Thrust kT·Ω² along −z_B at each hub, reaction torque kQ·Ω² about z_B with the spin's sign.
+
+use airframe::{Airframe, Effects, MAX_ROTORS};
+use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
+
+use super::contact::{ContactLaw, contact_wrench};
+use super::state::State;
+use airframe::frames::GRAVITY_MPS2;
+
+/// The airframe's data arranged for fast evaluation.
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub mass_kg: f64,
+    pub inertia: Matrix3<f64>,
+    pub inertia_inv: Matrix3<f64>,
+    pub linear_drag_n_per_mps: f64,
+    pub rotor_count: usize,
+    pub hub_m: [Vector3<f64>; MAX_ROTORS],
+    /// s_i: sign of rotor i's angular momentum along z_B.
+    pub momentum_sign: [f64; MAX_ROTORS],
+    pub kt: f64,
+    pub kq: f64,
+    pub jr_kgm2: f64,
+    pub rotor_radius_m: f64,
+    pub inv_tau_motor: f64,
+    pub rotor_drag: f64,
+    pub contact: ContactLaw,
+    pub effects: Effects,
+}
+
+impl Model {
+    /// Arrange an airframe; `effects` says which effects beyond the core model run.
+    pub fn new(a: &Airframe, effects: Effects) -> Model {
+        let mut hub_m = [Vector3::zeros(); MAX_ROTORS];
+        let mut momentum_sign = [0.0; MAX_ROTORS];
+        for (i, r) in a.rotors.iter().enumerate() {
+            hub_m[i] = r.position_m;
+            momentum_sign[i] = r.spin.momentum_sign();
+        }
+        Model {
+            mass_kg: a.mass_kg,
+            inertia: a.inertia_kgm2,
+            inertia_inv: a
+                .inertia_kgm2
+                .try_inverse()
+                .unwrap_or_else(Matrix3::identity),
+            linear_drag_n_per_mps: a.linear_drag_n_per_mps,
+            rotor_count: a.rotor_count(),
+            hub_m,
+            momentum_sign,
+            kt: a.rotor.kt,
+            kq: a.rotor.kq,
+            jr_kgm2: a.rotor.jr_kgm2,
+            rotor_radius_m: 0.5 * a.rotor.diameter_m,
+            inv_tau_motor: 1.0 / a.rotor.tau_motor_s,
+            rotor_drag: a.rotor.rotor_drag_ns_per_m_rad,
+            contact: ContactLaw::from_gear(&a.gear),
+            effects,
+        }
+    }
+}
+
+/// What the derivative holds constant over one step.
+#[derive(Debug, Clone, Copy)]
+pub struct Inputs {
+    /// Commanded rotor speeds, physical order (after the command map and faults).
+    pub rotor_cmd_radps: [f64; MAX_ROTORS],
+    /// Per-rotor efficiency 0..1 (1 = healthy; a fault lowers it).
+    pub rotor_efficiency: [f64; MAX_ROTORS],
+    /// The air's velocity, NED.
+    pub wind_ned_mps: Vector3<f64>,
+    /// ρ/ρ₀ at the vehicle (1 when density scaling is off).
+    pub density_ratio: f64,
+}
+
+impl Inputs {
+    /// Rotors commanded to `cmd`, healthy, still air, sea-level density.
+    pub fn new(cmd: [f64; MAX_ROTORS]) -> Inputs {
+        Inputs {
+            rotor_cmd_radps: cmd,
+            rotor_efficiency: [1.0; MAX_ROTORS],
+            wind_ned_mps: Vector3::zeros(),
+            density_ratio: 1.0,
+        }
+    }
+}
+
+/// Forces and moments at one instant, body axes, and the derivative they imply.
+#[derive(Debug, Clone, Copy)]
+pub struct Evaluation {
+    pub deriv: State,
+    /// All forces except gravity: what an accelerometer feels, times the mass.
+    pub non_gravity_force_body_n: Vector3<f64>,
+    /// True when any gear point presses on the ground.
+    pub in_contact: bool,
+}
+
+/// Ground-effect thrust factor for a rotor `height_m` above the ground (Cheeseman & Bennett
+/// 1955: T/T∞ = 1/(1 − (R/4z)²)), divided by its value at one diameter so the effect fades
+/// to exactly 1 there; z is floored at R/2 where the formula leaves its range.
+fn ground_effect(radius_m: f64, height_m: f64) -> f64 {
+    let diameter = 2.0 * radius_m;
+    if height_m >= diameter {
+        return 1.0;
+    }
+    let ratio = |z: f64| 1.0 / (1.0 - (radius_m / (4.0 * z)).powi(2));
+    ratio(height_m.max(0.5 * radius_m)) / ratio(diameter)
+}
+
+/// Evaluate the equations of motion at state `x` under `u`.
+pub fn evaluate(m: &Model, x: &State, u: &Inputs) -> Evaluation {
+    let q = UnitQuaternion::new_unchecked(x.att);
+    let r: Rotation3<f64> = q.to_rotation_matrix();
+    let r_bi = r.transpose();
+    let v = x.vel_body_mps;
+    let w = x.rate_body_radps;
+    let fx = &m.effects;
+
+    let mut force = Vector3::zeros();
+    let mut torque = Vector3::zeros();
+    let mut h_rotor_z = 0.0;
+    let mut h_rotor_dot_z = 0.0;
+    let mut omega_sum = 0.0;
+    let mut deriv = State::zero();
+
+    let kt = m.kt * u.density_ratio;
+    let kq = m.kq * u.density_ratio;
+    // z of the body z axis in NED, to find each hub's height above the ground plane (pd = 0).
+    let row_z = r.matrix().row(2);
+    for i in 0..m.rotor_count {
+        let omega = x.rotor_radps[i];
+        let omega_dot = (u.rotor_cmd_radps[i] - omega) * m.inv_tau_motor;
+        deriv.rotor_radps[i] = omega_dot;
+        let mut thrust = u.rotor_efficiency[i] * kt * omega * omega;
+        if fx.ground_effect {
+            let hub_d = x.pos_ned_m.z + row_z.dot(&m.hub_m[i].transpose());
+            thrust *= ground_effect(m.rotor_radius_m, -hub_d);
+        }
+        let hub = &m.hub_m[i];
+        // r × (0, 0, −T) = (−y·T, x·T, 0).
+        torque.x -= hub.y * thrust;
+        torque.y += hub.x * thrust;
+        force.z -= thrust;
+        let s = m.momentum_sign[i];
+        // The drag torque on a rotor opposes its spin: −s·kQ·Ω² about z_B.
+        torque.z -= s * u.rotor_efficiency[i] * kq * omega * omega;
+        h_rotor_z += s * m.jr_kgm2 * omega;
+        h_rotor_dot_z += s * m.jr_kgm2 * omega_dot;
+        omega_sum += omega;
+    }
+
+    let v_air = v - r_bi * u.wind_ned_mps;
+    force -= v_air * m.linear_drag_n_per_mps;
+    if fx.rotor_drag {
+        force.x -= m.rotor_drag * omega_sum * v_air.x;
+        force.y -= m.rotor_drag * omega_sum * v_air.y;
+    }
+
+    let mut in_contact = false;
+    if fx.ground_contact {
+        let c = contact_wrench(&m.contact, &x.pos_ned_m, &r, &v, &w);
+        force += c.force_body_n;
+        torque += c.torque_body_nm;
+        in_contact = c.in_contact;
+    }
+
+    let gravity_body = r_bi * Vector3::new(0.0, 0.0, m.mass_kg * GRAVITY_MPS2);
+    deriv.pos_ned_m = r * v;
+    deriv.vel_body_mps = (force + gravity_body) / m.mass_kg - w.cross(&v);
+
+    let h_rotor = Vector3::new(0.0, 0.0, h_rotor_z);
+    let net = torque - w.cross(&(m.inertia * w + h_rotor)) - Vector3::new(0.0, 0.0, h_rotor_dot_z);
+    deriv.rate_body_radps = m.inertia_inv * net;
+    deriv.att = x.att * Quaternion::new(0.0, 0.5 * w.x, 0.5 * w.y, 0.5 * w.z);
+
+    Evaluation {
+        deriv,
+        non_gravity_force_body_n: force,
+        in_contact,
+    }
+}
