@@ -1,0 +1,245 @@
+//! The command line: one executable, `quadsitl`, with the subcommands of SPEC §2. Every value
+//! is parsed and checked here, at the edge; a bad one is one line and exit code 2.
+
+use std::path::PathBuf;
+use std::str::FromStr;
+
+use clap::{Args, Parser, Subcommand};
+use sim_plant::environment::Gusts;
+use sim_plant::sensors::SensorPreset;
+
+use crate::init::InitOverrides;
+
+/// quadsitl — a software-in-the-loop quadcopter: autopilot and 6-DOF plant over MAVLink HIL.
+#[derive(Debug, Parser)]
+#[command(name = "quadsitl", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// The whole SITL (what `cargo run --release` runs). Until the autopilot exists this
+    /// starts the plant alone.
+    Sitl(PlantArgs),
+    /// The physics plant alone, serving the HIL link (or `plant replay` for open-loop replay).
+    Plant(PlantCommand),
+}
+
+/// `quadsitl plant [replay]`.
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct PlantCommand {
+    #[command(subcommand)]
+    pub action: Option<PlantAction>,
+    #[command(flatten)]
+    pub serve: PlantArgs,
+}
+
+/// `quadsitl plant replay`.
+#[derive(Debug, Subcommand)]
+pub enum PlantAction {
+    /// Replay rotor-speed commands open loop through the dynamics and write the state.
+    Replay(ReplayArgs),
+}
+
+/// Options of `quadsitl plant` (and, for now, `quadsitl sitl`).
+#[derive(Debug, Args, Clone)]
+pub struct PlantArgs {
+    /// Instance 0..=199: HIL port 4560+I.
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=199))]
+    pub instance: u16,
+    /// Serve the HIL link as a TCP server (what PX4 connects to) instead of UDP.
+    #[arg(long)]
+    pub tcp: bool,
+    /// N × real time (N > 0), or `max`: lockstep as fast as the CPU allows.
+    #[arg(long, default_value = "1")]
+    pub speed: Speed,
+    /// quad-x | hexa-x | FILE.
+    #[arg(long, default_value = "quad-x")]
+    pub airframe: String,
+    /// ideal | default | noisy.
+    #[arg(long, default_value = "default")]
+    pub sensors: SensorPreset,
+    /// Seed of every random source.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Home LAT,LON,ALT (degrees, degrees, m AMSL); the ground is at ALT.
+    #[arg(
+        long,
+        default_value = "47.397742,8.545594,488",
+        allow_hyphen_values = true
+    )]
+    pub home: Home,
+    /// Mean wind N,E,D: the air's velocity in NED, m/s (toward).
+    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true)]
+    pub wind: Triple,
+    /// Dryden turbulence: none | light | moderate | severe.
+    #[arg(long, default_value = "none")]
+    pub gusts: Gusts,
+    /// HIL_SENSOR rate, Hz: 250 | 500 | 1000.
+    #[arg(long, default_value_t = 250, value_parser = parse_rate)]
+    pub rate: u32,
+    /// Initial-state overrides, e.g. `pd=-10,phi=0.1` (starts in the air, rotors at hover).
+    #[arg(long, default_value = "", allow_hyphen_values = true)]
+    pub init: InitOverrides,
+    /// Effects to switch off: battery, ground-effect, rotor-drag, density, ground-contact.
+    #[arg(long, value_delimiter = ',', value_parser = parse_effect)]
+    pub disable: Vec<Effect>,
+    /// Earth field at home: DECLINATION_DEG,INCLINATION_DEG,GAUSS.
+    #[arg(long, default_value = "3.0,63.3,0.48", allow_hyphen_values = true)]
+    pub mag_field: Triple,
+}
+
+/// Options of `quadsitl plant replay`.
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// quad-x | hexa-x | FILE.
+    #[arg(long)]
+    pub airframe: String,
+    /// Input CSV: header `t,w1,…,wn`, rotor-speed commands in rad/s (physical order).
+    #[arg(long)]
+    pub inputs: PathBuf,
+    /// RK4 step and output interval, s.
+    #[arg(long)]
+    pub dt: f64,
+    /// Output CSV: `t,pn,pe,pd,u,v,w,phi,theta,psi,p,q,r,w1,…,wn`.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Initial-state overrides, e.g. `pd=-20,phi=0.1`.
+    #[arg(long, default_value = "", allow_hyphen_values = true)]
+    pub init: InitOverrides,
+    /// Ground altitude, m AMSL (also sets the air density).
+    #[arg(long, default_value_t = 488.0, allow_hyphen_values = true)]
+    pub home_alt: f64,
+    /// The core model only: no ground, ground effect, rotor drag, density scaling or battery.
+    #[arg(long)]
+    pub core: bool,
+}
+
+/// Simulation pacing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Speed {
+    Factor(f64),
+    Max,
+}
+
+impl FromStr for Speed {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        if s == "max" {
+            return Ok(Speed::Max);
+        }
+        match s.parse::<f64>() {
+            Ok(v) if v.is_finite() && v > 0.0 => Ok(Speed::Factor(v)),
+            _ => Err(format!("{s:?} is not a positive number or `max`")),
+        }
+    }
+}
+
+/// Three comma-separated finite numbers.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Triple(pub [f64; 3]);
+
+impl FromStr for Triple {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+        if parts.len() != 3 {
+            return Err(format!("{s:?}: expected three comma-separated numbers"));
+        }
+        let mut v = [0.0; 3];
+        for (slot, p) in v.iter_mut().zip(&parts) {
+            *slot = p
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("{p:?} is not a finite number"))?;
+        }
+        Ok(Triple(v))
+    }
+}
+
+/// A home position: latitude and longitude in degrees, altitude in m AMSL.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Home(pub airframe::frames::Geodetic);
+
+impl FromStr for Home {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let Triple([lat, lon, alt]) = s.parse()?;
+        if !(-90.0..=90.0).contains(&lat) {
+            return Err(format!("latitude {lat} is outside −90..90"));
+        }
+        if !(-180.0..=180.0).contains(&lon) {
+            return Err(format!("longitude {lon} is outside −180..180"));
+        }
+        if !(-500.0..=10_000.0).contains(&alt) {
+            return Err(format!("altitude {alt} m is outside −500..10000"));
+        }
+        Ok(Home(airframe::frames::Geodetic {
+            lat_deg: lat,
+            lon_deg: lon,
+            alt_amsl_m: alt,
+        }))
+    }
+}
+
+/// An effect beyond the core model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Effect {
+    Battery,
+    GroundEffect,
+    RotorDrag,
+    Density,
+    GroundContact,
+}
+
+fn parse_effect(s: &str) -> Result<Effect, String> {
+    Ok(match s.trim() {
+        "battery" => Effect::Battery,
+        "ground-effect" => Effect::GroundEffect,
+        "rotor-drag" => Effect::RotorDrag,
+        "density" => Effect::Density,
+        "ground-contact" => Effect::GroundContact,
+        other => {
+            return Err(format!(
+                "{other:?} is not an effect (battery, ground-effect, rotor-drag, density, ground-contact)"
+            ));
+        }
+    })
+}
+
+fn parse_rate(s: &str) -> Result<u32, String> {
+    match s {
+        "250" => Ok(250),
+        "500" => Ok(500),
+        "1000" => Ok(1000),
+        _ => Err(format!("{s:?}: the sensor rate is 250, 500 or 1000 Hz")),
+    }
+}
+
+impl PlantArgs {
+    /// The airframe's effects with `--disable` applied.
+    pub fn effects(&self, base: airframe::Effects) -> airframe::Effects {
+        let mut e = base;
+        for d in &self.disable {
+            match d {
+                Effect::Battery => e.battery = false,
+                Effect::GroundEffect => e.ground_effect = false,
+                Effect::RotorDrag => e.rotor_drag = false,
+                Effect::Density => e.density_scaling = false,
+                Effect::GroundContact => e.ground_contact = false,
+            }
+        }
+        e
+    }
+}
+
+/// Where the plant's result line goes: used for errors that are not clap's own.
+pub fn fail(message: impl std::fmt::Display) -> ! {
+    eprintln!("quadsitl: error: {message}");
+    std::process::exit(2)
+}
