@@ -187,7 +187,8 @@ impl FromStr for Home {
     }
 }
 
-/// An effect beyond the core model.
+/// An effect beyond the core model (named as on the command line).
+#[allow(clippy::enum_variant_names)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Effect {
     Battery,

@@ -61,11 +61,6 @@ impl InitOverrides {
         self.0.iter().rev().find(|(k, _)| k == key).map(|(_, v)| *v)
     }
 
-    /// True when a rotor-speed override was given.
-    pub fn sets_rotors(&self) -> bool {
-        self.0.iter().any(|(k, _)| rotor_index(k).is_some())
-    }
-
     /// Apply to a state of a vehicle with `rotor_count` rotors.
     pub fn apply(&self, x: &mut State, rotor_count: usize) -> Result<(), String> {
         let mut e = Euler::from_quaternion(&x.attitude());

@@ -63,7 +63,11 @@ impl BatteryState {
         // delivers what it can at Voc/2.
         let r = b.internal_resistance_ohm;
         let disc = ocv * ocv - 4.0 * r * power_w;
-        self.voltage_v = if disc > 0.0 { 0.5 * (ocv + disc.sqrt()) } else { 0.5 * ocv };
+        self.voltage_v = if disc > 0.0 {
+            0.5 * (ocv + disc.sqrt())
+        } else {
+            0.5 * ocv
+        };
         self.current_a = power_w / self.voltage_v.max(1e-3);
         let used_mah = self.current_a * dt_s / 3.6;
         self.consumed_mah += used_mah;

@@ -2,6 +2,12 @@
 //! wind, ground), sensor models and the fault API. Pure: every function here is a
 //! deterministic function of (state, input, dt); no sockets, clocks or globals.
 
+pub mod battery;
+pub mod dynamics;
 pub mod environment;
+pub mod faults;
+pub mod plant;
 pub mod rng;
 pub mod sensors;
+
+pub use plant::{Plant, PlantConfig, RotorCommand, Touchdown, Truth};

@@ -1,1 +1,7 @@
 //! Atmosphere and wind.
+
+pub mod atmosphere;
+pub mod wind;
+
+pub use atmosphere::{Atmosphere, SEA_LEVEL_DENSITY_KGPM3, isa, pressure_altitude_m};
+pub use wind::{Gusts, ParseGustsError, Wind, WindConfig};

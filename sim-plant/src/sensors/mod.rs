@@ -1,1 +1,485 @@
-//! Sensor models.
+//! Sensor models: point samples of the truth, each sensor at its own rate with its own
+//! noise, bias and quantization, and the sensor faults of SPEC §5.
+//!
+//! Every model advances its random stream whatever the fault, so injecting a fault never
+//! shifts the noise the other sensors (or the same sensor after recovery) see.
+
+mod baro;
+mod config;
+mod gps;
+mod imu;
+mod mag;
+mod noise;
+mod schedule;
+
+use std::str::FromStr;
+
+use airframe::frames::Geodetic;
+use nalgebra::{UnitQuaternion, Vector3};
+
+pub use config::{
+    BaroConfig, GpsConfig, ImuConfig, MagConfig, MagField, ParsePresetError, SensorConfig,
+    SensorPreset,
+};
+
+use crate::rng::{self, Rng};
+use schedule::Schedule;
+
+/// Step length assumed for the first frame, µs: PX4's 250 Hz HIL_SENSOR rate. Later frames
+/// use the actual time since the previous call.
+const FIRST_FRAME_DT_US: u64 = 4000;
+
+/// Ground truth at the sample instant, from the plant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorTruth {
+    /// Simulated time of the sample, µs.
+    pub time_us: u64,
+    /// Centre of mass relative to home (on the ground, the NED origin), m.
+    pub pos_ned_m: Vector3<f64>,
+    pub vel_ned_mps: Vector3<f64>,
+    /// Body → NED.
+    pub attitude: UnitQuaternion<f64>,
+    pub rate_body_radps: Vector3<f64>,
+    /// What an ideal accelerometer reads: −g on z at rest and level, zero in free fall.
+    pub specific_force_body_mps2: Vector3<f64>,
+}
+
+/// What a sensor does under a fault (SPEC §5).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SensorFault {
+    #[default]
+    Ok,
+    /// No output.
+    Off,
+    /// The last output, repeated on every frame the sensor would have sampled.
+    Stuck,
+    /// Uniform random values spanning the sensor's range.
+    Garbage,
+}
+
+/// A sensor fault name other than ok, off, stuck or garbage.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown sensor fault {0:?} (expected ok, off, stuck or garbage)")]
+pub struct ParseFaultError(pub String);
+
+impl FromStr for SensorFault {
+    type Err = ParseFaultError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s.to_ascii_lowercase().as_str() {
+            "ok" => Ok(SensorFault::Ok),
+            "off" => Ok(SensorFault::Off),
+            "stuck" => Ok(SensorFault::Stuck),
+            "garbage" => Ok(SensorFault::Garbage),
+            _ => Err(ParseFaultError(s.to_owned())),
+        }
+    }
+}
+
+/// The fault state of each sensor group.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct SensorFaults {
+    pub gyro: SensorFault,
+    pub accel: SensorFault,
+    pub mag: SensorFault,
+    pub baro: SensorFault,
+    pub gps: SensorFault,
+}
+
+/// One barometer reading.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BaroSample {
+    pub abs_pressure_hpa: f64,
+    /// ISA altitude of that pressure, m AMSL.
+    pub pressure_alt_m: f64,
+    pub temperature_c: f64,
+}
+
+/// One GPS fix, describing the truth one latency ago.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GpsFix {
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    pub alt_amsl_m: f64,
+    pub vel_ned_mps: Vector3<f64>,
+    /// 3 = 3D fix.
+    pub fix_type: u8,
+    pub satellites: u8,
+    /// Horizontal and vertical 1-σ accuracy, m.
+    pub eph_m: f64,
+    pub epv_m: f64,
+}
+
+/// One HIL_SENSOR frame's worth of samples; None = no new sample of that group this frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorFrame {
+    pub time_us: u64,
+    /// Specific force, body FRD.
+    pub accel_mps2: Option<Vector3<f64>>,
+    /// Angular rate, body FRD.
+    pub gyro_radps: Option<Vector3<f64>>,
+    /// Magnetic field, body FRD.
+    pub mag_gauss: Option<Vector3<f64>>,
+    pub baro: Option<BaroSample>,
+    pub gps: Option<GpsFix>,
+}
+
+/// The last output of each group, for Stuck.
+#[derive(Debug, Clone, Copy, Default)]
+struct LastOutputs {
+    accel: Option<Vector3<f64>>,
+    gyro: Option<Vector3<f64>>,
+    mag: Option<Vector3<f64>>,
+    baro: Option<BaroSample>,
+    gps: Option<GpsFix>,
+}
+
+/// Every sensor of the vehicle, sampled once per HIL_SENSOR frame.
+#[derive(Debug, Clone)]
+pub struct SensorSuite {
+    gyro: imu::Triad,
+    accel: imu::Triad,
+    baro: baro::Baro,
+    mag: mag::Mag,
+    gps: gps::Gps,
+    baro_due: Schedule,
+    mag_due: Schedule,
+    garbage_rng: Rng,
+    last_time_us: Option<u64>,
+    last_baro_us: Option<u64>,
+    last: LastOutputs,
+    home_alt_amsl_m: f64,
+}
+
+/// `fresh` (None when the sensor did not sample this frame) under `fault`.
+fn apply_fault<T: Copy>(
+    fault: SensorFault,
+    fresh: Option<T>,
+    last: &mut Option<T>,
+    garbage: impl FnOnce() -> T,
+) -> Option<T> {
+    let fresh = fresh?;
+    let out = match fault {
+        SensorFault::Ok => fresh,
+        SensorFault::Off => return None,
+        SensorFault::Stuck => last.unwrap_or(fresh),
+        SensorFault::Garbage => garbage(),
+    };
+    *last = Some(out);
+    Some(out)
+}
+
+/// A vector uniform on ±`range` per axis.
+fn garbage3(rng: &mut Rng, range: f64) -> Vector3<f64> {
+    Vector3::new(
+        rng::uniform(rng, -range, range),
+        rng::uniform(rng, -range, range),
+        rng::uniform(rng, -range, range),
+    )
+}
+
+/// Microseconds from `last` to `now`, or `fallback` before the first call or if time did
+/// not advance (a repeated frame must not divide white noise by zero).
+fn step_us(last: Option<u64>, now: u64, fallback: u64) -> u64 {
+    match last {
+        Some(t) if now > t => now - t,
+        _ => fallback,
+    }
+}
+
+impl SensorSuite {
+    /// The sensors of a vehicle whose home is `home` in the field `mag`, every stream drawn
+    /// from `seed`.
+    pub fn new(config: SensorConfig, home: Geodetic, mag: MagField, seed: u64) -> Self {
+        Self {
+            gyro: imu::Triad::new(config.gyro, rng::stream(seed, rng::STREAM_GYRO)),
+            accel: imu::Triad::new(config.accel, rng::stream(seed, rng::STREAM_ACCEL)),
+            baro: baro::Baro::new(config.baro, rng::stream(seed, rng::STREAM_BARO)),
+            mag: mag::Mag::new(config.mag, mag, rng::stream(seed, rng::STREAM_MAG)),
+            gps: gps::Gps::new(config.gps, home, rng::stream(seed, rng::STREAM_GPS)),
+            baro_due: Schedule::new(config.baro.rate_hz),
+            mag_due: Schedule::new(config.mag.rate_hz),
+            garbage_rng: rng::stream(seed, rng::STREAM_GARBAGE),
+            last_time_us: None,
+            last_baro_us: None,
+            last: LastOutputs::default(),
+            home_alt_amsl_m: home.alt_amsl_m,
+        }
+    }
+
+    /// The GPS latency in effect, µs (for the autopilot's EKF2_GPS_DELAY).
+    pub fn gps_latency_us(&self) -> u64 {
+        self.gps.latency_us()
+    }
+
+    /// This frame's samples of `truth` under `faults`.
+    pub fn sample(&mut self, truth: &SensorTruth, faults: &SensorFaults) -> SensorFrame {
+        let t = truth.time_us;
+        let imu_dt_us = step_us(self.last_time_us, t, FIRST_FRAME_DT_US);
+        self.last_time_us = Some(t);
+        let gyro = self.gyro.sample(&truth.rate_body_radps, imu_dt_us);
+        let accel = self
+            .accel
+            .sample(&truth.specific_force_body_mps2, imu_dt_us);
+        let baro = self.baro_due.poll(t).then(|| {
+            let dt_us = step_us(self.last_baro_us, t, self.baro_due.due_us(1));
+            self.last_baro_us = Some(t);
+            self.baro
+                .sample(self.home_alt_amsl_m - truth.pos_ned_m.z, dt_us)
+        });
+        let mag = self
+            .mag_due
+            .poll(t)
+            .then(|| self.mag.sample(&truth.attitude));
+        let gps = self.gps.sample(truth);
+
+        let g = &mut self.garbage_rng;
+        let (gyro_range, accel_range) = (self.gyro.range(), self.accel.range());
+        SensorFrame {
+            time_us: t,
+            gyro_radps: apply_fault(faults.gyro, Some(gyro), &mut self.last.gyro, || {
+                garbage3(g, gyro_range)
+            }),
+            accel_mps2: apply_fault(faults.accel, Some(accel), &mut self.last.accel, || {
+                garbage3(g, accel_range)
+            }),
+            mag_gauss: apply_fault(faults.mag, mag, &mut self.last.mag, || {
+                garbage3(g, mag::GARBAGE_RANGE_GAUSS)
+            }),
+            baro: apply_fault(faults.baro, baro, &mut self.last.baro, || baro::garbage(g)),
+            gps: apply_fault(faults.gps, gps, &mut self.last.gps, || self.gps.garbage(g)),
+        }
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use airframe::frames::{DEFAULT_HOME, Euler, GRAVITY_MPS2};
+
+    use super::*;
+    use crate::environment::atmosphere::isa;
+
+    /// Truth of a vehicle at rest, level, at home.
+    pub(crate) fn at_rest(time_us: u64) -> SensorTruth {
+        SensorTruth {
+            time_us,
+            pos_ned_m: Vector3::zeros(),
+            vel_ned_mps: Vector3::zeros(),
+            attitude: UnitQuaternion::identity(),
+            rate_body_radps: Vector3::zeros(),
+            specific_force_body_mps2: Vector3::new(0.0, 0.0, -GRAVITY_MPS2),
+        }
+    }
+
+    /// A moving, rotating truth at frame `k` of 250 Hz.
+    fn moving(k: u64) -> SensorTruth {
+        let s = k as f64 * 0.004;
+        let attitude = Euler {
+            roll_rad: 0.2 * s.sin(),
+            pitch_rad: -0.1,
+            yaw_rad: 0.3 * s,
+        }
+        .to_quaternion();
+        SensorTruth {
+            time_us: k * 4000,
+            pos_ned_m: Vector3::new(3.0 * s, -2.0 * s, -10.0 - s),
+            vel_ned_mps: Vector3::new(3.0, -2.0, -1.0),
+            attitude,
+            rate_body_radps: Vector3::new(0.2 * s.cos(), 0.01, 0.3),
+            specific_force_body_mps2: Vector3::new(0.1, -0.2, -GRAVITY_MPS2 + 0.3 * s.sin()),
+        }
+    }
+
+    fn suite(preset: SensorPreset, seed: u64) -> SensorSuite {
+        SensorSuite::new(
+            SensorConfig::preset(preset),
+            DEFAULT_HOME,
+            MagField::default(),
+            seed,
+        )
+    }
+
+    #[test]
+    fn ideal_preset_returns_exact_truth() {
+        let mut s = suite(SensorPreset::Ideal, 1);
+        assert_eq!(s.gps_latency_us(), 0);
+        let field = MagField::default().ned_gauss();
+        for k in 0..1000 {
+            let truth = moving(k);
+            let f = s.sample(&truth, &SensorFaults::default());
+            assert_eq!(f.gyro_radps, Some(truth.rate_body_radps));
+            assert_eq!(f.accel_mps2, Some(truth.specific_force_body_mps2));
+            if let Some(m) = f.mag_gauss {
+                assert!((m - truth.attitude.inverse_transform_vector(&field)).norm() < 1e-15);
+            }
+            let alt_m = DEFAULT_HOME.alt_amsl_m - truth.pos_ned_m.z;
+            if let Some(b) = f.baro {
+                assert_eq!(b.abs_pressure_hpa, isa(alt_m).pressure_pa * 0.01);
+                assert!((b.pressure_alt_m - alt_m).abs() < 1e-6);
+                assert_eq!(b.temperature_c, isa(alt_m).temperature_k - 273.15);
+            }
+            if let Some(g) = f.gps {
+                let at = Geodetic {
+                    lat_deg: g.lat_deg,
+                    lon_deg: g.lon_deg,
+                    alt_amsl_m: g.alt_amsl_m,
+                };
+                assert!((DEFAULT_HOME.ned_to(&at) - truth.pos_ned_m).norm() < 1e-6);
+                assert_eq!(g.vel_ned_mps, truth.vel_ned_mps);
+                assert_eq!((g.fix_type, g.satellites), (3, 12));
+            }
+        }
+    }
+
+    #[test]
+    fn magnetometer_level_north_reads_the_home_field() {
+        let mut s = suite(SensorPreset::Ideal, 1);
+        let m = s
+            .sample(&at_rest(0), &SensorFaults::default())
+            .mag_gauss
+            .unwrap();
+        let (i, d) = (63.3f64.to_radians(), 3.0f64.to_radians());
+        let expect = Vector3::new(
+            0.48 * i.cos() * d.cos(),
+            0.48 * i.cos() * d.sin(),
+            0.48 * i.sin(),
+        );
+        assert!((m - expect).norm() < 1e-12, "{m:?} vs {expect:?}");
+    }
+
+    /// Samples per group over [0, 1 s) of calls at `frame_hz`.
+    fn counts(preset: SensorPreset, frame_hz: u64) -> [usize; 5] {
+        let mut s = suite(preset, 2);
+        let mut n = [0; 5];
+        for k in 0..frame_hz {
+            let f = s.sample(&at_rest(k * 1_000_000 / frame_hz), &SensorFaults::default());
+            let got = [
+                f.gyro_radps.is_some(),
+                f.accel_mps2.is_some(),
+                f.baro.is_some(),
+                f.mag_gauss.is_some(),
+                f.gps.is_some(),
+            ];
+            for (c, g) in n.iter_mut().zip(got) {
+                *c += usize::from(g);
+            }
+        }
+        n
+    }
+
+    #[test]
+    fn each_sensor_keeps_its_rate() {
+        assert_eq!(counts(SensorPreset::Ideal, 250), [250, 250, 50, 50, 10]);
+        assert_eq!(counts(SensorPreset::Ideal, 1000), [1000, 1000, 50, 50, 10]);
+        // With 100 ms latency the first fix comes at 100 ms.
+        assert_eq!(counts(SensorPreset::Default, 500), [500, 500, 50, 50, 9]);
+    }
+
+    #[test]
+    fn position_step_reaches_the_fix_exactly_one_latency_later() {
+        let ideal = SensorConfig::preset(SensorPreset::Ideal);
+        let config = SensorConfig {
+            gps: GpsConfig {
+                latency_us: 100_000,
+                ..ideal.gps
+            },
+            ..ideal
+        };
+        let mut s = SensorSuite::new(config, DEFAULT_HOME, MagField::default(), 3);
+        assert_eq!(s.gps_latency_us(), 100_000);
+        let mut first_moved = None;
+        for k in 0..500 {
+            let t = k * 4000;
+            let north_m = if t >= 1_000_000 { 10.0 } else { 0.0 };
+            let truth = SensorTruth {
+                pos_ned_m: Vector3::new(north_m, 0.0, 0.0),
+                ..at_rest(t)
+            };
+            if let Some(g) = s.sample(&truth, &SensorFaults::default()).gps {
+                let at = Geodetic {
+                    lat_deg: g.lat_deg,
+                    lon_deg: g.lon_deg,
+                    alt_amsl_m: 0.0,
+                };
+                if DEFAULT_HOME.ned_to(&at).x > 5.0 && first_moved.is_none() {
+                    first_moved = Some(t);
+                }
+            }
+        }
+        assert_eq!(first_moved, Some(1_100_000));
+    }
+
+    #[test]
+    fn faults_behave_and_never_panic() {
+        let ok = SensorFaults::default();
+        let all = |fault| SensorFaults {
+            gyro: fault,
+            accel: fault,
+            mag: fault,
+            baro: fault,
+            gps: fault,
+        };
+        let mut s = suite(SensorPreset::Default, 4);
+        let mut k = 0;
+        let mut frame = |s: &mut SensorSuite, faults: &SensorFaults| {
+            k += 25; // 100 ms per call: every group is due on every call.
+            s.sample(&moving(k), faults)
+        };
+        let before = frame(&mut s, &ok);
+        let off = frame(&mut s, &all(SensorFault::Off));
+        assert_eq!(
+            (off.gyro_radps, off.accel_mps2, off.mag_gauss),
+            (None, None, None)
+        );
+        assert_eq!((off.baro, off.gps), (None, None));
+        let stuck = [
+            frame(&mut s, &all(SensorFault::Stuck)),
+            frame(&mut s, &all(SensorFault::Stuck)),
+        ];
+        for f in stuck {
+            assert_eq!(f.gyro_radps, before.gyro_radps);
+            assert_eq!(f.accel_mps2, before.accel_mps2);
+            assert_eq!(f.mag_gauss, before.mag_gauss);
+            assert_eq!(f.baro, before.baro);
+            assert_eq!(f.gps, before.gps);
+        }
+        for _ in 0..100 {
+            let g = frame(&mut s, &all(SensorFault::Garbage));
+            assert!(g.gyro_radps.unwrap().amax() <= 2000f64.to_radians());
+            assert!(g.accel_mps2.unwrap().amax() <= 16.0 * GRAVITY_MPS2);
+            assert!(g.mag_gauss.unwrap().amax() <= 4.0);
+            assert!((10.0..=1200.0).contains(&g.baro.unwrap().abs_pressure_hpa));
+            assert!(g.gps.unwrap().lat_deg.abs() <= 90.0);
+        }
+        let garbage = frame(&mut s, &all(SensorFault::Garbage));
+        assert_ne!(
+            garbage.gyro_radps,
+            frame(&mut s, &all(SensorFault::Garbage)).gyro_radps
+        );
+        // GPS returns when the fault clears.
+        let back = frame(&mut s, &ok);
+        assert!(back.gps.is_some() && back.gyro_radps != garbage.gyro_radps);
+        // Nonsense truth and time going backwards give output, not a panic.
+        let nan = SensorTruth {
+            pos_ned_m: Vector3::repeat(f64::NAN),
+            ..at_rest(0)
+        };
+        let f = s.sample(&nan, &ok);
+        assert!(f.gyro_radps.is_some());
+        assert_eq!("Stuck".parse::<SensorFault>(), Ok(SensorFault::Stuck));
+        assert_eq!("noisy".parse::<SensorPreset>(), Ok(SensorPreset::Noisy));
+        assert!("broken".parse::<SensorFault>().is_err() && "x".parse::<SensorPreset>().is_err());
+    }
+
+    #[test]
+    fn same_seed_same_frames_other_seed_differs() {
+        let run = |seed| {
+            let mut s = suite(SensorPreset::Noisy, seed);
+            (0..300)
+                .map(|k| s.sample(&moving(k), &SensorFaults::default()))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(run(8), run(8));
+        assert_ne!(run(8), run(9));
+    }
+}

@@ -1,0 +1,86 @@
+//! What the TCP server and client share: at most one stream, its decoder, the link state.
+
+use std::net::SocketAddr;
+use std::time::Instant;
+
+use mavlink::MavHeader;
+
+use super::conn::{Conn, ReadOutcome};
+use crate::codec::{Message, StreamDecoder};
+use crate::error::LinkError;
+use crate::wire::Wire;
+
+/// One side of a TCP link, connected or not.
+#[derive(Debug)]
+pub(super) struct Session {
+    conn: Option<Conn>,
+    decoder: StreamDecoder,
+    pub(super) wire: Wire,
+}
+
+impl Session {
+    pub(super) fn new(wire: Wire) -> Self {
+        Self {
+            conn: None,
+            decoder: StreamDecoder::new(),
+            wire,
+        }
+    }
+
+    /// The connected peer.
+    pub(super) fn peer(&self) -> Option<SocketAddr> {
+        self.conn.as_ref().map(|c| c.peer)
+    }
+
+    /// Starts over on a fresh stream.
+    pub(super) fn attach(&mut self, conn: Conn) {
+        self.conn = Some(conn);
+        self.decoder.clear();
+    }
+
+    /// Forgets the stream (closed, failed, or no longer framed).
+    pub(super) fn detach(&mut self) {
+        self.conn = None;
+        self.decoder.clear();
+    }
+
+    /// Reads frames until `deadline` (if connected), answers unknown commands, and drops the
+    /// stream if it closed; returns the frames accepted.
+    pub(super) fn read_until(
+        &mut self,
+        deadline: Instant,
+        out: &mut impl FnMut(SocketAddr, MavHeader, Message),
+    ) -> usize {
+        let Some(conn) = self.conn.as_mut() else {
+            return 0;
+        };
+        let wait = deadline.saturating_duration_since(Instant::now());
+        let (frames, open) = match conn.read(wait, &mut self.decoder, &mut self.wire, out) {
+            ReadOutcome::Open(n) => (n, true),
+            ReadOutcome::Closed(n) => (n, false),
+        };
+        self.wire
+            .send_refusals(|_, bytes| conn.write(bytes).is_ok());
+        if !open {
+            self.detach();
+        }
+        frames
+    }
+
+    /// Sends `msg` on the stream, which must lead to `to`.
+    pub(super) fn send_to(&mut self, to: SocketAddr, msg: &Message) -> Result<(), LinkError> {
+        let Some(conn) = self.conn.as_mut().filter(|c| c.peer == to) else {
+            return Err(LinkError::NotConnected(to));
+        };
+        let bytes = self.wire.frame(msg);
+        let len = bytes.len();
+        let result = conn.write(bytes);
+        self.wire.count_sent(result.is_ok(), len);
+        if let Err(err) = result {
+            // A frame may be half on the wire: the stream is no longer framed.
+            self.detach();
+            return Err(err.into());
+        }
+        Ok(())
+    }
+}

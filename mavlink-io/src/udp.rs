@@ -1,0 +1,206 @@
+//! One plain UDP socket per link, with a partner learned from the first peer that writes.
+//!
+//! Not the crate's `udpin:` connection: that one replies only to the last sender, which
+//! breaks as soon as QGroundControl and MAVSDK share a port (SPEC §4).
+
+use std::io;
+use std::net::{SocketAddr, UdpSocket};
+use std::time::Duration;
+
+use mavlink::MavHeader;
+
+use crate::codec::{Message, RxStats, Sequencer};
+use crate::error::LinkError;
+use crate::signing::Signing;
+use crate::wait::{WaitState, is_idle};
+use crate::wire::{self, Poll, Received, TxStats, Wire};
+
+/// The largest UDP payload over IPv4; one receive buffer of this size is allocated per link.
+const MAX_DATAGRAM: usize = 65_536;
+/// Datagrams taken per `poll` at most, so one busy peer cannot starve the caller's loop.
+const MAX_DATAGRAMS_PER_POLL: usize = 256;
+
+/// A MAVLink endpoint on one UDP socket.
+#[derive(Debug)]
+pub struct UdpLink {
+    socket: UdpSocket,
+    wait: WaitState,
+    rx: Box<[u8]>,
+    wire: Wire,
+    partner: Option<SocketAddr>,
+    remote: Option<SocketAddr>,
+}
+
+impl UdpLink {
+    /// Binds `addr` (use 127.0.0.1 unless the user opened the link to a network).
+    pub fn bind(addr: SocketAddr, seq: Sequencer) -> Result<Self, LinkError> {
+        let socket = UdpSocket::bind(addr).map_err(|source| LinkError::Bind { addr, source })?;
+        Ok(Self {
+            socket,
+            wait: WaitState::default(),
+            rx: vec![0; MAX_DATAGRAM].into_boxed_slice(),
+            wire: Wire::new(seq),
+            partner: None,
+            remote: None,
+        })
+    }
+
+    /// Speaks first to `remote` until a partner writes back (PX4's GCS and API links).
+    pub fn with_remote(mut self, remote: SocketAddr) -> Self {
+        self.remote = Some(remote);
+        self
+    }
+
+    /// The address the socket is bound to (the OS's choice when bound to port 0).
+    pub fn local_addr(&self) -> Result<SocketAddr, LinkError> {
+        Ok(self.socket.local_addr()?)
+    }
+
+    /// The first peer whose frames were accepted, if any has written yet.
+    pub fn partner(&self) -> Option<SocketAddr> {
+        self.partner
+    }
+
+    /// Replaces (or forgets) the partner, e.g. when the paired process restarts.
+    pub fn set_partner(&mut self, partner: Option<SocketAddr>) {
+        self.partner = partner;
+    }
+
+    /// Where [`send`](Self::send) goes: the partner, else the configured remote.
+    pub fn destination(&self) -> Option<SocketAddr> {
+        self.partner.or(self.remote)
+    }
+
+    /// Waits up to `timeout` for a datagram, then drains what else is waiting, handing
+    /// every decoded frame with its source to `out`; returns the number of frames.
+    pub fn poll(
+        &mut self,
+        timeout: Duration,
+        out: &mut impl FnMut(SocketAddr, MavHeader, Message),
+    ) -> Result<usize, LinkError> {
+        let mut frames = self.wire.flush_queue(out);
+        let mut wait = if frames > 0 { Duration::ZERO } else { timeout };
+        for _ in 0..MAX_DATAGRAMS_PER_POLL {
+            match self.recv_datagram(wait, out)? {
+                Some(n) => frames += n,
+                None => break,
+            }
+            wait = Duration::ZERO;
+        }
+        self.send_refusals();
+        Ok(frames)
+    }
+
+    /// One frame with its source, waiting up to `timeout`; frames that arrived in the same
+    /// datagram wait in a queue for the next call.
+    pub fn recv(&mut self, timeout: Duration) -> Result<Option<Received>, LinkError> {
+        wire::recv(self, timeout)
+    }
+
+    /// Sends `msg` to the partner, or before one has written, to the configured remote.
+    pub fn send(&mut self, msg: &Message) -> Result<(), LinkError> {
+        let to = self.destination().ok_or(LinkError::NoPeer)?;
+        self.send_to(to, msg)
+    }
+
+    /// Sends `msg` to `to` (e.g. the sender of a command being answered).
+    pub fn send_to(&mut self, to: SocketAddr, msg: &Message) -> Result<(), LinkError> {
+        let bytes = self.wire.frame(msg);
+        let len = bytes.len();
+        let sent = send_datagram(&self.socket, to, bytes)?;
+        self.wire.count_sent(sent, len);
+        Ok(())
+    }
+
+    /// Counters of what arrived.
+    pub fn rx_stats(&self) -> &RxStats {
+        &self.wire.rx_stats
+    }
+
+    /// Counters of what was sent.
+    pub fn tx_stats(&self) -> &TxStats {
+        &self.wire.tx_stats
+    }
+
+    /// The link's header stamp (our system and component id).
+    pub fn sequencer(&self) -> &Sequencer {
+        &self.wire.seq
+    }
+
+    /// Turns signing on (sign all, accept only signed, HEARTBEAT/RADIO_STATUS excepted) or off.
+    pub fn set_signing(&mut self, signing: Option<Signing>) {
+        self.wire.signing = signing;
+    }
+
+    /// The link's signing, if on.
+    pub fn signing(&self) -> Option<&Signing> {
+        self.wire.signing.as_ref()
+    }
+
+    /// Whether commands the dialect cannot name, addressed to us, get an UNSUPPORTED ACK
+    /// (on by default, as PX4 answers them).
+    pub fn set_refuse_unknown_commands(&mut self, on: bool) {
+        self.wire.refuse_unknown = on;
+    }
+
+    /// Receives and decodes one datagram; `None` when none came within `wait`.
+    fn recv_datagram(
+        &mut self,
+        wait: Duration,
+        out: &mut impl FnMut(SocketAddr, MavHeader, Message),
+    ) -> Result<Option<usize>, LinkError> {
+        self.wait.arm(&self.socket, wait)?;
+        for _ in 0..MAX_DATAGRAMS_PER_POLL {
+            match self.socket.recv_from(&mut self.rx) {
+                Ok((len, from)) => {
+                    let accepted = self.wire.decode_datagram(from, &self.rx[..len], out);
+                    if accepted > 0 && self.partner.is_none() {
+                        self.partner = Some(from);
+                    }
+                    return Ok(Some(accepted));
+                }
+                Err(err) if is_idle(&err) => return Ok(None),
+                // An ICMP "port unreachable" for an earlier send (reported by some OSes
+                // on the next receive): the peer is gone, not our socket.
+                Err(err) if is_unreachable(&err) => continue,
+                Err(err) => return Err(err.into()),
+            }
+        }
+        Ok(None)
+    }
+
+    fn send_refusals(&mut self) {
+        let socket = &self.socket;
+        self.wire
+            .send_refusals(|to, bytes| send_datagram(socket, to, bytes).unwrap_or(false));
+    }
+}
+
+/// Sends one datagram; `Ok(false)` when it was dropped the way UDP may drop it.
+fn send_datagram(socket: &UdpSocket, to: SocketAddr, bytes: &[u8]) -> Result<bool, LinkError> {
+    match socket.send_to(bytes, to) {
+        Ok(_) => Ok(true),
+        Err(err) if err.kind() == io::ErrorKind::WouldBlock || is_unreachable(&err) => Ok(false),
+        Err(err) => Err(err.into()),
+    }
+}
+
+fn is_unreachable(err: &io::Error) -> bool {
+    matches!(
+        err.kind(),
+        io::ErrorKind::ConnectionRefused | io::ErrorKind::ConnectionReset
+    )
+}
+
+impl Poll for UdpLink {
+    fn wire_mut(&mut self) -> &mut Wire {
+        &mut self.wire
+    }
+    fn poll_frames<F: FnMut(SocketAddr, MavHeader, Message)>(
+        &mut self,
+        timeout: Duration,
+        out: &mut F,
+    ) -> Result<usize, LinkError> {
+        self.poll(timeout, out)
+    }
+}

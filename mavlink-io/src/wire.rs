@@ -1,0 +1,216 @@
+//! What every link keeps besides its socket: header stamps, buffers, counters, signing.
+
+use std::collections::VecDeque;
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use mavlink::MavHeader;
+use mavlink::dialects::common::MavResult;
+
+use crate::codec::{Message, RxStats, Sequencer, Sink, UnknownCommand};
+use crate::codec::{StreamDecoder, decode_datagram_with, encode_command_ack_raw, encode_with};
+use crate::error::LinkError;
+use crate::signing::Signing;
+
+/// Refusals queued per poll at most; a flood of unknown commands gets the rest ignored.
+const MAX_REFUSALS: usize = 16;
+
+/// What a link sent.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct TxStats {
+    /// Frames handed to the OS.
+    pub frames_sent: u64,
+    /// Their bytes.
+    pub bytes_sent: u64,
+    /// Frames dropped because the socket buffer was full or the peer unreachable.
+    pub dropped: u64,
+}
+
+/// One received frame with its source, as `recv` returns it.
+pub type Received = (SocketAddr, MavHeader, Message);
+
+/// Per-link state shared by the UDP and TCP links.
+#[derive(Debug)]
+pub(crate) struct Wire {
+    pub(crate) seq: Sequencer,
+    tx: Vec<u8>,
+    pub(crate) rx_stats: RxStats,
+    pub(crate) tx_stats: TxStats,
+    pub(crate) signing: Option<Signing>,
+    pub(crate) refuse_unknown: bool,
+    refusals: Vec<(SocketAddr, UnknownCommand)>,
+    /// Frames decoded but not yet taken by `recv` (one datagram may hold several).
+    pub(crate) queue: VecDeque<Received>,
+}
+
+impl Wire {
+    pub(crate) fn new(seq: Sequencer) -> Self {
+        Self {
+            seq,
+            tx: Vec::with_capacity(mavlink::consts::MAX_FRAME_SIZE),
+            rx_stats: RxStats::default(),
+            tx_stats: TxStats::default(),
+            signing: None,
+            refuse_unknown: true,
+            refusals: Vec::with_capacity(MAX_REFUSALS),
+            queue: VecDeque::new(),
+        }
+    }
+
+    /// Frames `msg` with the next header into the reused buffer.
+    pub(crate) fn frame(&mut self, msg: &Message) -> &[u8] {
+        self.tx.clear();
+        let header = self.seq.next_header();
+        encode_with(header, msg, self.signing.as_ref(), &mut self.tx);
+        &self.tx
+    }
+
+    /// Frames the UNSUPPORTED answer to `cmd`.
+    fn frame_refusal(&mut self, cmd: &UnknownCommand) -> &[u8] {
+        self.tx.clear();
+        let header = self.seq.next_header();
+        let result = MavResult::MAV_RESULT_UNSUPPORTED;
+        encode_command_ack_raw(header, cmd, result, self.signing.as_ref(), &mut self.tx);
+        &self.tx
+    }
+
+    /// Records the outcome of handing `len` bytes to the OS.
+    pub(crate) fn count_sent(&mut self, sent: bool, len: usize) {
+        if sent {
+            self.tx_stats.frames_sent += 1;
+            self.tx_stats.bytes_sent += len as u64;
+        } else {
+            self.tx_stats.dropped += 1;
+        }
+    }
+
+    /// Hands queued frames to `out`; returns how many.
+    pub(crate) fn flush_queue(
+        &mut self,
+        out: &mut impl FnMut(SocketAddr, MavHeader, Message),
+    ) -> usize {
+        let n = self.queue.len();
+        for (from, header, msg) in self.queue.drain(..) {
+            out(from, header, msg);
+        }
+        n
+    }
+
+    /// Sends every pending refusal through `send` (the link's own transmit).
+    pub(crate) fn send_refusals(&mut self, mut send: impl FnMut(SocketAddr, &[u8]) -> bool) {
+        let mut refusals = std::mem::take(&mut self.refusals);
+        for (to, cmd) in refusals.drain(..) {
+            let bytes = self.frame_refusal(&cmd);
+            let len = bytes.len();
+            let sent = send(to, bytes);
+            self.count_sent(sent, len);
+        }
+        self.refusals = refusals;
+    }
+
+    /// Decodes one datagram from `from`; returns the frames accepted from it.
+    pub(crate) fn decode_datagram<F: FnMut(SocketAddr, MavHeader, Message)>(
+        &mut self,
+        from: SocketAddr,
+        bytes: &[u8],
+        out: &mut F,
+    ) -> usize {
+        let mut sink = FromSink::new(
+            from,
+            out,
+            &self.seq,
+            self.refuse_unknown,
+            &mut self.refusals,
+        );
+        decode_datagram_with(bytes, self.signing.as_ref(), &mut self.rx_stats, &mut sink);
+        sink.accepted
+    }
+
+    /// Decodes what `decoder` holds from `from`; returns the frames accepted.
+    pub(crate) fn decode_stream<F: FnMut(SocketAddr, MavHeader, Message)>(
+        &mut self,
+        from: SocketAddr,
+        decoder: &mut StreamDecoder,
+        out: &mut F,
+    ) -> usize {
+        let mut sink = FromSink::new(
+            from,
+            out,
+            &self.seq,
+            self.refuse_unknown,
+            &mut self.refusals,
+        );
+        decoder.decode(self.signing.as_ref(), &mut self.rx_stats, &mut sink);
+        sink.accepted
+    }
+}
+
+/// Adds the source address to decoded frames and counts what was accepted from it.
+struct FromSink<'a, F> {
+    from: SocketAddr,
+    out: &'a mut F,
+    own: (u8, u8),
+    refuse: bool,
+    refusals: &'a mut Vec<(SocketAddr, UnknownCommand)>,
+    /// Frames accepted from `from` (a frame, or a command we answer), for partner learning.
+    accepted: usize,
+}
+
+impl<'a, F> FromSink<'a, F> {
+    fn new(
+        from: SocketAddr,
+        out: &'a mut F,
+        seq: &Sequencer,
+        refuse: bool,
+        refusals: &'a mut Vec<(SocketAddr, UnknownCommand)>,
+    ) -> Self {
+        Self {
+            from,
+            out,
+            own: (seq.system_id(), seq.component_id()),
+            refuse,
+            refusals,
+            accepted: 0,
+        }
+    }
+}
+
+impl<F: FnMut(SocketAddr, MavHeader, Message)> Sink for FromSink<'_, F> {
+    fn message(&mut self, header: MavHeader, msg: Message) {
+        self.accepted += 1;
+        (self.out)(self.from, header, msg);
+    }
+
+    fn unknown_command(&mut self, cmd: UnknownCommand) {
+        self.accepted += 1;
+        if self.refuse && cmd.is_for(self.own.0, self.own.1) && self.refusals.len() < MAX_REFUSALS {
+            self.refusals.push((self.from, cmd));
+        }
+    }
+}
+
+/// A link that can be polled: all `recv` needs, whichever transport it is.
+pub(crate) trait Poll {
+    /// The link's shared state.
+    fn wire_mut(&mut self) -> &mut Wire;
+    /// The link's `poll`.
+    fn poll_frames<F: FnMut(SocketAddr, MavHeader, Message)>(
+        &mut self,
+        timeout: Duration,
+        out: &mut F,
+    ) -> Result<usize, LinkError>;
+}
+
+/// One frame from `link`, waiting up to `timeout`; frames read with it wait in the queue.
+pub(crate) fn recv(link: &mut impl Poll, timeout: Duration) -> Result<Option<Received>, LinkError> {
+    if let Some(frame) = link.wire_mut().queue.pop_front() {
+        return Ok(Some(frame));
+    }
+    let mut queue = std::mem::take(&mut link.wire_mut().queue);
+    let result = link.poll_frames(timeout, &mut |from, header, msg| {
+        queue.push_back((from, header, msg));
+    });
+    let frame = queue.pop_front();
+    link.wire_mut().queue = queue;
+    result.map(|_| frame)
+}

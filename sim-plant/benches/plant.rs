@@ -1,0 +1,66 @@
+//! Plant cost: one RK4 step of the full model, and one simulated second of open-loop flight
+//! at 1 kHz with every sensor sampled at 250 Hz (default noise, moderate turbulence).
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::Vector3;
+use sim_plant::dynamics::{Inputs, Model, State, evaluate, rk4_step};
+use sim_plant::environment::{Gusts, WindConfig};
+use sim_plant::{Plant, PlantConfig, RotorCommand};
+
+/// Hovering 0.1 m above the ground in ground effect, every effect on, gear in reach.
+fn low_hover() -> (PlantConfig, State) {
+    let a = airframe::quad_x();
+    let mut config = PlantConfig::new(a);
+    config.wind = WindConfig {
+        mean_ned_mps: Vector3::new(2.0, -1.0, 0.0),
+        gusts: Gusts::Moderate,
+    };
+    let x = Plant::hovering_state(&config, Vector3::new(0.0, 0.0, -0.1));
+    (config, x)
+}
+
+fn rk4_full_model(c: &mut Criterion) {
+    let (config, x) = low_hover();
+    let model = Model::new(&config.airframe, config.effects);
+    let mut inputs = Inputs::new(x.rotor_radps);
+    inputs.wind_ned_mps = Vector3::new(2.0, -1.0, 0.3);
+    inputs.density_ratio = 0.955;
+    c.bench_function("rk4_step_full_model", |b| {
+        b.iter(|| {
+            let f = |s: &State| evaluate(&model, s, &inputs).deriv;
+            black_box(rk4_step(&f, black_box(&x), 1e-3))
+        })
+    });
+}
+
+fn one_simulated_second(c: &mut Criterion) {
+    let (config, x) = low_hover();
+    let hover_u = airframe::command_from_omega(x.rotor_radps[0], 100.0, 2200.0);
+    let mut controls = [0.0; airframe::MAX_CHANNELS];
+    controls[..4].iter_mut().for_each(|u| *u = hover_u);
+    let start = {
+        let mut p = Plant::new(config, x);
+        p.command(RotorCommand::Normalized {
+            armed: true,
+            controls,
+        });
+        p
+    };
+    c.bench_function("plant_one_simulated_second_1khz_with_sensors", |b| {
+        b.iter_batched_ref(
+            || start.clone(),
+            |p| {
+                for frame in 0..250 {
+                    p.advance_to((frame + 1) * 4000);
+                    black_box(p.sample_sensors());
+                }
+            },
+            criterion::BatchSize::SmallInput,
+        )
+    });
+}
+
+criterion_group!(benches, rk4_full_model, one_simulated_second);
+criterion_main!(benches);

@@ -1,0 +1,339 @@
+//! The plant pipeline, one physics step at a time: actuator commands → rotor commands
+//! (command map, faults) → wind → air density → RK4 → battery → ground-contact bookkeeping.
+//! Sensors are sampled on request at the HIL frame instants.
+
+use airframe::frames::{Euler, GRAVITY_MPS2, Geodetic};
+use airframe::{Airframe, Effects, MAX_CHANNELS, MAX_ROTORS, omega_from_command};
+use nalgebra::Vector3;
+
+use crate::battery::BatteryState;
+use crate::dynamics::{Inputs, Model, State, evaluate, rk4_step};
+use crate::environment::{SEA_LEVEL_DENSITY_KGPM3, Wind, WindConfig, isa};
+use crate::faults::{Fault, FaultError, FaultState};
+use crate::sensors::{MagField, SensorConfig, SensorFrame, SensorSuite, SensorTruth};
+
+/// Everything that fixes a plant run.
+#[derive(Debug, Clone)]
+pub struct PlantConfig {
+    pub airframe: Airframe,
+    /// The effects beyond the core model that run (the airframe's own, possibly narrowed).
+    pub effects: Effects,
+    pub home: Geodetic,
+    pub wind: WindConfig,
+    pub sensors: SensorConfig,
+    pub mag_field: MagField,
+    pub seed: u64,
+    /// Physics step, µs (1000 = 1 kHz).
+    pub physics_dt_us: u64,
+}
+
+impl PlantConfig {
+    /// Defaults around an airframe: its own effects, default home, calm air, default
+    /// sensors, seed 0, 1 kHz physics.
+    pub fn new(airframe: Airframe) -> PlantConfig {
+        PlantConfig {
+            effects: airframe.effects,
+            airframe,
+            home: airframe::frames::DEFAULT_HOME,
+            wind: WindConfig::default(),
+            sensors: SensorConfig::preset(crate::sensors::SensorPreset::Default),
+            mag_field: MagField::default(),
+            seed: 0,
+            physics_dt_us: 1000,
+        }
+    }
+}
+
+/// How the rotors are being commanded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RotorCommand {
+    /// HIL_ACTUATOR_CONTROLS: normalized commands per HIL channel and the armed flag.
+    Normalized {
+        armed: bool,
+        controls: [f64; MAX_CHANNELS],
+    },
+    /// Rotor speeds directly, physical order (open-loop replay).
+    Speed([f64; MAX_ROTORS]),
+}
+
+/// The moment the vehicle last touched down.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Touchdown {
+    pub time_us: u64,
+    pub vel_ned_mps: Vector3<f64>,
+}
+
+/// Ground truth, for judging, logs and the HIL_STATE_QUATERNION stream.
+#[derive(Debug, Clone, Copy)]
+pub struct Truth {
+    pub time_us: u64,
+    pub state: State,
+    pub euler: Euler,
+    pub vel_ned_mps: Vector3<f64>,
+    pub accel_ned_mps2: Vector3<f64>,
+    pub specific_force_body_mps2: Vector3<f64>,
+    pub position: Geodetic,
+    pub battery: BatteryState,
+    pub in_contact: bool,
+    pub last_touchdown: Option<Touchdown>,
+}
+
+/// The simulated vehicle and its world.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    airframe: Airframe,
+    model: Model,
+    home: Geodetic,
+    physics_dt_us: u64,
+    time_us: u64,
+    state: State,
+    command: RotorCommand,
+    battery: BatteryState,
+    wind: Wind,
+    wind_ned_mps: Vector3<f64>,
+    density_ratio: f64,
+    sensors: SensorSuite,
+    faults: FaultState,
+    in_contact: bool,
+    last_touchdown: Option<Touchdown>,
+}
+
+impl Plant {
+    /// A plant starting from `initial` at simulated time 0, disarmed.
+    pub fn new(config: PlantConfig, initial: State) -> Plant {
+        let model = Model::new(&config.airframe, config.effects);
+        let battery = BatteryState::full(&config.airframe.battery);
+        let mut plant = Plant {
+            sensors: SensorSuite::new(config.sensors, config.home, config.mag_field, config.seed),
+            wind: Wind::new(config.wind, config.seed),
+            wind_ned_mps: config.wind.mean_ned_mps,
+            airframe: config.airframe,
+            model,
+            home: config.home,
+            physics_dt_us: config.physics_dt_us.max(1),
+            time_us: 0,
+            state: initial,
+            command: RotorCommand::Normalized {
+                armed: false,
+                controls: [0.0; MAX_CHANNELS],
+            },
+            battery,
+            density_ratio: 1.0,
+            faults: FaultState::default(),
+            in_contact: false,
+            last_touchdown: None,
+        };
+        plant.density_ratio = plant.density_ratio_here();
+        plant.in_contact = plant.evaluate_now().in_contact;
+        plant
+    }
+
+    /// The level vehicle resting on its gear at home, rotors stopped (contact equilibrium).
+    pub fn resting_state(airframe: &Airframe, effects: Effects) -> State {
+        let law = crate::dynamics::contact::ContactLaw::from_gear(&airframe.gear);
+        let pd = if effects.ground_contact {
+            law.resting_pd_m(airframe.mass_kg * GRAVITY_MPS2)
+        } else {
+            0.0
+        };
+        State::at_rest(Vector3::new(0.0, 0.0, pd))
+    }
+
+    /// Hovering level at `pos_ned_m`, rotors at the hover speed for the air density there.
+    pub fn hovering_state(config: &PlantConfig, pos_ned_m: Vector3<f64>) -> State {
+        let mut x = State::at_rest(pos_ned_m);
+        let ratio = if config.effects.density_scaling {
+            isa(config.home.alt_amsl_m - pos_ned_m.z).density_kgpm3 / SEA_LEVEL_DENSITY_KGPM3
+        } else {
+            1.0
+        };
+        let w = config.airframe.hover_omega_at_density_ratio(ratio);
+        x.rotor_radps[..config.airframe.rotor_count()]
+            .iter_mut()
+            .for_each(|r| *r = w);
+        x
+    }
+
+    /// Simulated time, µs.
+    pub fn time_us(&self) -> u64 {
+        self.time_us
+    }
+
+    /// The physics step, µs.
+    pub fn physics_dt_us(&self) -> u64 {
+        self.physics_dt_us
+    }
+
+    /// The airframe this plant treats as the truth.
+    pub fn airframe(&self) -> &Airframe {
+        &self.airframe
+    }
+
+    /// The continuous state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// Overwrite the continuous state (tests, `--init`, scripted upsets).
+    pub fn set_state(&mut self, state: State) {
+        self.state = state;
+    }
+
+    /// Hold these commands until the next call.
+    pub fn command(&mut self, command: RotorCommand) {
+        self.command = command;
+    }
+
+    /// Apply a fault through the fault API.
+    pub fn apply_fault(&mut self, fault: Fault) -> Result<(), FaultError> {
+        self.faults.apply(fault, self.airframe.rotor_count())
+    }
+
+    /// The faults in force.
+    pub fn faults(&self) -> &FaultState {
+        &self.faults
+    }
+
+    /// The top rotor speed the battery allows now (ω_max′ of the command map).
+    pub fn omega_max_available_radps(&self) -> f64 {
+        let top = self.airframe.rotor.omega_max_radps;
+        if self.model.effects.battery {
+            self.battery.omega_max_radps(&self.airframe.battery, top)
+        } else {
+            top
+        }
+    }
+
+    fn density_ratio_here(&self) -> f64 {
+        if self.model.effects.density_scaling {
+            isa(self.home.alt_amsl_m - self.state.pos_ned_m.z).density_kgpm3
+                / SEA_LEVEL_DENSITY_KGPM3
+        } else {
+            1.0
+        }
+    }
+
+    fn inputs(&self) -> Inputs {
+        let n = self.airframe.rotor_count();
+        let mut cmd = [0.0; MAX_ROTORS];
+        match self.command {
+            RotorCommand::Normalized { armed, controls } => {
+                let (lo, hi) = (
+                    self.airframe.rotor.omega_min_radps,
+                    self.omega_max_available_radps(),
+                );
+                for (i, rotor) in self.airframe.rotors.iter().enumerate() {
+                    cmd[i] = omega_from_command(controls[rotor.channel], armed, lo, hi);
+                }
+            }
+            RotorCommand::Speed(w) => {
+                for i in 0..n {
+                    cmd[i] = if w[i].is_finite() { w[i].max(0.0) } else { 0.0 };
+                }
+            }
+        }
+        let mut inputs = Inputs::new(cmd);
+        for i in 0..n {
+            let (driven, efficiency) = self.faults.rotor_effect(i);
+            if !driven {
+                inputs.rotor_cmd_radps[i] = 0.0;
+            }
+            inputs.rotor_efficiency[i] = efficiency;
+        }
+        inputs.wind_ned_mps = self.wind_ned_mps + self.faults.gust_ned_mps;
+        inputs.density_ratio = self.density_ratio;
+        inputs
+    }
+
+    fn evaluate_now(&self) -> crate::dynamics::Evaluation {
+        evaluate(&self.model, &self.state, &self.inputs())
+    }
+
+    /// Advance one physics step.
+    pub fn step(&mut self) {
+        let dt = self.physics_dt_us as f64 * 1e-6;
+        let vel_ned = self.state.vel_ned_mps();
+        let air_speed = (vel_ned - self.wind_ned_mps).norm();
+        self.wind_ned_mps = self.wind.step(dt, -self.state.pos_ned_m.z, air_speed);
+        self.density_ratio = self.density_ratio_here();
+        let inputs = self.inputs();
+        let model = &self.model;
+        let next = rk4_step(
+            &|x: &State| evaluate(model, x, &inputs).deriv,
+            &self.state,
+            dt,
+        );
+        // A non-finite state (impossible inputs are filtered above) would poison every later
+        // step: keep the last good one instead.
+        if next.is_finite() {
+            self.state = next;
+            self.state.renormalize();
+        }
+        for r in &mut self.state.rotor_radps[..self.airframe.rotor_count()] {
+            *r = r.max(0.0);
+        }
+        if self.model.effects.battery {
+            let shaft_w: f64 = (0..self.airframe.rotor_count())
+                .map(|i| {
+                    let w = self.state.rotor_radps[i];
+                    inputs.rotor_efficiency[i] * self.model.kq * self.density_ratio * w * w * w
+                })
+                .sum();
+            self.battery.step(&self.airframe.battery, shaft_w, dt);
+        }
+        self.time_us += self.physics_dt_us;
+        let in_contact = self.model.effects.ground_contact && self.evaluate_now().in_contact;
+        if in_contact && !self.in_contact {
+            self.last_touchdown = Some(Touchdown {
+                time_us: self.time_us,
+                vel_ned_mps: self.state.vel_ned_mps(),
+            });
+        }
+        self.in_contact = in_contact;
+    }
+
+    /// Advance whole physics steps until simulated time reaches `time_us`.
+    pub fn advance_to(&mut self, time_us: u64) {
+        while self.time_us + self.physics_dt_us <= time_us {
+            self.step();
+        }
+    }
+
+    /// Ground truth now.
+    pub fn truth(&self) -> Truth {
+        let e = self.evaluate_now();
+        let att = self.state.attitude();
+        let specific = e.non_gravity_force_body_n / self.model.mass_kg;
+        Truth {
+            time_us: self.time_us,
+            state: self.state,
+            euler: Euler::from_quaternion(&att),
+            vel_ned_mps: att * self.state.vel_body_mps,
+            accel_ned_mps2: att * specific + Vector3::new(0.0, 0.0, GRAVITY_MPS2),
+            specific_force_body_mps2: specific,
+            position: self.home.offset_ned(&self.state.pos_ned_m),
+            battery: self.battery,
+            in_contact: self.in_contact,
+            last_touchdown: self.last_touchdown,
+        }
+    }
+
+    /// Sample the sensors now (call at the HIL frame instants).
+    pub fn sample_sensors(&mut self) -> SensorFrame {
+        let t = self.truth();
+        let truth = SensorTruth {
+            time_us: t.time_us,
+            pos_ned_m: t.state.pos_ned_m,
+            vel_ned_mps: t.vel_ned_mps,
+            attitude: t.state.attitude(),
+            rate_body_radps: t.state.rate_body_radps,
+            specific_force_body_mps2: t.specific_force_body_mps2,
+        };
+        self.sensors.sample(&truth, &self.faults.sensors)
+    }
+
+    /// The GPS latency the sensors are configured with (for EKF2_GPS_DELAY).
+    pub fn gps_latency_us(&self) -> u64 {
+        self.sensors.gps_latency_us()
+    }
+}

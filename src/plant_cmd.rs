@@ -1,0 +1,64 @@
+//! Builds the plant a `quadsitl plant` command line describes.
+
+use nalgebra::Vector3;
+use sim_plant::environment::WindConfig;
+use sim_plant::sensors::{MagField, SensorConfig};
+use sim_plant::{Plant, PlantConfig};
+
+use crate::cli::{PlantArgs, Triple};
+use crate::plant_server::ServeOptions;
+
+/// The plant and how to serve it, from the command line.
+pub fn build(args: &PlantArgs) -> Result<(Plant, ServeOptions), String> {
+    let loaded = airframe::resolve(&args.airframe).map_err(|e| e.to_string())?;
+    for w in &loaded.warnings {
+        eprintln!("quadsitl: warning: {w}");
+    }
+    let airframe = loaded.airframe;
+    let Triple([decl, incl, strength]) = args.mag_field;
+    if !(strength > 0.0 && strength < 2.0 && (-90.0..=90.0).contains(&incl)) {
+        return Err(format!(
+            "--mag-field: {decl},{incl},{strength} is not an Earth field (inclination −90..90°, 0 < G < 2)"
+        ));
+    }
+    let Triple(wind) = args.wind;
+    let physics_dt_us = if args.rate == 1000 { 500 } else { 1000 };
+    let config = PlantConfig {
+        effects: args.effects(airframe.effects),
+        airframe,
+        home: args.home.0,
+        wind: WindConfig {
+            mean_ned_mps: Vector3::from(wind),
+            gusts: args.gusts,
+        },
+        sensors: SensorConfig::preset(args.sensors),
+        mag_field: MagField {
+            declination_deg: decl,
+            inclination_deg: incl,
+            strength_gauss: strength,
+        },
+        seed: args.seed,
+        physics_dt_us,
+    };
+    let n = config.airframe.rotor_count();
+    let initial = if args.init.is_empty() {
+        Plant::resting_state(&config.airframe, config.effects)
+    } else {
+        // `--init` starts in the air unless it says otherwise: level, at rest, rotors at the
+        // hover speed for the density there, then the overrides.
+        let pd = args.init.get("pd").unwrap_or(-10.0);
+        let mut x = Plant::hovering_state(&config, Vector3::new(0.0, 0.0, pd));
+        args.init
+            .apply(&mut x, n)
+            .map_err(|e| format!("--init: {e}"))?;
+        x
+    };
+    let plant = Plant::new(config, initial);
+    let opts = ServeOptions {
+        instance: args.instance,
+        tcp: args.tcp,
+        speed: args.speed,
+        frame_period_us: 1_000_000 / args.rate as u64,
+    };
+    Ok((plant, opts))
+}

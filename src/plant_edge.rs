@@ -1,0 +1,185 @@
+//! The plant's edge: translates between the plant core's types and MAVLink HIL messages
+//! (SPEC §3). MAVLink's scaled integers (1e7 deg, mm, cm/s, cdeg, hPa) are made here and
+//! nowhere else.
+
+use airframe::{Airframe, MAX_CHANNELS};
+use mavlink_io::mavlink::dialects::common::{
+    HIL_ACTUATOR_CONTROLS_DATA, HIL_GPS_DATA, HIL_SENSOR_DATA, HIL_STATE_QUATERNION_DATA,
+    HilSensorUpdatedFlags, MavModeFlag, MavResult,
+};
+use sim_plant::faults::{Fault, RotorHealth, SensorKind};
+use sim_plant::sensors::{GpsFix, SensorFault, SensorFrame};
+use sim_plant::{RotorCommand, Truth};
+
+const ACCEL_BITS: u32 = 0x7;
+const GYRO_BITS: u32 = 0x38;
+const MAG_BITS: u32 = 0x1C0;
+/// abs_pressure + pressure_alt + temperature.
+const BARO_BITS: u32 = 0x1A00;
+
+/// HIL_SENSOR for one sensor frame; `fields_updated` has a group's bits only when that
+/// group has a new sample on this frame.
+pub fn hil_sensor(frame: &SensorFrame) -> HIL_SENSOR_DATA {
+    let mut m = HIL_SENSOR_DATA {
+        time_usec: frame.time_us,
+        id: 0,
+        ..Default::default()
+    };
+    let mut bits = 0;
+    if let Some(a) = frame.accel_mps2 {
+        (m.xacc, m.yacc, m.zacc) = (a.x as f32, a.y as f32, a.z as f32);
+        bits |= ACCEL_BITS;
+    }
+    if let Some(g) = frame.gyro_radps {
+        (m.xgyro, m.ygyro, m.zgyro) = (g.x as f32, g.y as f32, g.z as f32);
+        bits |= GYRO_BITS;
+    }
+    if let Some(b) = frame.mag_gauss {
+        (m.xmag, m.ymag, m.zmag) = (b.x as f32, b.y as f32, b.z as f32);
+        bits |= MAG_BITS;
+    }
+    if let Some(b) = &frame.baro {
+        m.abs_pressure = b.abs_pressure_hpa as f32;
+        m.pressure_alt = b.pressure_alt_m as f32;
+        m.temperature = b.temperature_c as f32;
+        bits |= BARO_BITS;
+    }
+    m.fields_updated = HilSensorUpdatedFlags::from_bits_truncate(bits);
+    m
+}
+
+/// HIL_GPS for a fix sent at simulated time `time_us` (the fix is already the latency old).
+pub fn hil_gps(fix: &GpsFix, time_us: u64) -> HIL_GPS_DATA {
+    let v = fix.vel_ned_mps;
+    let ground_speed = v.xy().norm();
+    let cog_deg = v.y.atan2(v.x).to_degrees().rem_euclid(360.0);
+    let cm = |x: f64| (x * 100.0).round().clamp(i16::MIN as f64, i16::MAX as f64) as i16;
+    let ucm = |x: f64| (x * 100.0).round().clamp(0.0, u16::MAX as f64 - 1.0) as u16;
+    HIL_GPS_DATA {
+        time_usec: time_us,
+        lat: (fix.lat_deg * 1e7).round() as i32,
+        lon: (fix.lon_deg * 1e7).round() as i32,
+        alt: (fix.alt_amsl_m * 1e3).round() as i32,
+        eph: ucm(fix.eph_m),
+        epv: ucm(fix.epv_m),
+        vel: ucm(ground_speed),
+        vn: cm(v.x),
+        ve: cm(v.y),
+        vd: cm(v.z),
+        cog: if ground_speed > 0.1 {
+            (cog_deg * 100.0).round() as u16 % 36000
+        } else {
+            u16::MAX
+        },
+        fix_type: fix.fix_type,
+        satellites_visible: fix.satellites,
+        id: 0,
+        yaw: 0,
+    }
+}
+
+/// HIL_STATE_QUATERNION: ground truth, for logs and tests only.
+pub fn hil_state_quaternion(t: &Truth) -> HIL_STATE_QUATERNION_DATA {
+    let q = t.state.att;
+    let cm = |x: f64| (x * 100.0).round().clamp(i16::MIN as f64, i16::MAX as f64) as i16;
+    let mg = |x: f64| {
+        (x / airframe::frames::GRAVITY_MPS2 * 1000.0)
+            .round()
+            .clamp(i16::MIN as f64, i16::MAX as f64) as i16
+    };
+    let speed = t.vel_ned_mps.norm();
+    HIL_STATE_QUATERNION_DATA {
+        time_usec: t.time_us,
+        attitude_quaternion: [q.w as f32, q.i as f32, q.j as f32, q.k as f32],
+        rollspeed: t.state.rate_body_radps.x as f32,
+        pitchspeed: t.state.rate_body_radps.y as f32,
+        yawspeed: t.state.rate_body_radps.z as f32,
+        lat: (t.position.lat_deg * 1e7).round() as i32,
+        lon: (t.position.lon_deg * 1e7).round() as i32,
+        alt: (t.position.alt_amsl_m * 1e3).round() as i32,
+        vx: cm(t.vel_ned_mps.x),
+        vy: cm(t.vel_ned_mps.y),
+        vz: cm(t.vel_ned_mps.z),
+        ind_airspeed: (speed * 100.0).min(65000.0) as u16,
+        true_airspeed: (speed * 100.0).min(65000.0) as u16,
+        xacc: mg(t.specific_force_body_mps2.x),
+        yacc: mg(t.specific_force_body_mps2.y),
+        zacc: mg(t.specific_force_body_mps2.z),
+    }
+}
+
+/// The rotor command an actuator message carries: armed when SAFETY_ARMED is set; a
+/// non-finite control counts as 0 (the command map clamps the rest to 0..1).
+pub fn rotor_command(m: &HIL_ACTUATOR_CONTROLS_DATA) -> RotorCommand {
+    let armed = m.mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
+    let mut controls = [0.0; MAX_CHANNELS];
+    for (c, v) in controls.iter_mut().zip(m.controls.iter()) {
+        *c = if v.is_finite() { *v as f64 } else { 0.0 };
+    }
+    RotorCommand::Normalized { armed, controls }
+}
+
+// MAV_CMD_INJECT_FAILURE vocabulary (FAILURE_UNIT, FAILURE_TYPE).
+const UNIT_SENSOR_GYRO: f32 = 0.0;
+const UNIT_SENSOR_ACCEL: f32 = 1.0;
+const UNIT_SENSOR_MAG: f32 = 2.0;
+const UNIT_SENSOR_BARO: f32 = 3.0;
+const UNIT_SENSOR_GPS: f32 = 4.0;
+const UNIT_SYSTEM_MOTOR: f32 = 101.0;
+const TYPE_OK: f32 = 0.0;
+const TYPE_OFF: f32 = 1.0;
+const TYPE_STUCK: f32 = 2.0;
+const TYPE_GARBAGE: f32 = 3.0;
+const TYPE_SLOW: f32 = 5.0;
+
+/// Translate MAV_CMD_INJECT_FAILURE (param1 unit, param2 type, param3 instance) into plant
+/// faults, or the MAV_RESULT that refuses it. Motor instance k is PX4's motor k (HIL channel
+/// k−1), translated to the physical rotor by the airframe; 0 means every motor.
+pub fn inject_failure(
+    airframe: &Airframe,
+    unit: f32,
+    kind: f32,
+    instance: f32,
+) -> Result<Fault, MavResult> {
+    if !(unit.is_finite() && kind.is_finite() && instance.is_finite()) {
+        return Err(MavResult::MAV_RESULT_DENIED);
+    }
+    if unit == UNIT_SYSTEM_MOTOR {
+        let health = match kind {
+            TYPE_OK => RotorHealth::Ok,
+            TYPE_OFF => RotorHealth::Off,
+            // PX4's "slow" failure: the motor delivers 60 % (the CLI takes any efficiency).
+            TYPE_SLOW => RotorHealth::Degraded(0.6),
+            _ => return Err(MavResult::MAV_RESULT_UNSUPPORTED),
+        };
+        if instance == 0.0 {
+            return Ok(Fault::AllRotors(health));
+        }
+        if instance < 0.0 || instance.fract() != 0.0 {
+            return Err(MavResult::MAV_RESULT_DENIED);
+        }
+        let index = airframe
+            .rotor_for_px4_motor(instance as usize)
+            .ok_or(MavResult::MAV_RESULT_DENIED)?;
+        return Ok(Fault::Rotor { index, health });
+    }
+    let kind_of_sensor = match unit {
+        UNIT_SENSOR_GYRO => SensorKind::Gyro,
+        UNIT_SENSOR_ACCEL => SensorKind::Accel,
+        UNIT_SENSOR_MAG => SensorKind::Mag,
+        UNIT_SENSOR_BARO => SensorKind::Baro,
+        UNIT_SENSOR_GPS => SensorKind::Gps,
+        _ => return Err(MavResult::MAV_RESULT_UNSUPPORTED),
+    };
+    let fault = match kind {
+        TYPE_OK => SensorFault::Ok,
+        TYPE_OFF => SensorFault::Off,
+        TYPE_STUCK => SensorFault::Stuck,
+        TYPE_GARBAGE => SensorFault::Garbage,
+        _ => return Err(MavResult::MAV_RESULT_UNSUPPORTED),
+    };
+    Ok(Fault::Sensor {
+        kind: kind_of_sensor,
+        fault,
+    })
+}

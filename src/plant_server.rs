@@ -1,0 +1,312 @@
+//! `quadsitl plant`: the plant process. Serves the HIL link on 127.0.0.1:4560+I (UDP, or TCP
+//! with `--tcp`) in lockstep per SPEC §3: one sensor frame out, exactly one matching actuator
+//! answer in, then the plant advances one frame. The 20 ms resend keeps a lost datagram from
+//! wedging the loop without integrating any frame twice.
+
+use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4};
+use std::time::{Duration, Instant};
+
+use mavlink_io::mavlink::MavHeader;
+use mavlink_io::mavlink::dialects::common::{
+    COMMAND_ACK_DATA, COMMAND_LONG_DATA, MavCmd, MavMessage, MavResult,
+};
+use mavlink_io::{AnswerVerdict, Link, LockstepServer, Sequencer, TcpServerLink, UdpLink};
+use sim_plant::Plant;
+
+use crate::cli::Speed;
+use crate::plant_edge;
+
+/// The plant's MAVLink component id on the HIL link (the autopilot ignores it).
+const PLANT_COMPONENT_ID: u8 = 51;
+/// Wall-clock silence after which the latest frame is sent again.
+const RESEND_AFTER: Duration = Duration::from_millis(20);
+/// A new peer's HEARTBEAT takes over the pairing once the old autopilot was silent this long.
+const PARTNER_TIMEOUT: Duration = Duration::from_secs(1);
+/// HIL_STATE_QUATERNION rate when SET_MESSAGE_INTERVAL asks for "the default" (0).
+const DEFAULT_TRUTH_INTERVAL_US: u64 = 20_000;
+/// At most this many peers may stream ground truth at once.
+const MAX_TRUTH_STREAMS: usize = 8;
+/// HIL_STATE_QUATERNION's message id.
+const HIL_STATE_QUATERNION_ID: f32 = 115.0;
+
+/// How the plant process runs.
+pub struct ServeOptions {
+    pub instance: u16,
+    pub tcp: bool,
+    pub speed: Speed,
+    /// HIL_SENSOR period, µs.
+    pub frame_period_us: u64,
+}
+
+/// A peer asking for ground truth.
+struct TruthStream {
+    peer: SocketAddr,
+    interval_us: u64,
+    next_us: u64,
+}
+
+struct Server {
+    link: Link,
+    plant: Plant,
+    opts: ServeOptions,
+    lockstep: LockstepServer,
+    partner: Option<SocketAddr>,
+    partner_heard: Instant,
+    truth_streams: Vec<TruthStream>,
+    /// Wall time at which simulated time 0 would have been, for `--speed N` pacing.
+    pace_origin: Option<Instant>,
+    pending: Vec<(SocketAddr, MavHeader, MavMessage)>,
+    said_silent: bool,
+    said_link_error: bool,
+    /// The latest published frame, sent again verbatim on a resend.
+    last_frame: Option<sim_plant::sensors::SensorFrame>,
+}
+
+/// Run the plant process until it is killed.
+pub fn serve(plant: Plant, opts: ServeOptions) -> Result<std::convert::Infallible, String> {
+    let port = 4560 + opts.instance;
+    let addr = SocketAddr::V4(SocketAddrV4::new(Ipv4Addr::LOCALHOST, port));
+    let seq = Sequencer::new(1 + opts.instance as u8, PLANT_COMPONENT_ID);
+    let link = if opts.tcp {
+        Link::TcpServer(TcpServerLink::bind(addr, seq).map_err(|e| format!("tcp {addr}: {e}"))?)
+    } else {
+        Link::Udp(UdpLink::bind(addr, seq).map_err(|e| format!("udp {addr}: {e}"))?)
+    };
+    eprintln!(
+        "plant: {} on {} {addr}, waiting for an autopilot (the simulation holds until one answers)",
+        plant.airframe().name,
+        if opts.tcp { "tcp" } else { "udp" }
+    );
+    let mut server = Server {
+        link,
+        plant,
+        opts,
+        lockstep: LockstepServer::new(),
+        partner: None,
+        partner_heard: Instant::now(),
+        truth_streams: Vec::new(),
+        pace_origin: None,
+        pending: Vec::with_capacity(16),
+        said_silent: false,
+        said_link_error: false,
+        last_frame: None,
+    };
+    server.run()
+}
+
+impl Server {
+    fn run(&mut self) -> ! {
+        loop {
+            let now = Instant::now();
+            let timeout = match (self.partner, self.lockstep.latest()) {
+                (Some(_), None) => Duration::ZERO,
+                (Some(_), Some(_)) if self.lockstep.can_advance() => self.pace_wait(now),
+                (Some(_), Some(_)) => RESEND_AFTER,
+                (None, _) => Duration::from_millis(100),
+            };
+            let mut pending = std::mem::take(&mut self.pending);
+            let polled = self.link.poll(timeout, &mut |from, header, msg| {
+                pending.push((from, header, msg))
+            });
+            if let Err(e) = polled {
+                // Nothing on the wire may stop the plant: report once and keep serving.
+                if !self.said_link_error {
+                    eprintln!("plant: HIL link: {e} (continuing)");
+                    self.said_link_error = true;
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            for (from, header, msg) in pending.drain(..) {
+                self.handle(from, header, msg);
+            }
+            self.pending = pending;
+
+            let now = Instant::now();
+            match self.lockstep.latest() {
+                None if self.partner.is_some() => self.publish(now),
+                Some(_) if self.lockstep.can_advance() && self.pace_wait(now).is_zero() => {
+                    self.advance_frame();
+                    self.publish(now);
+                }
+                Some(_) if self.lockstep.can_advance() => {}
+                Some(_) if self.lockstep.should_resend(now) => {
+                    self.resend(now);
+                    if now.duration_since(self.partner_heard) > PARTNER_TIMEOUT && !self.said_silent
+                    {
+                        eprintln!("plant: the autopilot went silent; holding the simulation");
+                        self.said_silent = true;
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// Time left before the next frame is due under `--speed N` (zero at `max`).
+    fn pace_wait(&self, now: Instant) -> Duration {
+        let (Speed::Factor(f), Some(origin)) = (self.opts.speed, self.pace_origin) else {
+            return Duration::ZERO;
+        };
+        let next_us = self.plant.time_us() + self.opts.frame_period_us;
+        let due = origin + Duration::from_secs_f64(next_us as f64 * 1e-6 / f);
+        due.saturating_duration_since(now)
+    }
+
+    fn handle(&mut self, from: SocketAddr, header: MavHeader, msg: MavMessage) {
+        match msg {
+            MavMessage::HEARTBEAT(_) => self.on_heartbeat(from),
+            MavMessage::HIL_ACTUATOR_CONTROLS(m) if Some(from) == self.partner => {
+                self.partner_heard = Instant::now();
+                self.said_silent = false;
+                if self.lockstep.on_answer(m.time_usec) == AnswerVerdict::Accepted {
+                    self.plant.command(plant_edge::rotor_command(&m));
+                }
+            }
+            MavMessage::COMMAND_LONG(c) => self.on_command(from, header, &c),
+            _ => {}
+        }
+    }
+
+    fn on_heartbeat(&mut self, from: SocketAddr) {
+        let now = Instant::now();
+        match self.partner {
+            Some(p) if p == from => self.partner_heard = now,
+            Some(_) if now.duration_since(self.partner_heard) < PARTNER_TIMEOUT => {}
+            _ => {
+                eprintln!("plant: paired with the autopilot at {from}");
+                self.partner = Some(from);
+                self.partner_heard = now;
+                self.said_silent = false;
+                if self.lockstep.latest().is_some() {
+                    // A restarted autopilot gets the pending frame at once.
+                    self.resend(now);
+                }
+            }
+        }
+    }
+
+    fn on_command(&mut self, from: SocketAddr, header: MavHeader, c: &COMMAND_LONG_DATA) {
+        let result = match c.command {
+            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL => {
+                self.set_truth_interval(from, c.param1, c.param2)
+            }
+            MavCmd::MAV_CMD_INJECT_FAILURE => {
+                match plant_edge::inject_failure(
+                    self.plant.airframe(),
+                    c.param1,
+                    c.param2,
+                    c.param3,
+                ) {
+                    Ok(fault) => match self.plant.apply_fault(fault) {
+                        Ok(()) => {
+                            eprintln!(
+                                "plant: fault applied at t = {:.3} s: {fault:?}",
+                                self.plant.time_us() as f64 * 1e-6
+                            );
+                            MavResult::MAV_RESULT_ACCEPTED
+                        }
+                        Err(_) => MavResult::MAV_RESULT_DENIED,
+                    },
+                    Err(r) => r,
+                }
+            }
+            _ => MavResult::MAV_RESULT_UNSUPPORTED,
+        };
+        let ack = MavMessage::COMMAND_ACK(COMMAND_ACK_DATA {
+            command: c.command,
+            result,
+            progress: 0,
+            result_param2: 0,
+            target_system: header.system_id as u8,
+            target_component: header.component_id,
+        });
+        let _ = self.link.send_to(from, &ack);
+    }
+
+    fn set_truth_interval(&mut self, peer: SocketAddr, id: f32, interval: f32) -> MavResult {
+        if id != HIL_STATE_QUATERNION_ID {
+            return MavResult::MAV_RESULT_UNSUPPORTED;
+        }
+        if !interval.is_finite() {
+            return MavResult::MAV_RESULT_DENIED;
+        }
+        self.truth_streams.retain(|s| s.peer != peer);
+        if interval < 0.0 {
+            return MavResult::MAV_RESULT_ACCEPTED;
+        }
+        if self.truth_streams.len() >= MAX_TRUTH_STREAMS {
+            return MavResult::MAV_RESULT_TEMPORARILY_REJECTED;
+        }
+        let interval_us = if interval == 0.0 {
+            DEFAULT_TRUTH_INTERVAL_US
+        } else {
+            (interval as u64).max(1)
+        };
+        self.truth_streams.push(TruthStream {
+            peer,
+            interval_us,
+            next_us: self.plant.time_us(),
+        });
+        MavResult::MAV_RESULT_ACCEPTED
+    }
+
+    /// Integrate one frame period (the answer to the latest frame has arrived).
+    fn advance_frame(&mut self) {
+        let target = self.plant.time_us() + self.opts.frame_period_us;
+        self.plant.advance_to(target);
+    }
+
+    /// Sample and send the frame for the present simulated time.
+    fn publish(&mut self, now: Instant) {
+        let Some(partner) = self.partner else { return };
+        if self.pace_origin.is_none() {
+            self.pace_origin = Some(now);
+        }
+        let frame = self.plant.sample_sensors();
+        let time_us = frame.time_us;
+        if let Some(fix) = &frame.gps {
+            let _ = self.link.send_to(
+                partner,
+                &MavMessage::HIL_GPS(plant_edge::hil_gps(fix, time_us)),
+            );
+        }
+        let _ = self.link.send_to(
+            partner,
+            &MavMessage::HIL_SENSOR(plant_edge::hil_sensor(&frame)),
+        );
+        self.last_frame = Some(frame);
+        self.lockstep.publish(time_us, now);
+        self.send_truth(time_us);
+    }
+
+    fn resend(&mut self, now: Instant) {
+        let (Some(partner), Some(frame)) = (self.partner, self.last_frame.as_ref()) else {
+            return;
+        };
+        if let Some(fix) = &frame.gps {
+            let _ = self.link.send_to(
+                partner,
+                &MavMessage::HIL_GPS(plant_edge::hil_gps(fix, frame.time_us)),
+            );
+        }
+        let _ = self.link.send_to(
+            partner,
+            &MavMessage::HIL_SENSOR(plant_edge::hil_sensor(frame)),
+        );
+        self.lockstep.mark_sent(now);
+    }
+
+    fn send_truth(&mut self, time_us: u64) {
+        if self.truth_streams.iter().all(|s| s.next_us > time_us) {
+            return;
+        }
+        let msg =
+            MavMessage::HIL_STATE_QUATERNION(plant_edge::hil_state_quaternion(&self.plant.truth()));
+        for s in &mut self.truth_streams {
+            if s.next_us <= time_us {
+                let _ = self.link.send_to(s.peer, &msg);
+                s.next_us = time_us + s.interval_us - (time_us - s.next_us) % s.interval_us;
+            }
+        }
+    }
+}
