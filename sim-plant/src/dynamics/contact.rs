@@ -1,8 +1,8 @@
 //! Ground contact: each landing-gear point below the ground plane (pd > 0 at that point)
 //! pushes back with a unilateral spring-damper, and the ground holds it tangentially with a
 //! stiff viscous stick capped by Coulomb friction. Stiffness and damping are chosen per
-//! airframe (critically damped, ω ≈ 300 rad/s) so a resting vehicle sinks a fraction of a
-//! millimetre, lands without bouncing and stays inside RK4's stability at 1 kHz.
+//! airframe (ω ≈ 300 rad/s, three times critical damping) so a resting vehicle sinks a
+//! fraction of a millimetre, lands without bouncing and stays inside RK4's stability at 1 kHz.
 
 use airframe::Gear;
 use nalgebra::{Rotation3, Vector3};
