@@ -92,6 +92,8 @@ pub struct Plant {
     wind: Wind,
     wind_ned_mps: Vector3<f64>,
     density_ratio: f64,
+    /// Altitude at which `density_ratio` was last computed.
+    density_alt_m: f64,
     sensors: SensorSuite,
     faults: FaultState,
     in_contact: bool,
@@ -119,12 +121,13 @@ impl Plant {
             },
             battery,
             density_ratio: 1.0,
+            density_alt_m: f64::NAN,
             faults: FaultState::default(),
             in_contact: false,
             last_touchdown: None,
         };
-        plant.density_ratio = plant.density_ratio_here();
-        plant.in_contact = plant.evaluate_now().in_contact;
+        plant.update_density();
+        plant.in_contact = plant.touching();
         plant
     }
 
@@ -204,13 +207,27 @@ impl Plant {
         }
     }
 
-    fn density_ratio_here(&self) -> f64 {
-        if self.model.effects.density_scaling {
-            isa(self.home.alt_amsl_m - self.state.pos_ned_m.z).density_kgpm3
-                / SEA_LEVEL_DENSITY_KGPM3
-        } else {
-            1.0
+    /// Recompute ρ/ρ₀ when the vehicle has moved more than 0.5 m vertically since the last
+    /// time: density changes by 5e-5 per metre, and the ISA power law is the dearest line of
+    /// the step.
+    fn update_density(&mut self) {
+        if !self.model.effects.density_scaling {
+            self.density_ratio = 1.0;
+            return;
         }
+        let alt = self.home.alt_amsl_m - self.state.pos_ned_m.z;
+        if self.density_alt_m.is_nan() || (alt - self.density_alt_m).abs() > 0.5 {
+            self.density_ratio = isa(alt).density_kgpm3 / SEA_LEVEL_DENSITY_KGPM3;
+            self.density_alt_m = alt;
+        }
+    }
+
+    fn touching(&self) -> bool {
+        self.model.effects.ground_contact
+            && self.model.contact.touching(
+                &self.state.pos_ned_m,
+                &self.state.attitude().to_rotation_matrix(),
+            )
     }
 
     fn inputs(&self) -> Inputs {
@@ -255,7 +272,7 @@ impl Plant {
         let vel_ned = self.state.vel_ned_mps();
         let air_speed = (vel_ned - self.wind_ned_mps).norm();
         self.wind_ned_mps = self.wind.step(dt, -self.state.pos_ned_m.z, air_speed);
-        self.density_ratio = self.density_ratio_here();
+        self.update_density();
         let inputs = self.inputs();
         let model = &self.model;
         let next = rk4_step(
@@ -282,7 +299,7 @@ impl Plant {
             self.battery.step(&self.airframe.battery, shaft_w, dt);
         }
         self.time_us += self.physics_dt_us;
-        let in_contact = self.model.effects.ground_contact && self.evaluate_now().in_contact;
+        let in_contact = self.touching();
         if in_contact && !self.in_contact {
             self.last_touchdown = Some(Touchdown {
                 time_us: self.time_us,

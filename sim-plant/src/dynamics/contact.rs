@@ -57,6 +57,16 @@ impl ContactLaw {
     }
 }
 
+impl ContactLaw {
+    /// True when any gear point is at or below the ground plane.
+    pub fn touching(&self, pos_ned_m: &Vector3<f64>, r: &Rotation3<f64>) -> bool {
+        pos_ned_m.z + self.reach_m >= 0.0
+            && self.points_m[..self.count]
+                .iter()
+                .any(|p| pos_ned_m.z + (r * p).z > 0.0)
+    }
+}
+
 /// The ground's force and moment on the body, body axes.
 #[derive(Debug, Clone, Copy)]
 pub struct ContactWrench {

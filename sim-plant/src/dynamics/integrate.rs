@@ -5,15 +5,22 @@ use super::state::State;
 
 /// One classical RK4 step of `f` over `dt` (inputs held constant across the step).
 pub fn rk4_step(f: &impl Fn(&State) -> State, x: &State, dt: f64) -> State {
-    let k1 = f(x);
-    let k2 = f(&x.axpy(0.5 * dt, &k1));
-    let k3 = f(&x.axpy(0.5 * dt, &k2));
-    let k4 = f(&x.axpy(dt, &k3));
     let mut out = *x;
-    out = out.axpy(dt / 6.0, &k1);
-    out = out.axpy(dt / 3.0, &k2);
-    out = out.axpy(dt / 3.0, &k3);
-    out.axpy(dt / 6.0, &k4)
+    let mut stage = *x;
+    let k = f(x);
+    out.add_scaled(dt / 6.0, &k);
+    stage.add_scaled(0.5 * dt, &k);
+    let k = f(&stage);
+    out.add_scaled(dt / 3.0, &k);
+    stage = *x;
+    stage.add_scaled(0.5 * dt, &k);
+    let k = f(&stage);
+    out.add_scaled(dt / 3.0, &k);
+    stage = *x;
+    stage.add_scaled(dt, &k);
+    let k = f(&stage);
+    out.add_scaled(dt / 6.0, &k);
+    out
 }
 
 /// Tolerances and limits of the adaptive integrator.

@@ -32,6 +32,8 @@ pub struct Model {
     pub kq: f64,
     pub jr_kgm2: f64,
     pub rotor_radius_m: f64,
+    /// 1 / (ground-effect ratio at one diameter), so the effect fades to exactly 1 there.
+    pub ground_effect_norm: f64,
     pub inv_tau_motor: f64,
     pub rotor_drag: f64,
     pub contact: ContactLaw,
@@ -62,6 +64,8 @@ impl Model {
             kq: a.rotor.kq,
             jr_kgm2: a.rotor.jr_kgm2,
             rotor_radius_m: 0.5 * a.rotor.diameter_m,
+            ground_effect_norm: 1.0
+                / ground_effect_ratio(0.5 * a.rotor.diameter_m, a.rotor.diameter_m),
             inv_tau_motor: 1.0 / a.rotor.tau_motor_s,
             rotor_drag: a.rotor.rotor_drag_ns_per_m_rad,
             contact: ContactLaw::from_gear(&a.gear),
@@ -108,13 +112,18 @@ pub struct Evaluation {
 /// Ground-effect thrust factor for a rotor `height_m` above the ground (Cheeseman & Bennett
 /// 1955: T/T∞ = 1/(1 − (R/4z)²)), divided by its value at one diameter so the effect fades
 /// to exactly 1 there; z is floored at R/2 where the formula leaves its range.
-fn ground_effect(radius_m: f64, height_m: f64) -> f64 {
-    let diameter = 2.0 * radius_m;
-    if height_m >= diameter {
+fn ground_effect(m: &Model, height_m: f64) -> f64 {
+    if height_m >= 2.0 * m.rotor_radius_m {
         return 1.0;
     }
-    let ratio = |z: f64| 1.0 / (1.0 - (radius_m / (4.0 * z)).powi(2));
-    ratio(height_m.max(0.5 * radius_m)) / ratio(diameter)
+    ground_effect_ratio(m.rotor_radius_m, height_m.max(0.5 * m.rotor_radius_m))
+        * m.ground_effect_norm
+}
+
+/// 1/(1 − (R/4z)²) = 16z²/(16z² − R²).
+fn ground_effect_ratio(radius_m: f64, z_m: f64) -> f64 {
+    let a = 16.0 * z_m * z_m;
+    a / (a - radius_m * radius_m)
 }
 
 /// Evaluate the equations of motion at state `x` under `u`.
@@ -144,7 +153,7 @@ pub fn evaluate(m: &Model, x: &State, u: &Inputs) -> Evaluation {
         let mut thrust = u.rotor_efficiency[i] * kt * omega * omega;
         if fx.ground_effect {
             let hub_d = x.pos_ned_m.z + row_z.dot(&m.hub_m[i].transpose());
-            thrust *= ground_effect(m.rotor_radius_m, -hub_d);
+            thrust *= ground_effect(m, -hub_d);
         }
         let hub = &m.hub_m[i];
         // r × (0, 0, −T) = (−y·T, x·T, 0).

@@ -58,17 +58,21 @@ impl State {
 
     /// `self + h·d`, component-wise.
     pub fn axpy(&self, h: f64, d: &State) -> State {
-        let mut rotor_radps = self.rotor_radps;
-        for (r, dr) in rotor_radps.iter_mut().zip(d.rotor_radps.iter()) {
+        let mut out = *self;
+        out.add_scaled(h, d);
+        out
+    }
+
+    /// `self += h·d` in place (the integrators' inner operation: no copies).
+    #[inline]
+    pub fn add_scaled(&mut self, h: f64, d: &State) {
+        for (r, dr) in self.rotor_radps.iter_mut().zip(d.rotor_radps.iter()) {
             *r += h * dr;
         }
-        State {
-            pos_ned_m: self.pos_ned_m + d.pos_ned_m * h,
-            vel_body_mps: self.vel_body_mps + d.vel_body_mps * h,
-            att: self.att + d.att * h,
-            rate_body_radps: self.rate_body_radps + d.rate_body_radps * h,
-            rotor_radps,
-        }
+        self.pos_ned_m += d.pos_ned_m * h;
+        self.vel_body_mps += d.vel_body_mps * h;
+        self.att += d.att * h;
+        self.rate_body_radps += d.rate_body_radps * h;
     }
 
     /// Every component in a fixed order, for error norms.
