@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# The whole test suite: the Rust workspace's own tests, then the process-level tests in
+# tests/ (real processes on loopback UDP, real pymavlink/MAVSDK clients). CI runs this
+# through .ci/run. Needs only the Rust toolchain and python3 (>= 3.11); works from any cwd.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+venv=.venv
+requirements=tests/requirements.txt
+stamp=$venv/.requirements.stamp
+
+python3 -c 'import sys; sys.exit(sys.version_info < (3, 11))' \
+    || { echo "tests/run.sh: python3 >= 3.11 is needed (tomllib)" >&2; exit 2; }
+
+# (Re)install the pinned Python packages when the venv is missing or the pins are newer than
+# the last install. Wheels only: nothing here may need a compiler.
+if [[ ! -x $venv/bin/python || ! -f $stamp || $requirements -nt $stamp ]]; then
+    if [[ ! -x $venv/bin/python ]]; then
+        rm -rf "$venv"
+        python3 -m venv "$venv"
+    fi
+    "$venv/bin/python" -m pip install --disable-pip-version-check --no-input --quiet \
+        --only-binary=:all: -r "$requirements"
+    touch "$stamp"
+fi
+
+cargo build --release
+cargo test --workspace --release
+# pytest's exit code stands: 5 (no test collected) fails the run like any other failure.
+"$venv/bin/python" -m pytest tests -q
