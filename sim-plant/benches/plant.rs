@@ -22,12 +22,18 @@ fn low_hover() -> (PlantConfig, State) {
 }
 
 fn rk4_full_model(c: &mut Criterion) {
-    let (config, x) = low_hover();
+    bench_rk4(c, "rk4_step_full_model_in_ground_effect", -0.1);
+    bench_rk4(c, "rk4_step_full_model_at_20m", -20.0);
+}
+
+fn bench_rk4(c: &mut Criterion, name: &str, pd: f64) {
+    let (config, mut x) = low_hover();
+    x.pos_ned_m.z = pd;
     let model = Model::new(&config.airframe, config.effects);
     let mut inputs = Inputs::new(x.rotor_radps);
     inputs.wind_ned_mps = Vector3::new(2.0, -1.0, 0.3);
     inputs.density_ratio = 0.955;
-    c.bench_function("rk4_step_full_model", |b| {
+    c.bench_function(name, |b| {
         b.iter(|| {
             let f = |s: &State| evaluate(&model, s, &inputs).deriv;
             black_box(rk4_step(&f, black_box(&x), 1e-3))

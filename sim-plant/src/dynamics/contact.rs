@@ -76,6 +76,7 @@ pub struct ContactWrench {
 }
 
 /// Evaluate the contact law at a pose and body velocity (ground plane at pd = 0).
+#[inline]
 pub fn contact_wrench(
     law: &ContactLaw,
     pos_ned_m: &Vector3<f64>,

@@ -4,6 +4,7 @@
 use super::state::State;
 
 /// One classical RK4 step of `f` over `dt` (inputs held constant across the step).
+#[inline]
 pub fn rk4_step(f: &impl Fn(&State) -> State, x: &State, dt: f64) -> State {
     let mut out = *x;
     let mut stage = *x;

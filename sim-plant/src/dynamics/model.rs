@@ -21,6 +21,8 @@ use airframe::frames::GRAVITY_MPS2;
 #[derive(Debug, Clone)]
 pub struct Model {
     pub mass_kg: f64,
+    /// 1/m, so the hot path multiplies.
+    pub inv_mass: f64,
     pub inertia: Matrix3<f64>,
     pub inertia_inv: Matrix3<f64>,
     pub linear_drag_n_per_mps: f64,
@@ -51,6 +53,7 @@ impl Model {
         }
         Model {
             mass_kg: a.mass_kg,
+            inv_mass: 1.0 / a.mass_kg,
             inertia: a.inertia_kgm2,
             inertia_inv: a
                 .inertia_kgm2
@@ -127,6 +130,7 @@ fn ground_effect_ratio(radius_m: f64, z_m: f64) -> f64 {
 }
 
 /// Evaluate the equations of motion at state `x` under `u`.
+#[inline]
 pub fn evaluate(m: &Model, x: &State, u: &Inputs) -> Evaluation {
     let q = UnitQuaternion::new_unchecked(x.att);
     let r: Rotation3<f64> = q.to_rotation_matrix();
@@ -185,7 +189,7 @@ pub fn evaluate(m: &Model, x: &State, u: &Inputs) -> Evaluation {
 
     let gravity_body = r_bi * Vector3::new(0.0, 0.0, m.mass_kg * GRAVITY_MPS2);
     deriv.pos_ned_m = r * v;
-    deriv.vel_body_mps = (force + gravity_body) / m.mass_kg - w.cross(&v);
+    deriv.vel_body_mps = (force + gravity_body) * m.inv_mass - w.cross(&v);
 
     let h_rotor = Vector3::new(0.0, 0.0, h_rotor_z);
     let net = torque - w.cross(&(m.inertia * w + h_rotor)) - Vector3::new(0.0, 0.0, h_rotor_dot_z);
