@@ -36,6 +36,8 @@ pub struct Model {
     pub rotor_radius_m: f64,
     /// 1 / (ground-effect ratio at one diameter), so the effect fades to exactly 1 there.
     pub ground_effect_norm: f64,
+    /// The farthest rotor hub from the CG.
+    pub hub_reach_m: f64,
     pub inv_tau_motor: f64,
     pub rotor_drag: f64,
     pub contact: ContactLaw,
@@ -67,6 +69,11 @@ impl Model {
             kq: a.rotor.kq,
             jr_kgm2: a.rotor.jr_kgm2,
             rotor_radius_m: 0.5 * a.rotor.diameter_m,
+            hub_reach_m: a
+                .rotors
+                .iter()
+                .map(|r| r.position_m.norm())
+                .fold(0.0, f64::max),
             ground_effect_norm: 1.0
                 / ground_effect_ratio(0.5 * a.rotor.diameter_m, a.rotor.diameter_m),
             inv_tau_motor: 1.0 / a.rotor.tau_motor_s,
@@ -150,12 +157,14 @@ pub fn evaluate(m: &Model, x: &State, u: &Inputs) -> Evaluation {
     let kq = m.kq * u.density_ratio;
     // z of the body z axis in NED, to find each hub's height above the ground plane (pd = 0).
     let row_z = r.matrix().row(2);
+    // No hub can be within one diameter of the ground while the CG is this high.
+    let near_ground = fx.ground_effect && x.pos_ned_m.z > -(2.0 * m.rotor_radius_m + m.hub_reach_m);
     for i in 0..m.rotor_count {
         let omega = x.rotor_radps[i];
         let omega_dot = (u.rotor_cmd_radps[i] - omega) * m.inv_tau_motor;
         deriv.rotor_radps[i] = omega_dot;
         let mut thrust = u.rotor_efficiency[i] * kt * omega * omega;
-        if fx.ground_effect {
+        if near_ground {
             let hub_d = x.pos_ned_m.z + row_z.dot(&m.hub_m[i].transpose());
             thrust *= ground_effect(m, -hub_d);
         }
