@@ -222,6 +222,15 @@ fn parse_rate(s: &str) -> Result<u32, String> {
     }
 }
 
+/// A built-in airframe or a file, warnings printed, or a refusal naming file, field and reason.
+pub fn load_airframe(name_or_path: &str) -> airframe::Airframe {
+    let loaded = airframe::resolve(name_or_path).unwrap_or_else(|e| fail(e));
+    for w in &loaded.warnings {
+        eprintln!("quadsitl: warning: {w}");
+    }
+    loaded.airframe
+}
+
 impl PlantArgs {
     /// The airframe's effects with `--disable` applied.
     pub fn effects(&self, base: airframe::Effects) -> airframe::Effects {
@@ -239,7 +248,7 @@ impl PlantArgs {
     }
 }
 
-/// Where the plant's result line goes: used for errors that are not clap's own.
+/// Refuse: one line on stderr and exit code 2 (clap's own errors exit 2 too).
 pub fn fail(message: impl std::fmt::Display) -> ! {
     eprintln!("quadsitl: error: {message}");
     std::process::exit(2)

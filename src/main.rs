@@ -50,12 +50,8 @@ fn serve_plant(args: &PlantArgs) {
 }
 
 fn replay(r: cli::ReplayArgs) {
-    let loaded = airframe::resolve(&r.airframe).unwrap_or_else(|e| fail(e));
-    for w in &loaded.warnings {
-        eprintln!("quadsitl: warning: {w}");
-    }
     let job = replay::ReplayJob {
-        airframe: loaded.airframe,
+        airframe: cli::load_airframe(&r.airframe),
         inputs: r.inputs,
         out: r.out,
         dt_s: r.dt,

@@ -10,11 +10,7 @@ use crate::plant_server::ServeOptions;
 
 /// The plant and how to serve it, from the command line.
 pub fn build(args: &PlantArgs) -> Result<(Plant, ServeOptions), String> {
-    let loaded = airframe::resolve(&args.airframe).map_err(|e| e.to_string())?;
-    for w in &loaded.warnings {
-        eprintln!("quadsitl: warning: {w}");
-    }
-    let airframe = loaded.airframe;
+    let airframe = crate::cli::load_airframe(&args.airframe);
     let Triple([decl, incl, strength]) = args.mag_field;
     if !(strength > 0.0 && strength < 2.0 && (-90.0..=90.0).contains(&incl)) {
         return Err(format!(

@@ -4,8 +4,8 @@
 
 use airframe::{Airframe, MAX_CHANNELS};
 use mavlink_io::mavlink::dialects::common::{
-    HIL_ACTUATOR_CONTROLS_DATA, HIL_GPS_DATA, HIL_SENSOR_DATA, HIL_STATE_QUATERNION_DATA,
-    HilSensorUpdatedFlags, MavModeFlag, MavResult,
+    FailureType, FailureUnit, HIL_ACTUATOR_CONTROLS_DATA, HIL_GPS_DATA, HIL_SENSOR_DATA,
+    HIL_STATE_QUATERNION_DATA, HilSensorUpdatedFlags, MavModeFlag, MavResult,
 };
 use sim_plant::faults::{Fault, RotorHealth, SensorKind};
 use sim_plant::sensors::{GpsFix, SensorFault, SensorFrame};
@@ -16,6 +16,11 @@ const GYRO_BITS: u32 = 0x38;
 const MAG_BITS: u32 = 0x1C0;
 /// abs_pressure + pressure_alt + temperature.
 const BARO_BITS: u32 = 0x1A00;
+
+/// Metres (per second) to MAVLink's i16 centimetres (per second), saturating.
+fn centi_i16(x: f64) -> i16 {
+    (x * 100.0).round().clamp(i16::MIN as f64, i16::MAX as f64) as i16
+}
 
 /// HIL_SENSOR for one sensor frame; `fields_updated` has a group's bits only when that
 /// group has a new sample on this frame.
@@ -53,7 +58,6 @@ pub fn hil_gps(fix: &GpsFix, time_us: u64) -> HIL_GPS_DATA {
     let v = fix.vel_ned_mps;
     let ground_speed = v.xy().norm();
     let cog_deg = v.y.atan2(v.x).to_degrees().rem_euclid(360.0);
-    let cm = |x: f64| (x * 100.0).round().clamp(i16::MIN as f64, i16::MAX as f64) as i16;
     let ucm = |x: f64| (x * 100.0).round().clamp(0.0, u16::MAX as f64 - 1.0) as u16;
     HIL_GPS_DATA {
         time_usec: time_us,
@@ -63,9 +67,9 @@ pub fn hil_gps(fix: &GpsFix, time_us: u64) -> HIL_GPS_DATA {
         eph: ucm(fix.eph_m),
         epv: ucm(fix.epv_m),
         vel: ucm(ground_speed),
-        vn: cm(v.x),
-        ve: cm(v.y),
-        vd: cm(v.z),
+        vn: centi_i16(v.x),
+        ve: centi_i16(v.y),
+        vd: centi_i16(v.z),
         cog: if ground_speed > 0.1 {
             (cog_deg * 100.0).round() as u16 % 36000
         } else {
@@ -81,7 +85,6 @@ pub fn hil_gps(fix: &GpsFix, time_us: u64) -> HIL_GPS_DATA {
 /// HIL_STATE_QUATERNION: ground truth, for logs and tests only.
 pub fn hil_state_quaternion(t: &Truth) -> HIL_STATE_QUATERNION_DATA {
     let q = t.state.att;
-    let cm = |x: f64| (x * 100.0).round().clamp(i16::MIN as f64, i16::MAX as f64) as i16;
     let mg = |x: f64| {
         (x / airframe::frames::GRAVITY_MPS2 * 1000.0)
             .round()
@@ -97,9 +100,9 @@ pub fn hil_state_quaternion(t: &Truth) -> HIL_STATE_QUATERNION_DATA {
         lat: (t.position.lat_deg * 1e7).round() as i32,
         lon: (t.position.lon_deg * 1e7).round() as i32,
         alt: (t.position.alt_amsl_m * 1e3).round() as i32,
-        vx: cm(t.vel_ned_mps.x),
-        vy: cm(t.vel_ned_mps.y),
-        vz: cm(t.vel_ned_mps.z),
+        vx: centi_i16(t.vel_ned_mps.x),
+        vy: centi_i16(t.vel_ned_mps.y),
+        vz: centi_i16(t.vel_ned_mps.z),
         ind_airspeed: (speed * 100.0).min(65000.0) as u16,
         true_airspeed: (speed * 100.0).min(65000.0) as u16,
         xacc: mg(t.specific_force_body_mps2.x),
@@ -119,18 +122,23 @@ pub fn rotor_command(m: &HIL_ACTUATOR_CONTROLS_DATA) -> RotorCommand {
     RotorCommand::Normalized { armed, controls }
 }
 
-// MAV_CMD_INJECT_FAILURE vocabulary (FAILURE_UNIT, FAILURE_TYPE).
-const UNIT_SENSOR_GYRO: f32 = 0.0;
-const UNIT_SENSOR_ACCEL: f32 = 1.0;
-const UNIT_SENSOR_MAG: f32 = 2.0;
-const UNIT_SENSOR_BARO: f32 = 3.0;
-const UNIT_SENSOR_GPS: f32 = 4.0;
-const UNIT_SYSTEM_MOTOR: f32 = 101.0;
-const TYPE_OK: f32 = 0.0;
-const TYPE_OFF: f32 = 1.0;
-const TYPE_STUCK: f32 = 2.0;
-const TYPE_GARBAGE: f32 = 3.0;
-const TYPE_SLOW: f32 = 5.0;
+// MAV_CMD_INJECT_FAILURE's vocabulary, taken from MAVLink's own enums.
+const UNIT_SENSOR_GYRO: u32 = FailureUnit::FAILURE_UNIT_SENSOR_GYRO as u32;
+const UNIT_SENSOR_ACCEL: u32 = FailureUnit::FAILURE_UNIT_SENSOR_ACCEL as u32;
+const UNIT_SENSOR_MAG: u32 = FailureUnit::FAILURE_UNIT_SENSOR_MAG as u32;
+const UNIT_SENSOR_BARO: u32 = FailureUnit::FAILURE_UNIT_SENSOR_BARO as u32;
+const UNIT_SENSOR_GPS: u32 = FailureUnit::FAILURE_UNIT_SENSOR_GPS as u32;
+const UNIT_SYSTEM_MOTOR: u32 = FailureUnit::FAILURE_UNIT_SYSTEM_MOTOR as u32;
+const TYPE_OK: u32 = FailureType::FAILURE_TYPE_OK as u32;
+const TYPE_OFF: u32 = FailureType::FAILURE_TYPE_OFF as u32;
+const TYPE_STUCK: u32 = FailureType::FAILURE_TYPE_STUCK as u32;
+const TYPE_GARBAGE: u32 = FailureType::FAILURE_TYPE_GARBAGE as u32;
+const TYPE_SLOW: u32 = FailureType::FAILURE_TYPE_SLOW as u32;
+
+/// A command parameter that must hold a small non-negative integer.
+fn whole(v: f32) -> Option<u32> {
+    (v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v <= u16::MAX as f32).then_some(v as u32)
+}
 
 /// Translate MAV_CMD_INJECT_FAILURE (param1 unit, param2 type, param3 instance) into plant
 /// faults, or the MAV_RESULT that refuses it. Motor instance k is PX4's motor k (HIL channel
@@ -141,9 +149,10 @@ pub fn inject_failure(
     kind: f32,
     instance: f32,
 ) -> Result<Fault, MavResult> {
-    if !(unit.is_finite() && kind.is_finite() && instance.is_finite()) {
+    let (Some(unit), Some(kind), Some(instance)) = (whole(unit), whole(kind), whole(instance))
+    else {
         return Err(MavResult::MAV_RESULT_DENIED);
-    }
+    };
     if unit == UNIT_SYSTEM_MOTOR {
         let health = match kind {
             TYPE_OK => RotorHealth::Ok,
@@ -152,11 +161,8 @@ pub fn inject_failure(
             TYPE_SLOW => RotorHealth::Degraded(0.6),
             _ => return Err(MavResult::MAV_RESULT_UNSUPPORTED),
         };
-        if instance == 0.0 {
+        if instance == 0 {
             return Ok(Fault::AllRotors(health));
-        }
-        if instance < 0.0 || instance.fract() != 0.0 {
-            return Err(MavResult::MAV_RESULT_DENIED);
         }
         let index = airframe
             .rotor_for_px4_motor(instance as usize)

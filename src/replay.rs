@@ -12,7 +12,7 @@ use airframe::frames::Euler;
 use airframe::{Airframe, Effects, MAX_ROTORS};
 use nalgebra::Vector3;
 use sim_plant::dynamics::{Inputs, Model, State, evaluate, rk4_step};
-use sim_plant::environment::{SEA_LEVEL_DENSITY_KGPM3, isa};
+use sim_plant::environment::density_ratio;
 
 use crate::init::InitOverrides;
 
@@ -170,7 +170,7 @@ pub fn run(job: &ReplayJob) -> Result<usize, String> {
             next_row += 1;
         }
         inputs.density_ratio = if effects.density_scaling {
-            isa(job.home_alt_m - x.pos_ned_m.z).density_kgpm3 / SEA_LEVEL_DENSITY_KGPM3
+            density_ratio(job.home_alt_m - x.pos_ned_m.z)
         } else {
             1.0
         };

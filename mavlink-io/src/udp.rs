@@ -9,11 +9,10 @@ use std::time::Duration;
 
 use mavlink::MavHeader;
 
-use crate::codec::{Message, RxStats, Sequencer};
+use crate::codec::{Message, Sequencer};
 use crate::error::LinkError;
-use crate::signing::Signing;
 use crate::wait::{WaitState, is_idle};
-use crate::wire::{self, Poll, Received, TxStats, Wire};
+use crate::wire::{self, Poll, Received, Wire};
 
 /// The largest UDP payload over IPv4; one receive buffer of this size is allocated per link.
 const MAX_DATAGRAM: usize = 65_536;
@@ -32,6 +31,8 @@ pub struct UdpLink {
 }
 
 impl UdpLink {
+    crate::wire::wire_accessors!(wire);
+
     /// Binds `addr` (use 127.0.0.1 unless the user opened the link to a network).
     pub fn bind(addr: SocketAddr, seq: Sequencer) -> Result<Self, LinkError> {
         let socket = UdpSocket::bind(addr).map_err(|source| LinkError::Bind { addr, source })?;
@@ -110,37 +111,6 @@ impl UdpLink {
         let sent = send_datagram(&self.socket, to, bytes)?;
         self.wire.count_sent(sent, len);
         Ok(())
-    }
-
-    /// Counters of what arrived.
-    pub fn rx_stats(&self) -> &RxStats {
-        &self.wire.rx_stats
-    }
-
-    /// Counters of what was sent.
-    pub fn tx_stats(&self) -> &TxStats {
-        &self.wire.tx_stats
-    }
-
-    /// The link's header stamp (our system and component id).
-    pub fn sequencer(&self) -> &Sequencer {
-        &self.wire.seq
-    }
-
-    /// Turns signing on (sign all, accept only signed, HEARTBEAT/RADIO_STATUS excepted) or off.
-    pub fn set_signing(&mut self, signing: Option<Signing>) {
-        self.wire.signing = signing;
-    }
-
-    /// The link's signing, if on.
-    pub fn signing(&self) -> Option<&Signing> {
-        self.wire.signing.as_ref()
-    }
-
-    /// Whether commands the dialect cannot name, addressed to us, get an UNSUPPORTED ACK
-    /// (on by default, as PX4 answers them).
-    pub fn set_refuse_unknown_commands(&mut self, on: bool) {
-        self.wire.refuse_unknown = on;
     }
 
     /// Receives and decodes one datagram; `None` when none came within `wait`.

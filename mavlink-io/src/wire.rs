@@ -214,3 +214,42 @@ pub(crate) fn recv(link: &mut impl Poll, timeout: Duration) -> Result<Option<Rec
     link.wire_mut().queue = queue;
     result.map(|_| frame)
 }
+
+/// The settings and counters every link keeps in its [`Wire`], as methods of the link type;
+/// `$($path).+` is where that link holds its wire (`wire`, `session.wire`).
+macro_rules! wire_accessors {
+    ($($path:ident).+) => {
+        /// Counters of what arrived.
+        pub fn rx_stats(&self) -> &crate::codec::RxStats {
+            &self.$($path).+.rx_stats
+        }
+
+        /// Counters of what was sent.
+        pub fn tx_stats(&self) -> &crate::wire::TxStats {
+            &self.$($path).+.tx_stats
+        }
+
+        /// The link's header stamp (our system and component id).
+        pub fn sequencer(&self) -> &crate::codec::Sequencer {
+            &self.$($path).+.seq
+        }
+
+        /// Turns signing on (sign all, accept only signed, HEARTBEAT/RADIO_STATUS excepted)
+        /// or off.
+        pub fn set_signing(&mut self, signing: Option<crate::signing::Signing>) {
+            self.$($path).+.signing = signing;
+        }
+
+        /// The link's signing, if on.
+        pub fn signing(&self) -> Option<&crate::signing::Signing> {
+            self.$($path).+.signing.as_ref()
+        }
+
+        /// Whether commands the dialect cannot name, addressed to us, get an UNSUPPORTED ACK
+        /// (on by default, as PX4 answers them).
+        pub fn set_refuse_unknown_commands(&mut self, on: bool) {
+            self.$($path).+.refuse_unknown = on;
+        }
+    };
+}
+pub(crate) use wire_accessors;

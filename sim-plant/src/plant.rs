@@ -8,7 +8,7 @@ use nalgebra::Vector3;
 
 use crate::battery::BatteryState;
 use crate::dynamics::{Inputs, Model, State, evaluate, rk4_step};
-use crate::environment::{SEA_LEVEL_DENSITY_KGPM3, Wind, WindConfig, isa};
+use crate::environment::{Wind, WindConfig, density_ratio};
 use crate::faults::{Fault, FaultError, FaultState};
 use crate::sensors::{MagField, SensorConfig, SensorFrame, SensorSuite, SensorTruth};
 
@@ -146,7 +146,7 @@ impl Plant {
     pub fn hovering_state(config: &PlantConfig, pos_ned_m: Vector3<f64>) -> State {
         let mut x = State::at_rest(pos_ned_m);
         let ratio = if config.effects.density_scaling {
-            isa(config.home.alt_amsl_m - pos_ned_m.z).density_kgpm3 / SEA_LEVEL_DENSITY_KGPM3
+            density_ratio(config.home.alt_amsl_m - pos_ned_m.z)
         } else {
             1.0
         };
@@ -217,7 +217,7 @@ impl Plant {
         }
         let alt = self.home.alt_amsl_m - self.state.pos_ned_m.z;
         if self.density_alt_m.is_nan() || (alt - self.density_alt_m).abs() > 0.5 {
-            self.density_ratio = isa(alt).density_kgpm3 / SEA_LEVEL_DENSITY_KGPM3;
+            self.density_ratio = density_ratio(alt);
             self.density_alt_m = alt;
         }
     }

@@ -7,10 +7,9 @@ use mavlink::MavHeader;
 
 use super::conn::Conn;
 use super::session::Session;
-use crate::codec::{Message, RxStats, Sequencer};
+use crate::codec::{Message, Sequencer};
 use crate::error::LinkError;
-use crate::signing::Signing;
-use crate::wire::{self, Poll, Received, TxStats, Wire};
+use crate::wire::{self, Poll, Received, Wire};
 
 /// Pause between connection attempts, so a missing server costs little.
 const RETRY: Duration = Duration::from_millis(250);
@@ -27,6 +26,8 @@ pub struct TcpClientLink {
 }
 
 impl TcpClientLink {
+    crate::wire::wire_accessors!(session.wire);
+
     /// A client for `remote`; it connects on the first `poll` (and again whenever dropped).
     pub fn new(remote: SocketAddr, seq: Sequencer) -> Self {
         Self {
@@ -94,31 +95,6 @@ impl TcpClientLink {
     /// Sends `msg` to `to`, which must be the server.
     pub fn send_to(&mut self, to: SocketAddr, msg: &Message) -> Result<(), LinkError> {
         self.session.send_to(to, msg)
-    }
-
-    /// Counters of what arrived.
-    pub fn rx_stats(&self) -> &RxStats {
-        &self.session.wire.rx_stats
-    }
-
-    /// Counters of what was sent.
-    pub fn tx_stats(&self) -> &TxStats {
-        &self.session.wire.tx_stats
-    }
-
-    /// The link's header stamp.
-    pub fn sequencer(&self) -> &Sequencer {
-        &self.session.wire.seq
-    }
-
-    /// Turns signing on or off (see [`Signing`]).
-    pub fn set_signing(&mut self, signing: Option<Signing>) {
-        self.session.wire.signing = signing;
-    }
-
-    /// Whether unknown commands addressed to us get an UNSUPPORTED ACK (default on).
-    pub fn set_refuse_unknown_commands(&mut self, on: bool) {
-        self.session.wire.refuse_unknown = on;
     }
 
     /// Tries to connect until `deadline`, at most once per `RETRY`.

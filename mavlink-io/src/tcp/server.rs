@@ -7,11 +7,10 @@ use mavlink::MavHeader;
 
 use super::conn::Conn;
 use super::session::Session;
-use crate::codec::{Message, RxStats, Sequencer};
+use crate::codec::{Message, Sequencer};
 use crate::error::LinkError;
-use crate::signing::Signing;
 use crate::wait::is_idle;
-use crate::wire::{self, Poll, Received, TxStats, Wire};
+use crate::wire::{self, Poll, Received, Wire};
 
 /// How often a waiting `poll` looks for a client (std has no accept with a timeout).
 const ACCEPT_POLL: Duration = Duration::from_millis(2);
@@ -25,6 +24,8 @@ pub struct TcpServerLink {
 }
 
 impl TcpServerLink {
+    crate::wire::wire_accessors!(session.wire);
+
     /// Listens on `addr` (127.0.0.1 unless the user opened it to a network).
     pub fn bind(addr: SocketAddr, seq: Sequencer) -> Result<Self, LinkError> {
         let listener =
@@ -86,31 +87,6 @@ impl TcpServerLink {
     /// Sends `msg` to `to`, which must be the connected client.
     pub fn send_to(&mut self, to: SocketAddr, msg: &Message) -> Result<(), LinkError> {
         self.session.send_to(to, msg)
-    }
-
-    /// Counters of what arrived.
-    pub fn rx_stats(&self) -> &RxStats {
-        &self.session.wire.rx_stats
-    }
-
-    /// Counters of what was sent.
-    pub fn tx_stats(&self) -> &TxStats {
-        &self.session.wire.tx_stats
-    }
-
-    /// The link's header stamp.
-    pub fn sequencer(&self) -> &Sequencer {
-        &self.session.wire.seq
-    }
-
-    /// Turns signing on or off (see [`Signing`]).
-    pub fn set_signing(&mut self, signing: Option<Signing>) {
-        self.session.wire.signing = signing;
-    }
-
-    /// Whether unknown commands addressed to us get an UNSUPPORTED ACK (default on).
-    pub fn set_refuse_unknown_commands(&mut self, on: bool) {
-        self.session.wire.refuse_unknown = on;
     }
 
     fn accept_until(&mut self, deadline: Instant) -> Result<(), LinkError> {

@@ -72,7 +72,6 @@ impl ContactLaw {
 pub struct ContactWrench {
     pub force_body_n: Vector3<f64>,
     pub torque_body_nm: Vector3<f64>,
-    pub in_contact: bool,
 }
 
 /// Evaluate the contact law at a pose and body velocity (ground plane at pd = 0).
@@ -87,7 +86,6 @@ pub fn contact_wrench(
     let mut out = ContactWrench {
         force_body_n: Vector3::zeros(),
         torque_body_nm: Vector3::zeros(),
-        in_contact: false,
     };
     if pos_ned_m.z + law.reach_m < 0.0 {
         return out;
@@ -111,7 +109,6 @@ pub fn contact_wrench(
         let f_body = r_bi * (tangential + Vector3::new(0.0, 0.0, -normal));
         out.force_body_n += f_body;
         out.torque_body_nm += p.cross(&f_body);
-        out.in_contact = true;
     }
     out
 }

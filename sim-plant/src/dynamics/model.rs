@@ -115,8 +115,6 @@ pub struct Evaluation {
     pub deriv: State,
     /// All forces except gravity: what an accelerometer feels, times the mass.
     pub non_gravity_force_body_n: Vector3<f64>,
-    /// True when any gear point presses on the ground.
-    pub in_contact: bool,
 }
 
 /// Ground-effect thrust factor for a rotor `height_m` above the ground (Cheeseman & Bennett
@@ -188,12 +186,10 @@ pub fn evaluate(m: &Model, x: &State, u: &Inputs) -> Evaluation {
         force.y -= m.rotor_drag * omega_sum * v_air.y;
     }
 
-    let mut in_contact = false;
     if fx.ground_contact {
         let c = contact_wrench(&m.contact, &x.pos_ned_m, &r, &v, &w);
         force += c.force_body_n;
         torque += c.torque_body_nm;
-        in_contact = c.in_contact;
     }
 
     let gravity_body = r_bi * Vector3::new(0.0, 0.0, m.mass_kg * GRAVITY_MPS2);
@@ -208,6 +204,5 @@ pub fn evaluate(m: &Model, x: &State, u: &Inputs) -> Evaluation {
     Evaluation {
         deriv,
         non_gravity_force_body_n: force,
-        in_contact,
     }
 }

@@ -41,6 +41,11 @@ pub fn isa(alt_amsl_m: f64) -> Atmosphere {
     }
 }
 
+/// ρ/ρ₀: the ISA density at `alt_amsl_m` over the sea-level value (what thrust scales by).
+pub fn density_ratio(alt_amsl_m: f64) -> f64 {
+    isa(alt_amsl_m).density_kgpm3 / SEA_LEVEL_DENSITY_KGPM3
+}
+
 /// The ISA altitude (m AMSL) at which the pressure is `pressure_pa`: the inverse of [`isa`],
 /// clamped to the same altitude range (so zero, negative or huge pressures stay finite).
 pub fn pressure_altitude_m(pressure_pa: f64) -> f64 {
