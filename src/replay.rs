@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use airframe::frames::Euler;
 use airframe::{Airframe, Effects, MAX_ROTORS};
 use nalgebra::Vector3;
-use sim_plant::dynamics::{Inputs, Model, State, evaluate, rk4_step};
+use sim_plant::dynamics::{Inputs, Model, State, derivative, rk4_step};
 use sim_plant::environment::density_ratio;
 
 use crate::init::InitOverrides;
@@ -175,7 +175,9 @@ pub fn run(job: &ReplayJob) -> Result<usize, String> {
             1.0
         };
         x = rk4_step(
-            &|s: &State| evaluate(&model, s, &inputs).deriv,
+            &|s: &State, d: &mut State| {
+                derivative(&model, s, &inputs, d);
+            },
             &x,
             job.dt_s,
         );

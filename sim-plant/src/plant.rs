@@ -7,7 +7,7 @@ use airframe::{Airframe, Effects, MAX_CHANNELS, MAX_ROTORS, omega_from_command};
 use nalgebra::Vector3;
 
 use crate::battery::BatteryState;
-use crate::dynamics::{Inputs, Model, State, evaluate, rk4_step};
+use crate::dynamics::{Inputs, Model, State, derivative, evaluate, rk4_step};
 use crate::environment::{Wind, WindConfig, density_ratio};
 use crate::faults::{Fault, FaultError, FaultState};
 use crate::sensors::{MagField, SensorConfig, SensorFrame, SensorSuite, SensorTruth};
@@ -223,8 +223,10 @@ impl Plant {
     }
 
     fn touching(&self) -> bool {
+        let law = &self.model.contact;
         self.model.effects.ground_contact
-            && self.model.contact.touching(
+            && self.state.pos_ned_m.z + law.reach_m >= 0.0
+            && law.touching(
                 &self.state.pos_ned_m,
                 &self.state.attitude().to_rotation_matrix(),
             )
@@ -276,7 +278,9 @@ impl Plant {
         let inputs = self.inputs();
         let model = &self.model;
         let next = rk4_step(
-            &|x: &State| evaluate(model, x, &inputs).deriv,
+            &|x: &State, d: &mut State| {
+                derivative(model, x, &inputs, d);
+            },
             &self.state,
             dt,
         );
@@ -337,14 +341,15 @@ impl Plant {
 
     /// Sample the sensors now (call at the HIL frame instants).
     pub fn sample_sensors(&mut self) -> SensorFrame {
-        let t = self.truth();
+        let attitude = self.state.attitude();
+        let specific = self.evaluate_now().non_gravity_force_body_n * self.model.inv_mass;
         let truth = SensorTruth {
-            time_us: t.time_us,
-            pos_ned_m: t.state.pos_ned_m,
-            vel_ned_mps: t.vel_ned_mps,
-            attitude: t.state.attitude(),
-            rate_body_radps: t.state.rate_body_radps,
-            specific_force_body_mps2: t.specific_force_body_mps2,
+            time_us: self.time_us,
+            pos_ned_m: self.state.pos_ned_m,
+            vel_ned_mps: attitude * self.state.vel_body_mps,
+            attitude,
+            rate_body_radps: self.state.rate_body_radps,
+            specific_force_body_mps2: specific,
         };
         self.sensors.sample(&truth, &self.faults.sensors)
     }

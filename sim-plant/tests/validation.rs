@@ -146,7 +146,12 @@ fn energy_is_conserved_in_an_unpowered_tumble() {
             + 0.5 * x.rate_body_radps.dot(&(m.inertia * x.rate_body_radps))
             - m.mass_kg * GRAVITY_MPS2 * x.pos_ned_m.z
     };
-    let (x1, stats) = dopri45(&|x: &State| evaluate(&m, x, &u).deriv, &x0, 10.0, TIGHT);
+    let (x1, stats) = dopri45(
+        &|x: &State, d: &mut State| *d = evaluate(&m, x, &u).deriv,
+        &x0,
+        10.0,
+        TIGHT,
+    );
     let drift = ((energy(&x1) - energy(&x0)) / energy(&x0)).abs();
     println!(
         "energy drift over 10 s: {drift:.2e} ({} steps, {} rejected)",
@@ -176,7 +181,12 @@ fn angular_momentum_of_body_and_rotors_is_conserved() {
     // gyroscopic term −ω×h_r is exercised; adaptive integrator.
     let m = tumbling_model(false);
     let (x0, u) = tumble_start([900.0, 1400.0, 1100.0, 500.0]);
-    let (x1, _) = dopri45(&|x: &State| evaluate(&m, x, &u).deriv, &x0, 10.0, TIGHT);
+    let (x1, _) = dopri45(
+        &|x: &State, d: &mut State| *d = evaluate(&m, x, &u).deriv,
+        &x0,
+        10.0,
+        TIGHT,
+    );
     let l0 = angular_momentum(&m, &x0, -1.0);
     let drift = (angular_momentum(&m, &x1, -1.0) - l0).norm() / l0.norm();
     println!("angular momentum drift over 10 s: {drift:.2e}");
@@ -197,7 +207,7 @@ fn rk4_error_falls_sixteen_fold_when_dt_halves() {
     let (mut x0, mut u) = tumble_start([900.0, 1400.0, 1100.0, 500.0]);
     u.rotor_cmd_radps = speeds([1200.0, 1000.0, 1300.0, 800.0]);
     x0.rate_body_radps *= 0.3;
-    let f = |x: &State| evaluate(&m, x, &u).deriv;
+    let f = |x: &State, d: &mut State| *d = evaluate(&m, x, &u).deriv;
     let (reference, _) = dopri45(&f, &x0, 0.5, TIGHT);
     let err = |dt: f64| {
         let mut x = x0;
@@ -223,7 +233,7 @@ fn quaternion_stays_unit_and_consistent_with_euler() {
     // Core model tumble under RK4 with renormalization each step.
     let m = tumbling_model(false);
     let (mut x, u) = tumble_start([0.0; 4]);
-    let f = |x: &State| evaluate(&m, x, &u).deriv;
+    let f = |x: &State, d: &mut State| *d = evaluate(&m, x, &u).deriv;
     for _ in 0..5000 {
         x = rk4_step(&f, &x, 1e-3);
         x.renormalize();
@@ -246,8 +256,8 @@ fn open_loop_roll_is_neutral_in_attitude_but_not_in_position() {
     let (mut x, u) = airborne([w; 4]);
     let roll = 5f64.to_radians();
     x.att = *UnitQuaternion::from_euler_angles(roll, 0.0, 0.0).quaternion();
-    let f = |x: &State| evaluate(&m, x, &u).deriv;
-    let a0 = x.attitude() * (f(&x).vel_body_mps);
+    let f = |x: &State, d: &mut State| *d = evaluate(&m, x, &u).deriv;
+    let a0 = x.attitude() * evaluate(&m, &x, &u).deriv.vel_body_mps;
     println!(
         "initial accel NED: {:.4} {:.4} {:.4} (g sin5 = {:.4})",
         a0.x,

@@ -63,8 +63,15 @@ impl ContactLaw {
         pos_ned_m.z + self.reach_m >= 0.0
             && self.points_m[..self.count]
                 .iter()
-                .any(|p| pos_ned_m.z + (r * p).z > 0.0)
+                .any(|p| pos_ned_m.z + point_down_m(r, p) > 0.0)
     }
+}
+
+/// The NED down-offset of body point `p` from the CG: the z row of R only.
+#[inline]
+fn point_down_m(r: &Rotation3<f64>, p: &Vector3<f64>) -> f64 {
+    let m = r.matrix();
+    m[(2, 0)] * p.x + m[(2, 1)] * p.y + m[(2, 2)] * p.z
 }
 
 /// The ground's force and moment on the body, body axes.
@@ -92,7 +99,7 @@ pub fn contact_wrench(
     }
     let r_bi = r.transpose();
     for p in &law.points_m[..law.count] {
-        let depth = pos_ned_m.z + (r * p).z;
+        let depth = pos_ned_m.z + point_down_m(r, p);
         if depth <= 0.0 {
             continue;
         }

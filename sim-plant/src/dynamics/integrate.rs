@@ -3,23 +3,23 @@
 
 use super::state::State;
 
-/// One classical RK4 step of `f` over `dt` (inputs held constant across the step).
+/// One classical RK4 step over `dt` (inputs held constant across the step). `f(x, out)`
+/// writes the derivative at `x` into `out`, so no state is returned by value on the hot path.
 #[inline]
-pub fn rk4_step(f: &impl Fn(&State) -> State, x: &State, dt: f64) -> State {
+pub fn rk4_step(f: &impl Fn(&State, &mut State), x: &State, dt: f64) -> State {
+    let mut k = State::zero();
+    let mut stage = State::zero();
     let mut out = *x;
-    let mut stage = *x;
-    let k = f(x);
+    f(x, &mut k);
     out.add_scaled(dt / 6.0, &k);
-    stage.add_scaled(0.5 * dt, &k);
-    let k = f(&stage);
+    stage.set_axpy(x, 0.5 * dt, &k);
+    f(&stage, &mut k);
     out.add_scaled(dt / 3.0, &k);
-    stage = *x;
-    stage.add_scaled(0.5 * dt, &k);
-    let k = f(&stage);
+    stage.set_axpy(x, 0.5 * dt, &k);
+    f(&stage, &mut k);
     out.add_scaled(dt / 3.0, &k);
-    stage = *x;
-    stage.add_scaled(dt, &k);
-    let k = f(&stage);
+    stage.set_axpy(x, dt, &k);
+    f(&stage, &mut k);
     out.add_scaled(dt / 6.0, &k);
     out
 }
@@ -73,11 +73,16 @@ const E7: f64 = -1.0 / 40.0;
 /// keep the local error below `abs + rel·|x|` in every component. The quaternion is
 /// renormalized after each accepted step, as in the fixed-step simulation.
 pub fn dopri45(
-    f: &impl Fn(&State) -> State,
+    derivative: &impl Fn(&State, &mut State),
     x0: &State,
     duration_s: f64,
     tol: Tolerance,
 ) -> (State, AdaptiveStats) {
+    let f = |x: &State| {
+        let mut d = State::zero();
+        derivative(x, &mut d);
+        d
+    };
     let mut stats = AdaptiveStats::default();
     let mut x = *x0;
     let mut t = 0.0;

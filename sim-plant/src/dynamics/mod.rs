@@ -6,5 +6,5 @@ pub mod model;
 pub mod state;
 
 pub use integrate::{AdaptiveStats, Tolerance, dopri45, rk4_step};
-pub use model::{Evaluation, Inputs, Model, evaluate};
+pub use model::{Evaluation, Inputs, Model, derivative, evaluate};
 pub use state::State;

@@ -135,8 +135,19 @@ fn ground_effect_ratio(radius_m: f64, z_m: f64) -> f64 {
 }
 
 /// Evaluate the equations of motion at state `x` under `u`.
-#[inline]
 pub fn evaluate(m: &Model, x: &State, u: &Inputs) -> Evaluation {
+    let mut deriv = State::zero();
+    let non_gravity_force_body_n = derivative(m, x, u, &mut deriv);
+    Evaluation {
+        deriv,
+        non_gravity_force_body_n,
+    }
+}
+
+/// The equations of motion at `x` under `u`, written into `deriv` (every component);
+/// returns the non-gravitational force in body axes. The integrators' hot path.
+#[inline]
+pub fn derivative(m: &Model, x: &State, u: &Inputs, deriv: &mut State) -> Vector3<f64> {
     let q = UnitQuaternion::new_unchecked(x.att);
     let r: Rotation3<f64> = q.to_rotation_matrix();
     let r_bi = r.transpose();
@@ -149,7 +160,6 @@ pub fn evaluate(m: &Model, x: &State, u: &Inputs) -> Evaluation {
     let mut h_rotor_z = 0.0;
     let mut h_rotor_dot_z = 0.0;
     let mut omega_sum = 0.0;
-    let mut deriv = State::zero();
 
     let kt = m.kt * u.density_ratio;
     let kq = m.kq * u.density_ratio;
@@ -157,15 +167,22 @@ pub fn evaluate(m: &Model, x: &State, u: &Inputs) -> Evaluation {
     let row_z = r.matrix().row(2);
     // No hub can be within one diameter of the ground while the CG is this high.
     let near_ground = fx.ground_effect && x.pos_ned_m.z > -(2.0 * m.rotor_radius_m + m.hub_reach_m);
-    for i in 0..m.rotor_count {
+    for unused in deriv.rotor_radps.iter_mut().skip(m.rotor_count) {
+        *unused = 0.0;
+    }
+    // Ground-effect factors first, in their own pass, so the divisions overlap instead of
+    // stalling the thrust sums one rotor at a time.
+    let mut ground = [1.0; MAX_ROTORS];
+    if near_ground {
+        for (g, hub) in ground.iter_mut().zip(&m.hub_m[..m.rotor_count]) {
+            *g = ground_effect(m, -(x.pos_ned_m.z + row_z.dot(&hub.transpose())));
+        }
+    }
+    for (i, &ground_factor) in ground[..m.rotor_count].iter().enumerate() {
         let omega = x.rotor_radps[i];
         let omega_dot = (u.rotor_cmd_radps[i] - omega) * m.inv_tau_motor;
         deriv.rotor_radps[i] = omega_dot;
-        let mut thrust = u.rotor_efficiency[i] * kt * omega * omega;
-        if near_ground {
-            let hub_d = x.pos_ned_m.z + row_z.dot(&m.hub_m[i].transpose());
-            thrust *= ground_effect(m, -hub_d);
-        }
+        let thrust = u.rotor_efficiency[i] * kt * omega * omega * ground_factor;
         let hub = &m.hub_m[i];
         // r × (0, 0, −T) = (−y·T, x·T, 0).
         torque.x -= hub.y * thrust;
@@ -192,7 +209,8 @@ pub fn evaluate(m: &Model, x: &State, u: &Inputs) -> Evaluation {
         torque += c.torque_body_nm;
     }
 
-    let gravity_body = r_bi * Vector3::new(0.0, 0.0, m.mass_kg * GRAVITY_MPS2);
+    // R^T·(0, 0, m·g) is m·g times the third row of R.
+    let gravity_body = row_z.transpose() * (m.mass_kg * GRAVITY_MPS2);
     deriv.pos_ned_m = r * v;
     deriv.vel_body_mps = (force + gravity_body) * m.inv_mass - w.cross(&v);
 
@@ -201,8 +219,5 @@ pub fn evaluate(m: &Model, x: &State, u: &Inputs) -> Evaluation {
     deriv.rate_body_radps = m.inertia_inv * net;
     deriv.att = x.att * Quaternion::new(0.0, 0.5 * w.x, 0.5 * w.y, 0.5 * w.z);
 
-    Evaluation {
-        deriv,
-        non_gravity_force_body_n: force,
-    }
+    force
 }

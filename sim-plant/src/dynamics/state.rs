@@ -31,6 +31,7 @@ impl State {
     }
 
     /// All components zero (the additive identity, for accumulating derivatives).
+    #[inline]
     pub fn zero() -> Self {
         State {
             att: Quaternion::new(0.0, 0.0, 0.0, 0.0),
@@ -63,6 +64,23 @@ impl State {
         out
     }
 
+    /// `self = x + h·d`, written in one pass (an RK stage without copying `x` first).
+    #[inline]
+    pub fn set_axpy(&mut self, x: &State, h: f64, d: &State) {
+        for ((r, xr), dr) in self
+            .rotor_radps
+            .iter_mut()
+            .zip(x.rotor_radps.iter())
+            .zip(d.rotor_radps.iter())
+        {
+            *r = xr + h * dr;
+        }
+        self.pos_ned_m = x.pos_ned_m + d.pos_ned_m * h;
+        self.vel_body_mps = x.vel_body_mps + d.vel_body_mps * h;
+        self.att = x.att + d.att * h;
+        self.rate_body_radps = x.rate_body_radps + d.rate_body_radps * h;
+    }
+
     /// `self += h·d` in place (the integrators' inner operation: no copies).
     #[inline]
     pub fn add_scaled(&mut self, h: f64, d: &State) {
@@ -88,6 +106,13 @@ impl State {
 
     /// True when every component is finite.
     pub fn is_finite(&self) -> bool {
-        self.components().iter().all(|v| v.is_finite())
+        // A NaN or infinity anywhere makes the sum non-finite (an overflow to ∞ of finite
+        // values is impossible at these magnitudes).
+        let sum = self.pos_ned_m.sum()
+            + self.vel_body_mps.sum()
+            + self.att.coords.sum()
+            + self.rate_body_radps.sum()
+            + self.rotor_radps.iter().sum::<f64>();
+        sum.is_finite()
     }
 }
