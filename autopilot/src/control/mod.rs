@@ -1,0 +1,1 @@
+//! Cascaded control and allocation.

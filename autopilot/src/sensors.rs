@@ -1,0 +1,58 @@
+//! What the autopilot senses: the values HIL_SENSOR and HIL_GPS carry, in SI units and the
+//! autopilot's own types (the edge converts MAVLink's scaled integers). Body axes FRD,
+//! NED for GPS velocity. Nothing here is ground truth.
+
+use nalgebra::Vector3;
+
+/// One IMU sample (a HIL_SENSOR frame); `None` where the frame had no new sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImuSample {
+    /// The frame's simulated time, µs (the autopilot's clock).
+    pub time_us: u64,
+    /// Specific force, m/s² (−g on z at rest level).
+    pub accel_mps2: Option<Vector3<f64>>,
+    pub gyro_radps: Option<Vector3<f64>>,
+}
+
+/// A barometer sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BaroSample {
+    pub time_us: u64,
+    pub pressure_pa: f64,
+    /// ISA pressure altitude, m AMSL.
+    pub pressure_alt_m: f64,
+    pub temperature_c: f64,
+}
+
+/// A magnetometer sample, body axes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MagSample {
+    pub time_us: u64,
+    pub field_gauss: Vector3<f64>,
+}
+
+/// A GPS fix as received: `time_us` is when it arrived; it describes the vehicle
+/// EKF2_GPS_DELAY earlier.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GpsSample {
+    pub time_us: u64,
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    pub alt_amsl_m: f64,
+    pub vel_ned_mps: Vector3<f64>,
+    /// 0–1 no fix, 2 2-D, 3 3-D and above.
+    pub fix_type: u8,
+    pub satellites: u8,
+    /// Horizontal and vertical accuracy (1 σ), m.
+    pub eph_m: f64,
+    pub epv_m: f64,
+}
+
+/// Everything that arrived with one HIL_SENSOR frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorInput {
+    pub imu: ImuSample,
+    pub baro: Option<BaroSample>,
+    pub mag: Option<MagSample>,
+    pub gps: Option<GpsSample>,
+}
