@@ -1,15 +1,9 @@
 //! The `quadsitl` executable: parses the command line and hands each subcommand to its edge.
 
-mod cli;
-mod init;
-mod plant_cmd;
-mod plant_edge;
-mod plant_server;
-mod replay;
-
 use clap::Parser;
 
-use cli::{Cli, Command, PlantAction, PlantArgs, fail};
+use quadsitl::cli::{self, Cli, Command, PlantAction, PlantArgs, fail};
+use quadsitl::{plant_cmd, plant_server, replay};
 
 fn main() {
     let cli = Cli::parse();

@@ -1,0 +1,94 @@
+//! The autopilot's edge on the HIL link: HIL_SENSOR and HIL_GPS into the autopilot's own
+//! sensor types (SPEC §3). MAVLink's scaled integers and units (1e7 deg, mm, cm/s, hPa) are
+//! undone here and nowhere else; a frame's groups count only where `fields_updated` says so.
+
+use autopilot::sensors::{BaroSample, GpsSample, ImuSample, MagSample, SensorInput};
+use mavlink_io::mavlink::dialects::common::{HIL_GPS_DATA, HIL_SENSOR_DATA, HilSensorUpdatedFlags};
+use nalgebra::Vector3;
+
+const ACCEL: u32 = 0x7;
+const GYRO: u32 = 0x38;
+const MAG: u32 = 0x1C0;
+const BARO: u32 = 0x1A00;
+
+fn has(flags: HilSensorUpdatedFlags, group: u32) -> bool {
+    flags.bits() & group == group
+}
+
+/// A finite vector, or nothing (a garbage sample never reaches the estimator as NaN).
+fn finite3(x: f32, y: f32, z: f32) -> Option<Vector3<f64>> {
+    (x.is_finite() && y.is_finite() && z.is_finite())
+        .then(|| Vector3::new(x as f64, y as f64, z as f64))
+}
+
+/// The sensor input one HIL_SENSOR frame carries, with the latest HIL_GPS since the last
+/// frame (if any).
+pub fn sensor_input(m: &HIL_SENSOR_DATA, gps: Option<&HIL_GPS_DATA>) -> SensorInput {
+    let f = m.fields_updated;
+    let time_us = m.time_usec;
+    let imu = ImuSample {
+        time_us,
+        accel_mps2: if has(f, ACCEL) {
+            finite3(m.xacc, m.yacc, m.zacc)
+        } else {
+            None
+        },
+        gyro_radps: if has(f, GYRO) {
+            finite3(m.xgyro, m.ygyro, m.zgyro)
+        } else {
+            None
+        },
+    };
+    let mag = if has(f, MAG) {
+        finite3(m.xmag, m.ymag, m.zmag).map(|field_gauss| MagSample {
+            time_us,
+            field_gauss,
+        })
+    } else {
+        None
+    };
+    let baro_ok = has(f, BARO)
+        && m.abs_pressure.is_finite()
+        && m.pressure_alt.is_finite()
+        && m.temperature.is_finite();
+    let baro = baro_ok.then_some(BaroSample {
+        time_us,
+        pressure_pa: m.abs_pressure as f64 * 100.0,
+        pressure_alt_m: m.pressure_alt as f64,
+        temperature_c: m.temperature as f64,
+    });
+    SensorInput {
+        imu,
+        baro,
+        mag,
+        gps: gps.and_then(gps_sample),
+    }
+}
+
+/// A HIL_GPS fix in the autopilot's units; `None` when it carries no usable position.
+pub fn gps_sample(g: &HIL_GPS_DATA) -> Option<GpsSample> {
+    let lat_deg = g.lat as f64 * 1e-7;
+    let lon_deg = g.lon as f64 * 1e-7;
+    if !(-90.0..=90.0).contains(&lat_deg) || !(-180.0..=180.0).contains(&lon_deg) {
+        return None;
+    }
+    // UINT16_MAX means "unknown" for the accuracies.
+    let accuracy = |cm: u16, fallback_m: f64| {
+        if cm == u16::MAX {
+            fallback_m
+        } else {
+            cm as f64 * 0.01
+        }
+    };
+    Some(GpsSample {
+        time_us: g.time_usec,
+        lat_deg,
+        lon_deg,
+        alt_amsl_m: g.alt as f64 * 1e-3,
+        vel_ned_mps: Vector3::new(g.vn as f64, g.ve as f64, g.vd as f64) * 0.01,
+        fix_type: g.fix_type,
+        satellites: g.satellites_visible,
+        eph_m: accuracy(g.eph, 99.0),
+        epv_m: accuracy(g.epv, 99.0),
+    })
+}

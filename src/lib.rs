@@ -1,0 +1,11 @@
+//! The `quadsitl` package: the edges between the cores and MAVLink (one per process), the
+//! command-line front end, and the in-process closed loop that tests, benchmarks and
+//! Monte Carlo use. The executable is `src/main.rs`.
+
+pub mod autopilot_edge;
+pub mod cli;
+pub mod init;
+pub mod plant_cmd;
+pub mod plant_edge;
+pub mod plant_server;
+pub mod replay;
