@@ -3,7 +3,10 @@
 //! undone here and nowhere else; a frame's groups count only where `fields_updated` says so.
 
 use autopilot::sensors::{BaroSample, GpsSample, ImuSample, MagSample, SensorInput};
-use mavlink_io::mavlink::dialects::common::{HIL_GPS_DATA, HIL_SENSOR_DATA, HilSensorUpdatedFlags};
+use mavlink_io::mavlink::dialects::common::{
+    HIL_ACTUATOR_CONTROLS_DATA, HIL_GPS_DATA, HIL_SENSOR_DATA, HilActuatorControlsFlags,
+    HilSensorUpdatedFlags, MavModeFlag,
+};
 use nalgebra::Vector3;
 
 const ACCEL: u32 = 0x7;
@@ -91,4 +94,33 @@ pub fn gps_sample(g: &HIL_GPS_DATA) -> Option<GpsSample> {
         eph_m: accuracy(g.eph, 99.0),
         epv_m: accuracy(g.epv, 99.0),
     })
+}
+
+/// HIL_ACTUATOR_CONTROLS answering the sensor frame stamped `time_us`: per-channel commands
+/// 0..1, `mode` CUSTOM_MODE_ENABLED | SAFETY_ARMED while armed, `flags` lockstep (SPEC §3).
+pub fn actuator_controls(
+    time_us: u64,
+    armed: bool,
+    controls: &[f64; 16],
+) -> HIL_ACTUATOR_CONTROLS_DATA {
+    let mut c = [0.0f32; 16];
+    for (out, u) in c.iter_mut().zip(controls) {
+        *out = if u.is_finite() {
+            u.clamp(0.0, 1.0) as f32
+        } else {
+            0.0
+        };
+    }
+    // The generated Default of a bitflag field is its first flag, not empty: set both.
+    let mode = if armed {
+        MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED
+    } else {
+        MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    };
+    HIL_ACTUATOR_CONTROLS_DATA {
+        time_usec: time_us,
+        controls: c,
+        mode,
+        flags: HilActuatorControlsFlags::HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP,
+    }
 }
