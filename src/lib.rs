@@ -9,3 +9,4 @@ pub mod plant_cmd;
 pub mod plant_edge;
 pub mod plant_server;
 pub mod replay;
+pub mod sim;

@@ -5,4 +5,5 @@
 
 pub mod control;
 pub mod estimator;
+pub mod flight;
 pub mod sensors;

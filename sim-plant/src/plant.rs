@@ -162,6 +162,11 @@ impl Plant {
         self.time_us
     }
 
+    /// Home: the NED origin of the plant's state, on the ground.
+    pub fn home(&self) -> &Geodetic {
+        &self.home
+    }
+
     /// The physics step, µs.
     pub fn physics_dt_us(&self) -> u64 {
         self.physics_dt_us

@@ -1,1 +1,24 @@
-//! The state estimator.
+//! The state estimator: an error-state EKF (attitude, velocity, position, gyro and
+//! accelerometer biases, baro offset) fusing GPS at its delayed horizon, baro height and
+//! magnetic heading, and a complementary attitude filter as cross-check and fallback.
+//!
+//! Conventions (airframe::frames): NED, body FRD, attitude body → NED, accelerometer reads
+//! specific force (−g on z at rest and level). Time is the IMU sample's `time_us`.
+
+mod align;
+mod complementary;
+mod covariance;
+mod delay;
+mod ekf;
+mod estimate;
+mod fusion;
+mod params;
+mod state;
+#[cfg(test)]
+mod tests;
+
+pub use complementary::{ComplementaryFilter, ComplementaryParams};
+pub use covariance::{Cov, N as ERROR_STATES};
+pub use ekf::Ekf;
+pub use estimate::{Estimate, EstimatorFlags, RejectCounts};
+pub use params::EkfParams;

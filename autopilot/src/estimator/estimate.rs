@@ -1,0 +1,66 @@
+//! What the estimator tells the rest of the autopilot.
+
+use airframe::frames::Geodetic;
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// Which parts of the estimate may be used (each from the filter's own uncertainty and
+/// aiding, so a controller or the commander can trust it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct EstimatorFlags {
+    /// Aligned, tilt and heading uncertainties within their bounds.
+    pub attitude_valid: bool,
+    /// Horizontal velocity uncertainty within its bound.
+    pub velocity_valid: bool,
+    /// A local origin exists and the horizontal position uncertainty is within its bound.
+    pub horiz_pos_valid: bool,
+    /// Height uncertainty within its bound.
+    pub alt_valid: bool,
+}
+
+/// Measurements rejected by the innovation gates since start, per sensor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RejectCounts {
+    /// GPS horizontal position fixes.
+    pub gps_pos: u32,
+    /// GPS heights.
+    pub gps_hgt: u32,
+    /// GPS velocities.
+    pub gps_vel: u32,
+    /// Barometer samples.
+    pub baro: u32,
+    /// Magnetometer headings.
+    pub mag: u32,
+}
+
+/// The estimator's output at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate {
+    /// Time of the IMU sample this estimate is for, µs.
+    pub time_us: u64,
+    /// Body → NED.
+    pub attitude: UnitQuaternion<f64>,
+    /// Bias-corrected gyro rate, body FRD, rad/s.
+    pub rate_body_radps: Vector3<f64>,
+    /// NED velocity, m/s.
+    pub vel_ned_mps: Vector3<f64>,
+    /// NED position from `origin`, m (from the alignment point before there is one).
+    pub pos_ned_m: Vector3<f64>,
+    /// The local origin: the first good 3-D GPS fix.
+    pub origin: Option<Geodetic>,
+    /// Gyro bias, body, rad/s.
+    pub gyro_bias: Vector3<f64>,
+    /// Accelerometer bias, body, m/s².
+    pub accel_bias: Vector3<f64>,
+    /// Baro offset: pressure altitude − estimated altitude, m.
+    pub baro_offset_m: f64,
+    /// Validity of each part.
+    pub flags: EstimatorFlags,
+    /// Attitude error 1 σ about NED north, east, down, rad.
+    pub att_sigma_rad: Vector3<f64>,
+    /// Velocity 1 σ per NED axis, m/s.
+    pub vel_sigma_mps: Vector3<f64>,
+    /// Position 1 σ per NED axis, m.
+    pub pos_sigma_m: Vector3<f64>,
+    /// Rejected measurements per sensor.
+    pub rejected: RejectCounts,
+}

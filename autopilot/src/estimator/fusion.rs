@@ -1,0 +1,295 @@
+//! The measurement models: GPS position and velocity at the delayed horizon, baro height,
+//! magnetometer heading and (without GPS) the gravity vector. Each is a few scalar
+//! updates with sparse rows of H, gated together per sensor.
+//!
+//! Delayed GPS: the innovation is taken against the state of the fix's own instant (from
+//! [`DelayBuffer`](super::delay::DelayBuffer)) and the correction applied to the current
+//! state, with the current covariance. Over 100 ms the error state barely moves (a 5 cm/s
+//! velocity error shifts position by 5 mm), so the correction due at the fix's instant is
+//! the one due now to well under the GPS noise. This costs one ring lookup, where PX4's
+//! EKF2 runs the whole filter at the delayed horizon and predicts forward with a second
+//! observer.
+
+use airframe::frames::{GRAVITY_MPS2, Geodetic};
+use nalgebra::{Matrix3, Vector3};
+
+use super::align::mag_heading_error;
+use super::covariance::{self, BA, BB, ErrState, POS, Row, TH, VEL};
+use super::ekf::Ekf;
+use super::state::rotate_yaw;
+use crate::sensors::GpsSample;
+
+/// Gravity fusion skips epochs whose mean specific force is further than this fraction
+/// from g: the vehicle is accelerating and the accelerometer does not point down.
+const GRAV_TOLERANCE: f64 = 0.1;
+
+/// One scalar observation: H row, innovation against the nominal state, noise variance.
+struct Obs {
+    row: Row,
+    innov: f64,
+    r: f64,
+}
+
+/// Track a run of rejections; true (and the run restarts) once it has lasted `tout_us`.
+fn streak(since: &mut Option<u64>, accepted: bool, now: u64, tout_us: u64) -> bool {
+    if accepted {
+        *since = None;
+        return false;
+    }
+    let start = *since.get_or_insert(now);
+    if now.saturating_sub(start) >= tout_us {
+        *since = None;
+        return true;
+    }
+    false
+}
+
+fn sq(x: f64) -> f64 {
+    x * x
+}
+
+impl Ekf {
+    /// Gate a group of scalars together (the group is rejected if any one fails, so a
+    /// fix is used whole or not at all) and fuse them in sequence if it passes.
+    fn fuse_group(&mut self, dx: &mut ErrState, obs: &[Obs], gate: f64) -> bool {
+        for o in obs {
+            let y = o.innov - o.row.dot(dx);
+            let ratio = y * y / covariance::innovation_var(&self.p, &o.row, o.r);
+            if ratio.is_nan() || ratio > gate * gate {
+                return false;
+            }
+        }
+        for o in obs {
+            covariance::fuse_scalar(&mut self.p, dx, &o.row, o.innov, o.r);
+        }
+        true
+    }
+
+    /// Inject a correction into the nominal state and owe it to the stored past too.
+    fn apply(&mut self, dx: &ErrState) {
+        self.nom.inject(dx);
+        self.buffer.shift(
+            &dx.fixed_rows::<3>(POS).into_owned(),
+            &dx.fixed_rows::<3>(VEL).into_owned(),
+        );
+    }
+
+    /// Move position and velocity by these steps (a reset), the stored past with them.
+    fn step_state(&mut self, dpos: &Vector3<f64>, dvel: &Vector3<f64>) {
+        self.nom.pos += dpos;
+        self.nom.vel += dvel;
+        self.buffer.shift(dpos, dvel);
+    }
+
+    fn reset_tout_us(&self) -> u64 {
+        (self.params.reset_tout_s * 1e6) as u64
+    }
+
+    /// Whether a fix passes the quality checks (EKF2_REQ_*).
+    fn gps_usable(&self, g: &GpsSample) -> bool {
+        let pr = &self.params;
+        g.fix_type >= 3
+            && g.satellites >= pr.req_nsats
+            && g.eph_m <= pr.req_eph
+            && g.epv_m <= pr.req_epv
+            && g.lat_deg.is_finite()
+            && g.lon_deg.is_finite()
+            && g.alt_amsl_m.is_finite()
+            && g.vel_ned_mps.iter().all(|v| v.is_finite())
+    }
+
+    /// Fuse a GPS fix against the state of the instant it describes.
+    pub(super) fn fuse_gps(&mut self, g: &GpsSample) {
+        if !self.gps_usable(g) {
+            return;
+        }
+        let pr = self.params;
+        let fix = Geodetic {
+            lat_deg: g.lat_deg,
+            lon_deg: g.lon_deg,
+            alt_amsl_m: g.alt_amsl_m,
+        };
+        let t_fix = g.time_us.saturating_sub((pr.gps_delay_ms * 1e3) as u64);
+        let (pos_d, vel_d) = self
+            .buffer
+            .at(t_fix)
+            .unwrap_or((self.nom.pos, self.nom.vel));
+        let r_h = sq(g.eph_m.max(pr.gps_p_noise));
+        let r_hgt = sq(pr.gps_hgt_scale * g.epv_m.max(pr.gps_p_noise));
+        let r_vel = sq(pr.gps_v_noise);
+        let dvel = g.vel_ned_mps - vel_d;
+        let Some(origin) = self.origin else {
+            self.set_origin(fix, &pos_d, &dvel, r_h, r_vel);
+            return;
+        };
+        let dpos = origin.ned_to(&fix) - pos_d;
+        if !self.gps_aiding() {
+            // Starting again after EKF2_NOAID_TOUT: take the fix, as PX4 does.
+            self.step_state(&Vector3::new(dpos.x, dpos.y, 0.0), &dvel);
+            self.reset_block(POS, 2, r_h);
+            self.reset_block(VEL, 3, r_vel);
+            self.last_aid_us = Some(self.time_us);
+            return;
+        }
+        let mut dx = ErrState::zeros();
+        let vel_obs = [0, 1, 2].map(|i| Obs {
+            row: Row::unit(VEL + i),
+            innov: dvel[i],
+            r: r_vel,
+        });
+        let vel_ok = self.fuse_group(&mut dx, &vel_obs, pr.gps_v_gate);
+        let pos_obs = [0, 1].map(|i| Obs {
+            row: Row::unit(POS + i),
+            innov: dpos[i],
+            r: r_h,
+        });
+        let pos_ok = self.fuse_group(&mut dx, &pos_obs, pr.gps_p_gate);
+        let hgt_obs = [Obs {
+            row: Row::unit(POS + 2),
+            innov: dpos.z,
+            r: r_hgt,
+        }];
+        let hgt_ok = self.fuse_group(&mut dx, &hgt_obs, pr.gps_p_gate);
+        self.apply(&dx);
+        self.rejected.gps_vel += u32::from(!vel_ok);
+        self.rejected.gps_pos += u32::from(!pos_ok);
+        self.rejected.gps_hgt += u32::from(!hgt_ok);
+        if vel_ok || pos_ok {
+            self.last_aid_us = Some(self.time_us);
+        }
+        let (now, tout) = (self.time_us, self.reset_tout_us());
+        if streak(&mut self.streaks.gps_vel, vel_ok, now, tout) {
+            self.step_state(&Vector3::zeros(), &(dvel - dx.fixed_rows::<3>(VEL)));
+            self.reset_block(VEL, 3, r_vel);
+        }
+        if streak(&mut self.streaks.gps_pos, pos_ok, now, tout) {
+            let left = dpos - dx.fixed_rows::<3>(POS);
+            self.step_state(&Vector3::new(left.x, left.y, 0.0), &Vector3::zeros());
+            self.reset_block(POS, 2, r_h);
+        }
+    }
+
+    /// Make the first good fix the local origin: the position of the fix's instant becomes
+    /// zero, the height datum the fix's altitude (the baro offset keeps the baro consistent
+    /// with it), and velocity is reset to the fix's.
+    fn set_origin(
+        &mut self,
+        fix: Geodetic,
+        pos_d: &Vector3<f64>,
+        dvel: &Vector3<f64>,
+        r_h: f64,
+        r_vel: f64,
+    ) {
+        self.step_state(&-pos_d, dvel);
+        if let Some(old) = self.alt_ref_m {
+            self.nom.baro_offset += old - fix.alt_amsl_m - pos_d.z;
+        }
+        self.alt_ref_m = Some(fix.alt_amsl_m);
+        self.origin = Some(fix);
+        self.reset_block(POS, 2, r_h);
+        self.reset_block(VEL, 3, r_vel);
+        self.last_aid_us = Some(self.time_us);
+    }
+
+    /// Fuse a baro pressure altitude: pressure_alt = alt_ref − z + offset.
+    pub(super) fn fuse_baro(&mut self, pressure_alt_m: f64) {
+        if !pressure_alt_m.is_finite() {
+            return;
+        }
+        let z = self.nom.pos.z;
+        let alt_ref = *self.alt_ref_m.get_or_insert(pressure_alt_m + z);
+        let predicted = alt_ref - z + self.nom.baro_offset;
+        if !self.baro_init {
+            self.nom.baro_offset += pressure_alt_m - predicted;
+            self.baro_init = true;
+            return;
+        }
+        let r = sq(self.params.baro_noise);
+        let obs = [Obs {
+            row: Row::new(&[(POS + 2, -1.0), (BB, 1.0)]),
+            innov: pressure_alt_m - predicted,
+            r,
+        }];
+        let mut dx = ErrState::zeros();
+        let ok = self.fuse_group(&mut dx, &obs, self.params.baro_gate);
+        self.apply(&dx);
+        self.rejected.baro += u32::from(!ok);
+        let (now, tout) = (self.time_us, self.reset_tout_us());
+        if streak(&mut self.streaks.baro, ok, now, tout) {
+            self.nom.baro_offset += pressure_alt_m - predicted;
+            self.reset_block(BB, 1, r);
+        }
+    }
+
+    /// Fuse the magnetic heading as a rotation about NED down only (H = [0 0 1] on δθ):
+    /// the tilt is left to gravity and GPS, and the field's inclination never enters.
+    pub(super) fn fuse_mag(&mut self, field_gauss: &Vector3<f64>) {
+        if !self.tilt_settled() {
+            return;
+        }
+        let decl = self.params.mag_decl_deg.to_radians();
+        let Some(err) = mag_heading_error(&self.nom.att, field_gauss, decl) else {
+            return;
+        };
+        // The heading is measured through the estimated tilt: a tilt error ε about the
+        // field's horizontal direction u leaks tan(inclination)·ε of the vertical field
+        // into it. Counting that as noise keeps a badly tilted filter from locking onto a
+        // wrong heading while H stays free of tilt.
+        let m = self.nom.att.transform_vector(field_gauss);
+        let h2 = m.x * m.x + m.y * m.y;
+        let (ux, uy) = (m.x / h2.sqrt(), m.y / h2.sqrt());
+        let p = &self.p;
+        let tilt_var =
+            ux * ux * p[(TH, TH)] + 2.0 * ux * uy * p[(TH, TH + 1)] + uy * uy * p[(TH + 1, TH + 1)];
+        let r = sq(self.params.head_noise) + m.z * m.z / h2 * tilt_var;
+        let obs = [Obs {
+            row: Row::unit(TH + 2),
+            innov: err,
+            r,
+        }];
+        let mut dx = ErrState::zeros();
+        let ok = self.fuse_group(&mut dx, &obs, self.params.hdg_gate);
+        self.apply(&dx);
+        self.rejected.mag += u32::from(!ok);
+        let (now, tout) = (self.time_us, self.reset_tout_us());
+        if streak(&mut self.streaks.mag, ok, now, tout) {
+            self.nom.att = rotate_yaw(&self.nom.att, err);
+            self.reset_block(TH + 2, 1, sq(self.params.head_noise));
+        }
+    }
+
+    /// Without GPS, or while the tilt is unsettled, the mean specific force over a prediction
+    /// step is taken as gravity
+    /// (PX4's gravity-vector fusion, EKF2_GRAV_NOISE): R̂(f − b̂_a) ≈ −g·e_z + g·(δθ × e_z)
+    /// + R̂·δb_a, whose north and east components observe tilt and accelerometer bias.
+    pub(super) fn fuse_gravity(&mut self, f_ned: &Vector3<f64>, rot: &Matrix3<f64>) {
+        let g = GRAVITY_MPS2;
+        if (f_ned.norm() / g - 1.0).abs() > GRAV_TOLERANCE {
+            return;
+        }
+        let r = sq(self.params.grav_noise);
+        let row = |th: (usize, f64), k: usize| {
+            Row::new(&[
+                th,
+                (BA, rot[(k, 0)]),
+                (BA + 1, rot[(k, 1)]),
+                (BA + 2, rot[(k, 2)]),
+            ])
+        };
+        let obs = [
+            Obs {
+                row: row((TH + 1, g), 0),
+                innov: f_ned.x,
+                r,
+            },
+            Obs {
+                row: row((TH, -g), 1),
+                innov: f_ned.y,
+                r,
+            },
+        ];
+        let mut dx = ErrState::zeros();
+        self.fuse_group(&mut dx, &obs, self.params.grav_gate);
+        self.apply(&dx);
+    }
+}

@@ -1,0 +1,140 @@
+//! The EKF's parameters. Where PX4's EKF2 has a parameter for the same thing the field is
+//! named after it and keeps its meaning and unit (EKF2_GYR_NOISE → `gyr_noise`).
+//!
+//! PX4 applies its process noises as a variance of (noise·dt)² per 10 ms filter step
+//! (EKF2_PREDICT_US). We predict at our own period, so we apply the equivalent variance
+//! rate noise²·[`PX4_PREDICT_S`] per second: identical to PX4 at its rate, independent of
+//! ours.
+
+/// PX4 EKF2's filter step (EKF2_PREDICT_US = 10 ms), s: the time base of its process noises.
+pub const PX4_PREDICT_S: f64 = 0.01;
+
+/// Tuning, validity bounds and timeouts of [`super::Ekf`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EkfParams {
+    /// EKF2_GPS_DELAY: age of a GPS fix when it arrives, ms (0–300).
+    pub gps_delay_ms: f64,
+    /// EKF2_MAG_DECL: magnetic declination, degrees east of true north.
+    pub mag_decl_deg: f64,
+    /// EKF2_GYR_NOISE: rate gyro noise for covariance prediction, rad/s.
+    pub gyr_noise: f64,
+    /// EKF2_ACC_NOISE: accelerometer noise for covariance prediction, m/s².
+    pub acc_noise: f64,
+    /// EKF2_GYR_B_NOISE: gyro bias process noise, rad/s².
+    pub gyr_b_noise: f64,
+    /// EKF2_ACC_B_NOISE: accelerometer bias process noise, m/s³.
+    pub acc_b_noise: f64,
+    /// Baro offset random walk, m/√s (the baro's drift: 0.5 m/√h ≈ 0.0083 m/√s).
+    pub baro_b_nsd: f64,
+    /// EKF2_GPS_P_NOISE: floor of the GPS position noise (the fix's eph/epv if larger), m.
+    pub gps_p_noise: f64,
+    /// EKF2_GPS_V_NOISE: GPS velocity noise, m/s.
+    pub gps_v_noise: f64,
+    /// GPS height noise as a multiple of max(epv, gps_p_noise): PX4's 1.5, raised because
+    /// GPS height errors are correlated over minutes and fused at 10 Hz as if white.
+    pub gps_hgt_scale: f64,
+    /// EKF2_BARO_NOISE: barometric height noise, m.
+    pub baro_noise: f64,
+    /// EKF2_HEAD_NOISE: magnetic heading noise, rad.
+    pub head_noise: f64,
+    /// EKF2_GRAV_NOISE: accelerometer noise for gravity-vector (tilt) fusion, m/s².
+    pub grav_noise: f64,
+    /// EKF2_GPS_P_GATE: GPS position innovation gate, σ.
+    pub gps_p_gate: f64,
+    /// EKF2_GPS_V_GATE: GPS velocity innovation gate, σ.
+    pub gps_v_gate: f64,
+    /// EKF2_BARO_GATE: baro height innovation gate, σ.
+    pub baro_gate: f64,
+    /// EKF2_HDG_GATE: heading innovation gate, σ.
+    pub hdg_gate: f64,
+    /// Gravity-vector innovation gate, σ.
+    pub grav_gate: f64,
+    /// EKF2_REQ_EPH: largest eph for a usable fix, m (PX4: 3; raised so the noisy sensor
+    /// preset's 3.4 m fixes are still used).
+    pub req_eph: f64,
+    /// EKF2_REQ_EPV: largest epv for a usable fix, m (PX4: 5; raised likewise for 6.7 m).
+    pub req_epv: f64,
+    /// EKF2_REQ_NSATS: fewest satellites for a usable fix.
+    pub req_nsats: u8,
+    /// EKF2_NOAID_TOUT: time without GPS aiding after which tilt is held by gravity-vector
+    /// fusion and velocity/position count as dead reckoning, s.
+    pub noaid_tout_s: f64,
+    /// Continuous rejection after which a sensor's states are reset to it, s (PX4's
+    /// reset_timeout_max, 7 s).
+    pub reset_tout_s: f64,
+    /// Alignment window: accelerometer and magnetometer averaged this long before the
+    /// attitude is initialized, s.
+    pub align_s: f64,
+    /// EKF2_ANGERR_INIT: tilt error after alignment, 1 σ, rad.
+    pub angerr_init: f64,
+    /// Heading error after magnetometer alignment, 1 σ, rad.
+    pub yawerr_init: f64,
+    /// EKF2_GBIAS_INIT: initial gyro bias uncertainty, rad/s (PX4's 0.1 is for uncalibrated
+    /// parts; this build's gyro is a 10 °/h class one).
+    pub gbias_init: f64,
+    /// EKF2_ABIAS_INIT: initial accelerometer bias uncertainty, m/s² (PX4: 0.2). At rest a
+    /// horizontal bias is indistinguishable from tilt, so this also bounds the tilt σ there.
+    pub abias_init: f64,
+    /// Initial velocity uncertainty (the vehicle is assumed at rest while aligning), m/s.
+    pub vel_init: f64,
+    /// Attitude σ that counts as settled, rad. While the tilt σ exceeds it the heading is
+    /// not fused (a wrong tilt turns the field's vertical part into a wrong heading) and
+    /// gravity is fused even with GPS; biases are learned only once every axis is below
+    /// it, and stop being learned above twice it.
+    pub settled_att_sigma: f64,
+    /// Attitude valid while the tilt error σ is below this, rad.
+    pub tilt_valid_sigma: f64,
+    /// … and the heading error σ below this, rad.
+    pub yaw_valid_sigma: f64,
+    /// Velocity valid while its horizontal σ (per axis, larger one) is below this, m/s.
+    pub vel_valid_sigma: f64,
+    /// Horizontal position valid while its σ (per axis, larger one) is below this, m
+    /// (PX4's COM_POS_FS_EPH, 5 m, on the EKF's own uncertainty).
+    pub hpos_valid_sigma: f64,
+    /// Altitude valid while its σ is below this, m.
+    pub alt_valid_sigma: f64,
+}
+
+impl Default for EkfParams {
+    /// PX4's defaults where they suit this build's sensor set, tighter where PX4 budgets for
+    /// vibration this simulation does not have.
+    fn default() -> Self {
+        Self {
+            gps_delay_ms: 100.0,
+            mag_decl_deg: 3.0,
+            gyr_noise: 0.015,
+            acc_noise: 0.35,
+            gyr_b_noise: 1e-3,
+            acc_b_noise: 3e-3,
+            baro_b_nsd: 0.0083,
+            gps_p_noise: 0.5,
+            gps_v_noise: 0.3,
+            gps_hgt_scale: 3.0,
+            baro_noise: 0.3,
+            head_noise: 0.3,
+            grav_noise: 1.0,
+            gps_p_gate: 5.0,
+            gps_v_gate: 5.0,
+            baro_gate: 5.0,
+            hdg_gate: 2.6,
+            grav_gate: 3.0,
+            req_eph: 5.0,
+            req_epv: 8.0,
+            req_nsats: 6,
+            noaid_tout_s: 5.0,
+            reset_tout_s: 7.0,
+            align_s: 0.3,
+            angerr_init: 0.1,
+            yawerr_init: 0.2,
+            gbias_init: 0.02,
+            abias_init: 0.05,
+            vel_init: 0.5,
+            settled_att_sigma: 0.05,
+            tilt_valid_sigma: 0.1,
+            yaw_valid_sigma: 0.3,
+            vel_valid_sigma: 1.0,
+            hpos_valid_sigma: 5.0,
+            alt_valid_sigma: 3.0,
+        }
+    }
+}

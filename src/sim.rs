@@ -1,0 +1,140 @@
+//! The in-process closed loop: the plant and the autopilot in one process, the plant edge's
+//! HIL message values handed to the autopilot edge without sockets — the same core code and
+//! the same conversions the two processes run. Deterministic: one seed, one trajectory, bit
+//! for bit. Used by the flight-quality tests, the benchmarks and Monte Carlo.
+
+use airframe::Airframe;
+use autopilot::estimator::Estimate;
+use autopilot::flight::{FlightCore, FlightParams, Setpoint};
+use nalgebra::Vector3;
+use sim_plant::sensors::{SensorConfig, SensorPreset};
+use sim_plant::{Plant, PlantConfig, Truth};
+
+use crate::{autopilot_edge, plant_edge};
+
+/// How a closed-loop run is set up beyond the airframe and the seed.
+#[derive(Debug, Clone)]
+pub struct SimOptions {
+    pub sensors: SensorPreset,
+    /// HIL_SENSOR period, µs (4000 = 250 Hz).
+    pub frame_period_us: u64,
+    /// Start hovering this high above home (m), or on the ground when `None`.
+    pub start_altitude_m: Option<f64>,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        SimOptions {
+            sensors: SensorPreset::Default,
+            frame_period_us: 4000,
+            start_altitude_m: None,
+        }
+    }
+}
+
+/// The plant and the autopilot in lockstep.
+pub struct Sim {
+    plant: Plant,
+    core: FlightCore,
+    setpoint: Setpoint,
+    frame_period_us: u64,
+}
+
+impl Sim {
+    /// A closed loop: the plant treats `airframe` as the truth, the autopilot flies its own
+    /// copy of it (`plant_airframe` lets a Monte Carlo trial disperse only the plant's).
+    pub fn new(airframe: &Airframe, params: FlightParams, seed: u64) -> Sim {
+        Sim::with_options(airframe, airframe, params, seed, SimOptions::default())
+    }
+
+    /// A closed loop with a dispersed plant airframe and explicit options.
+    pub fn with_options(
+        plant_airframe: &Airframe,
+        autopilot_airframe: &Airframe,
+        mut params: FlightParams,
+        seed: u64,
+        options: SimOptions,
+    ) -> Sim {
+        let mut config = PlantConfig::new(plant_airframe.clone());
+        config.sensors = SensorConfig::preset(options.sensors);
+        config.seed = seed;
+        let initial = match options.start_altitude_m {
+            Some(h) => Plant::hovering_state(&config, Vector3::new(0.0, 0.0, -h)),
+            None => Plant::resting_state(&config.airframe, config.effects),
+        };
+        let plant = Plant::new(config, initial);
+        // The autopilot knows the GPS latency only as its parameter, as `quadsitl sitl` sets it.
+        params.ekf.gps_delay_ms = plant.gps_latency_us() as f64 / 1000.0;
+        Sim {
+            core: FlightCore::new(autopilot_airframe, params),
+            plant,
+            setpoint: Setpoint::Idle,
+            frame_period_us: options.frame_period_us,
+        }
+    }
+
+    /// One HIL frame: sample, hand the messages across, answer, integrate one frame period.
+    pub fn step(&mut self) {
+        let frame = self.plant.sample_sensors();
+        let time_us = frame.time_us;
+        let gps = frame.gps.as_ref().map(|f| plant_edge::hil_gps(f, time_us));
+        let input = autopilot_edge::sensor_input(&plant_edge::hil_sensor(&frame), gps.as_ref());
+        let out = self.core.step(&input, &self.setpoint);
+        let answer = autopilot_edge::actuator_controls(time_us, out.armed, &out.controls);
+        self.plant.command(plant_edge::rotor_command(&answer));
+        self.plant.advance_to(time_us + self.frame_period_us);
+    }
+
+    /// Run whole frames for `seconds` of simulated time.
+    pub fn run_for(&mut self, seconds: f64) {
+        let end = self.plant.time_us() + (seconds * 1e6).round() as u64;
+        while self.plant.time_us() < end {
+            self.step();
+        }
+    }
+
+    /// Simulated time, s.
+    pub fn time_s(&self) -> f64 {
+        self.plant.time_us() as f64 * 1e-6
+    }
+
+    /// Ground truth (for judging; the autopilot never reads it).
+    pub fn truth(&self) -> Truth {
+        self.plant.truth()
+    }
+
+    /// The autopilot's estimate.
+    pub fn estimate(&self) -> Estimate {
+        self.core.estimate()
+    }
+
+    /// Where the autopilot's local origin lies in the plant's NED frame (home on the ground),
+    /// once the estimator has one: what turns the autopilot's positions into truth's.
+    pub fn origin_in_plant_ned(&self) -> Option<Vector3<f64>> {
+        self.core
+            .estimate()
+            .origin
+            .map(|o| self.plant.home().ned_to(&o))
+    }
+
+    /// The estimated position in the plant's NED frame (for judging the estimate).
+    pub fn estimated_pos_in_plant_ned(&self) -> Option<Vector3<f64>> {
+        self.origin_in_plant_ned()
+            .map(|o| o + self.core.estimate().pos_ned_m)
+    }
+
+    /// What the autopilot is asked to fly from now on.
+    pub fn set_setpoint(&mut self, setpoint: Setpoint) {
+        self.setpoint = setpoint;
+    }
+
+    /// The plant, for scripted upsets, faults and parameter overrides.
+    pub fn plant_mut(&mut self) -> &mut Plant {
+        &mut self.plant
+    }
+
+    /// The autopilot.
+    pub fn core(&self) -> &FlightCore {
+        &self.core
+    }
+}
