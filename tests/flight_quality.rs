@@ -226,10 +226,10 @@ fn dispersed(rng: &mut sim_plant::rng::Rng, sigma: f64) -> f64 {
 }
 
 #[test]
-#[ignore = "fails for 2 of 100 trials (issue 3 note)"]
 fn hundred_dispersed_plants_all_hold_hover() {
     // 1σ: mass 15 %, Ixx/Iyy/Izz 25 % each, kT 20 %; the autopilot keeps the nominal airframe.
-    // Each trial: its own seed, 5 s to converge from the start, then 10 s judged.
+    // Each trial: its own seed; it aligns on the ground, climbs to 10 m, gets 10 s to settle,
+    // then 10 s are judged.
     let nominal = airframe::quad_x();
     let mut worst: f64 = 0.0;
     for trial in 0..100u64 {
@@ -242,16 +242,26 @@ fn hundred_dispersed_plants_all_hold_hover() {
         a.rotor.kt *= dispersed(&mut rng, 0.20);
         let options = SimOptions {
             sensors: SensorPreset::Ideal,
-            start_altitude_m: Some(10.0),
+            start_altitude_m: None,
             ..SimOptions::default()
         };
         let mut sim = Sim::with_options(&a, &nominal, FlightParams::default(), trial, options);
-        sim.set_setpoint(hold(Vector3::zeros()));
-        sim.run_for(5.0);
-        let Some(origin) = sim.origin_in_plant_ned() else {
+        sim.run_for(1.0);
+        let above = Vector3::new(0.0, 0.0, -10.0);
+        sim.set_setpoint(hold(above));
+        for _ in 0..(10 * 250) {
+            sim.step();
+            let t = sim.truth();
+            let tilt = (t.state.attitude() * Vector3::z()).angle(&Vector3::z());
+            assert!(
+                t.state.is_finite() && tilt < std::f64::consts::FRAC_PI_2,
+                "trial {trial} diverged in the climb"
+            );
+        }
+        let Some(origin) = sim.origin_in_plant_ned().map(|o| o + above) else {
             let t = sim.truth();
             panic!(
-                "trial {trial}: no estimator origin after 5 s; truth pd {:.2}, flags {:?} (mass ×{:.2}, kT ×{:.2})",
+                "trial {trial}: no estimator origin after 11 s; truth pd {:.2}, flags {:?} (mass ×{:.2}, kT ×{:.2})",
                 t.state.pos_ned_m.z,
                 sim.estimate().flags,
                 a.mass_kg / nominal.mass_kg,
@@ -270,13 +280,12 @@ fn hundred_dispersed_plants_all_hold_hover() {
             );
             trial_worst = trial_worst.max(off);
         }
-        if trial_worst >= 1.0 {
-            println!(
-                "trial {trial}: {trial_worst:.3} m off (mass ×{:.2}, kT ×{:.2})",
-                a.mass_kg / nominal.mass_kg,
-                a.rotor.kt / nominal.rotor.kt
-            );
-        }
+        assert!(
+            trial_worst < 1.0,
+            "trial {trial}: {trial_worst:.3} m off (mass ×{:.2}, kT ×{:.2})",
+            a.mass_kg / nominal.mass_kg,
+            a.rotor.kt / nominal.rotor.kt
+        );
         worst = worst.max(trial_worst);
     }
     println!("100 dispersed trials: worst hover deviation {worst:.3} m");
