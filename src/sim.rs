@@ -6,6 +6,7 @@
 use airframe::Airframe;
 use autopilot::estimator::Estimate;
 use autopilot::flight::{FlightCore, FlightParams, Setpoint};
+use autopilot::sensors::GpsSample;
 use nalgebra::Vector3;
 use sim_plant::sensors::{SensorConfig, SensorPreset};
 use sim_plant::{Plant, PlantConfig, Truth};
@@ -15,7 +16,8 @@ use crate::{autopilot_edge, plant_edge};
 /// How a closed-loop run is set up beyond the airframe and the seed.
 #[derive(Debug, Clone)]
 pub struct SimOptions {
-    pub sensors: SensorPreset,
+    /// The plant's sensor models (`SensorConfig::preset(...)`, or tailored).
+    pub sensors: SensorConfig,
     /// HIL_SENSOR period, µs (4000 = 250 Hz).
     pub frame_period_us: u64,
     /// Start hovering this high above home (m), or on the ground when `None`.
@@ -25,7 +27,7 @@ pub struct SimOptions {
 impl Default for SimOptions {
     fn default() -> Self {
         SimOptions {
-            sensors: SensorPreset::Default,
+            sensors: SensorConfig::preset(SensorPreset::Default),
             frame_period_us: 4000,
             start_altitude_m: None,
         }
@@ -38,6 +40,11 @@ pub struct Sim {
     core: FlightCore,
     setpoint: Setpoint,
     frame_period_us: u64,
+    /// The plant's down-position when the estimator set its origin: the estimator's local
+    /// z is zero there (its origin altitude itself carries the first fix's GPS error).
+    origin_truth_pd_m: Option<f64>,
+    /// The GPS fix the autopilot received on the latest frame, if one came.
+    last_gps: Option<GpsSample>,
 }
 
 impl Sim {
@@ -56,7 +63,7 @@ impl Sim {
         options: SimOptions,
     ) -> Sim {
         let mut config = PlantConfig::new(plant_airframe.clone());
-        config.sensors = SensorConfig::preset(options.sensors);
+        config.sensors = options.sensors;
         config.seed = seed;
         let initial = match options.start_altitude_m {
             Some(h) => Plant::hovering_state(&config, Vector3::new(0.0, 0.0, -h)),
@@ -70,6 +77,8 @@ impl Sim {
             plant,
             setpoint: Setpoint::Idle,
             frame_period_us: options.frame_period_us,
+            origin_truth_pd_m: None,
+            last_gps: None,
         }
     }
 
@@ -79,7 +88,11 @@ impl Sim {
         let time_us = frame.time_us;
         let gps = frame.gps.as_ref().map(|f| plant_edge::hil_gps(f, time_us));
         let input = autopilot_edge::sensor_input(&plant_edge::hil_sensor(&frame), gps.as_ref());
+        self.last_gps = input.gps;
         let out = self.core.step(&input, &self.setpoint);
+        if self.origin_truth_pd_m.is_none() && self.core.estimate().origin.is_some() {
+            self.origin_truth_pd_m = Some(self.plant.state().pos_ned_m.z);
+        }
         let answer = autopilot_edge::actuator_controls(time_us, out.armed, &out.controls);
         self.plant.command(plant_edge::rotor_command(&answer));
         self.plant.advance_to(time_us + self.frame_period_us);
@@ -121,6 +134,11 @@ impl Sim {
     pub fn estimated_pos_in_plant_ned(&self) -> Option<Vector3<f64>> {
         self.origin_in_plant_ned()
             .map(|o| o + self.core.estimate().pos_ned_m)
+    }
+
+    /// The GPS fix the autopilot received on the latest frame (as it got it), if any.
+    pub fn last_gps_fix(&self) -> Option<GpsSample> {
+        self.last_gps
     }
 
     /// What the autopilot is asked to fly from now on.

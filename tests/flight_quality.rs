@@ -7,12 +7,12 @@ use autopilot::control::TrajectorySetpoint;
 use autopilot::flight::{FlightParams, Setpoint};
 use nalgebra::Vector3;
 use quadsitl::sim::{Sim, SimOptions};
-use sim_plant::sensors::SensorPreset;
+use sim_plant::sensors::{SensorConfig, SensorPreset};
 
 fn hovering_sim(sensors: SensorPreset, seed: u64) -> Sim {
     let a = airframe::quad_x();
     let options = SimOptions {
-        sensors,
+        sensors: SensorConfig::preset(sensors),
         start_altitude_m: Some(10.0),
         ..SimOptions::default()
     };
@@ -241,7 +241,7 @@ fn hundred_dispersed_plants_all_hold_hover() {
         }
         a.rotor.kt *= dispersed(&mut rng, 0.20);
         let options = SimOptions {
-            sensors: SensorPreset::Ideal,
+            sensors: SensorConfig::preset(SensorPreset::Ideal),
             start_altitude_m: None,
             ..SimOptions::default()
         };
@@ -289,4 +289,38 @@ fn hundred_dispersed_plants_all_hold_hover() {
         worst = worst.max(trial_worst);
     }
     println!("100 dispersed trials: worst hover deviation {worst:.3} m");
+}
+
+#[test]
+fn hover_hold_default_sensors_against_the_estimate() {
+    let mut sim = hovering_sim(SensorPreset::Default, 5);
+    sim.set_setpoint(hold(Vector3::zeros()));
+    sim.run_for(10.0);
+    let (mut h2, mut v2, mut n) = (0.0, 0.0, 0.0);
+    for _ in 0..(60 * 250) {
+        sim.step();
+        let d = sim.estimate().pos_ned_m;
+        h2 += d.xy().norm_squared();
+        v2 += d.z * d.z;
+        n += 1.0;
+    }
+    let (h, v) = ((h2 / n).sqrt(), (v2 / n).sqrt());
+    println!(
+        "hover 60 s, default sensors: horizontal RMS {h:.3} m, vertical RMS {v:.3} m (against the estimate)"
+    );
+    assert!(h < 0.2, "horizontal RMS {h}");
+    assert!(v < 0.15, "vertical RMS {v}");
+}
+
+#[test]
+fn same_seed_same_flight_bit_for_bit() {
+    let fly = |seed: u64| {
+        let mut sim = hovering_sim(SensorPreset::Default, seed);
+        sim.set_setpoint(hold(Vector3::new(3.0, -2.0, -1.0)));
+        sim.run_for(8.0);
+        let t = sim.truth();
+        (t.state.components(), sim.estimate().pos_ned_m)
+    };
+    assert_eq!(fly(21), fly(21));
+    assert_ne!(fly(21).0, fly(22).0);
 }

@@ -64,6 +64,8 @@ pub struct FlightCore {
     next_position_us: u64,
     last_position_us: Option<u64>,
     last_allocation: Option<Allocation>,
+    /// MPC_THR_HOVER: the collective that holds a level hover.
+    hover_thrust: f64,
 }
 
 impl FlightCore {
@@ -81,6 +83,7 @@ impl FlightCore {
             next_position_us: 0,
             last_position_us: None,
             last_allocation: None,
+            hover_thrust: params.control.mpc_thr_hover,
         }
     }
 
@@ -122,6 +125,20 @@ impl FlightCore {
                     .update(&est.attitude, &sp.q_sp, sp.yaw_rate_ff_radps),
                 sp.thrust_norm,
             ),
+            // No position or velocity to control yet: level at hover thrust (a commander will
+            // own this failsafe later).
+            Setpoint::Trajectory(_)
+                if !(est.flags.velocity_valid
+                    && est.flags.horiz_pos_valid
+                    && est.flags.alt_valid) =>
+            {
+                self.attitude_sp = None;
+                let sp = hold_level(&est, self.hover_thrust);
+                (
+                    self.attitude.update(&est.attitude, &sp.q_sp, 0.0),
+                    sp.thrust_norm,
+                )
+            }
             Setpoint::Trajectory(traj) => {
                 if self.attitude_sp.is_none() || now >= self.next_position_us {
                     let pos_dt = match self.last_position_us {
@@ -139,7 +156,9 @@ impl FlightCore {
                     self.last_position_us = Some(now);
                     self.next_position_us = now + POSITION_PERIOD_US;
                 }
-                let sp = self.attitude_sp.unwrap_or_else(|| hold_level(&est));
+                let sp = self
+                    .attitude_sp
+                    .unwrap_or_else(|| hold_level(&est, self.hover_thrust));
                 (
                     self.attitude
                         .update(&est.attitude, &sp.q_sp, sp.yaw_rate_ff_radps),
@@ -170,8 +189,8 @@ impl FlightCore {
     }
 }
 
-/// Level at the present heading with no thrust: only used before any position step ran.
-fn hold_level(est: &Estimate) -> AttitudeSetpoint {
+/// Level at the present heading with `thrust_norm`.
+fn hold_level(est: &Estimate, thrust_norm: f64) -> AttitudeSetpoint {
     let yaw = Euler::from_quaternion(&est.attitude).yaw_rad;
     AttitudeSetpoint {
         q_sp: Euler {
@@ -180,7 +199,7 @@ fn hold_level(est: &Estimate) -> AttitudeSetpoint {
             yaw_rad: yaw,
         }
         .to_quaternion(),
-        thrust_norm: 0.0,
+        thrust_norm,
         yaw_rate_ff_radps: 0.0,
     }
 }
