@@ -35,6 +35,7 @@ impl Default for SimOptions {
 }
 
 /// The plant and the autopilot in lockstep.
+#[derive(Debug, Clone)]
 pub struct Sim {
     plant: Plant,
     core: FlightCore,
