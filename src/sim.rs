@@ -131,10 +131,19 @@ impl Sim {
             .map(|o| self.plant.home().ned_to(&o))
     }
 
-    /// The estimated position in the plant's NED frame (for judging the estimate).
+    /// The estimated position in the plant's NED frame, for judging the estimate:
+    /// horizontally through the origin's latitude and longitude (so the first fix's GPS
+    /// error counts, as it does for any GPS-referenced position), vertically from where the
+    /// vehicle truly was when the origin was set (the estimator's local z is zero there; the
+    /// origin's altitude itself carries that fix's GPS error).
     pub fn estimated_pos_in_plant_ned(&self) -> Option<Vector3<f64>> {
-        self.origin_in_plant_ned()
-            .map(|o| o + self.core.estimate().pos_ned_m)
+        let origin = self.origin_in_plant_ned()?;
+        let est = self.core.estimate().pos_ned_m;
+        Some(Vector3::new(
+            origin.x + est.x,
+            origin.y + est.y,
+            self.origin_truth_pd_m? + est.z,
+        ))
     }
 
     /// The GPS fix the autopilot received on the latest frame (as it got it), if any.

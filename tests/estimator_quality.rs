@@ -107,7 +107,6 @@ fn hover_errors(sensors: SensorConfig, seed: u64) -> Errors {
 }
 
 #[test]
-#[ignore = "fails on altitude (1.5 m RMS): the estimator follows GPS height (issue 3 note)"]
 fn default_sensors_hover_meets_the_estimator_targets() {
     let e = hover_errors(SensorConfig::preset(SensorPreset::Default), 11);
     println!(

@@ -177,7 +177,6 @@ fn ten_metre_position_step() {
 }
 
 #[test]
-#[ignore = "fails: the estimator does not yet notice an attitude set 60° off (issue 3 note)"]
 fn attitude_recovery_from_sixty_degrees() {
     // From a converged hover, the plant's attitude is set 60° off about roll, pitch and a
     // diagonal axis: level (< 5°) within 2 s, losing < 2 m of altitude.

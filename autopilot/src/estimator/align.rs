@@ -1,5 +1,6 @@
 //! Attitude from gravity and the magnetic field: the initial alignment both filters start
-//! from, and the magnetic heading both fuse.
+//! from, the magnetic heading both fuse, and the Earth field the EKF checks its attitude
+//! against.
 
 use airframe::frames::{Euler, GRAVITY_MPS2};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -24,6 +25,8 @@ pub struct Alignment {
     pub att: UnitQuaternion<f64>,
     /// Whether the heading came from the magnetometer (false: heading 0, unknown).
     pub heading_from_mag: bool,
+    /// The Earth field in NED learned from the window (see [`earth_field`]), gauss.
+    pub field_ned: Option<Vector3<f64>>,
 }
 
 /// Averages accelerometer and magnetometer over a window, then levels and heads.
@@ -66,19 +69,18 @@ impl Aligner {
             return None;
         }
         let tilt = tilt_from_accel(&f);
-        let heading = if self.mag_n > 0 {
-            mag_heading_error(&tilt, &(self.mag_sum / f64::from(self.mag_n)), decl_rad)
-        } else {
-            None
-        };
+        let mag = (self.mag_n > 0).then(|| self.mag_sum / f64::from(self.mag_n));
+        let heading = mag.and_then(|m| mag_heading_error(&tilt, &m, decl_rad));
         match heading {
             Some(h) => Some(Alignment {
                 att: UnitQuaternion::from_axis_angle(&Vector3::z_axis(), h) * tilt,
                 heading_from_mag: true,
+                field_ned: mag.and_then(|m| earth_field(&tilt, &m, decl_rad)),
             }),
             None if elapsed >= MAG_WAIT_WINDOWS * window_us => Some(Alignment {
                 att: tilt,
                 heading_from_mag: false,
+                field_ned: None,
             }),
             None => None,
         }
@@ -112,6 +114,21 @@ pub fn mag_heading_error(
     Some(wrap_pi(decl_rad - m.y.atan2(m.x)))
 }
 
+/// The Earth field in NED from a body-frame sample under `att`, gauss: its strength and
+/// inclination as measured, its direction `decl_rad` east of north by definition. Only the
+/// tilt of `att` enters (a heading error cannot), so a level-and-still alignment learns
+/// what the filter is not told (EKF2 looks inclination and strength up in the WMM tables;
+/// here the first samples are the table). None if the horizontal field is too weak.
+pub fn earth_field(
+    att: &UnitQuaternion<f64>,
+    field_body: &Vector3<f64>,
+    decl_rad: f64,
+) -> Option<Vector3<f64>> {
+    let m = att.transform_vector(field_body);
+    let h = m.x.hypot(m.y);
+    (h >= MIN_HORIZONTAL_GAUSS).then(|| Vector3::new(h * decl_rad.cos(), h * decl_rad.sin(), m.z))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -133,5 +150,8 @@ mod tests {
         let h = mag_heading_error(&tilt, &m, decl).unwrap();
         let att = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), h) * tilt;
         assert!(att.angle_to(&truth) < 1e-12, "{}", att.angle_to(&truth));
+        // The field is learned whatever the heading the tilt came with.
+        let learned = earth_field(&tilt, &m, decl).unwrap();
+        assert!((learned - field_ned).norm() < 1e-12, "{learned:?}");
     }
 }

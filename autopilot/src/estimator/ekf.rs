@@ -9,6 +9,7 @@ use super::align::{Aligner, Alignment};
 use super::covariance::{self, BA, BB, BG, Cov, N, POS, PredictStep, ProcessNoise, TH, VEL};
 use super::delay::DelayBuffer;
 use super::estimate::{Estimate, EstimatorFlags, RejectCounts};
+use super::monitor::AttitudeMonitor;
 use super::params::{EkfParams, PX4_PREDICT_S};
 use super::state::Nominal;
 use crate::sensors::SensorInput;
@@ -72,6 +73,8 @@ pub struct Ekf {
     pub(super) rejected: RejectCounts,
     /// Bias variances set aside while bias learning is inhibited.
     bias_var_saved: Option<[f64; 6]>,
+    /// Gross attitude errors the gyro never saw.
+    pub(super) monitor: AttitudeMonitor,
 }
 
 impl Ekf {
@@ -97,6 +100,7 @@ impl Ekf {
             streaks: Streaks::default(),
             rejected: RejectCounts::default(),
             bias_var_saved: None,
+            monitor: AttitudeMonitor::default(),
         }
     }
 
@@ -165,6 +169,7 @@ impl Ekf {
             self.initialize(&Alignment {
                 att: attitude,
                 heading_from_mag: true,
+                field_ned: None,
             });
         }
         self.nom.att = attitude;
@@ -213,6 +218,8 @@ impl Ekf {
             vel_sigma_mps,
             pos_sigma_m,
             rejected: self.rejected,
+            attitude_faults: self.monitor.faults,
+            attitude_fault: self.monitor.in_fault(),
         }
     }
 
@@ -246,6 +253,7 @@ impl Ekf {
         }
         self.p[(TH + 2, TH + 2)] = yaw_var;
         self.p[(BB, BB)] = pr.baro_noise * pr.baro_noise;
+        self.monitor.field_ned = al.field_ned;
         self.aligned = true;
     }
 
@@ -269,7 +277,9 @@ impl Ekf {
         covariance::predict(&mut self.p, &step, &q);
         self.inhibit_bias_learning();
         self.buffer.push(self.time_us, &self.nom.pos, &self.nom.vel);
-        if !self.gps_aiding() || !self.tilt_settled() {
+        // In an attitude fault the vehicle may truly be tilted and accelerating: taking the
+        // specific force as gravity would pull the estimate back to the wrong level.
+        if (!self.gps_aiding() || !self.tilt_settled()) && !self.monitor.in_fault() {
             self.fuse_gravity(&(self.accum.dv_ned / dt), &step.rot);
         }
         self.accum = Accum::default();

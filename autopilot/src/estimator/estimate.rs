@@ -63,4 +63,8 @@ pub struct Estimate {
     pub pos_sigma_m: Vector3<f64>,
     /// Rejected measurements per sensor.
     pub rejected: RejectCounts,
+    /// Attitude faults (a gross error the gyro never saw) detected since start.
+    pub attitude_faults: u32,
+    /// Whether an attitude fault is being recovered from now.
+    pub attitude_fault: bool,
 }

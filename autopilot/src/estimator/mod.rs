@@ -1,6 +1,7 @@
 //! The state estimator: an error-state EKF (attitude, velocity, position, gyro and
 //! accelerometer biases, baro offset) fusing GPS at its delayed horizon, baro height and
-//! magnetic heading, and a complementary attitude filter as cross-check and fallback.
+//! magnetic heading, with a monitor that notices a gross attitude error the gyro never saw
+//! and recovers from it, and a complementary attitude filter as cross-check and fallback.
 //!
 //! Conventions (airframe::frames): NED, body FRD, attitude body → NED, accelerometer reads
 //! specific force (−g on z at rest and level). Time is the IMU sample's `time_us`.
@@ -12,6 +13,7 @@ mod delay;
 mod ekf;
 mod estimate;
 mod fusion;
+mod monitor;
 mod params;
 mod state;
 #[cfg(test)]
@@ -21,4 +23,4 @@ pub use complementary::{ComplementaryFilter, ComplementaryParams};
 pub use covariance::{Cov, N as ERROR_STATES};
 pub use ekf::Ekf;
 pub use estimate::{Estimate, EstimatorFlags, RejectCounts};
-pub use params::EkfParams;
+pub use params::{EkfParams, HeightRef};

@@ -30,6 +30,8 @@ pub struct EkfParams {
     pub gps_p_noise: f64,
     /// EKF2_GPS_V_NOISE: GPS velocity noise, m/s.
     pub gps_v_noise: f64,
+    /// EKF2_HGT_REF: the height reference, baro (0, the default here) or GPS (1).
+    pub hgt_ref: HeightRef,
     /// GPS height noise as a multiple of max(epv, gps_p_noise): PX4's 1.5, raised because
     /// GPS height errors are correlated over minutes and fused at 10 Hz as if white.
     pub gps_hgt_scale: f64,
@@ -39,6 +41,9 @@ pub struct EkfParams {
     pub head_noise: f64,
     /// EKF2_GRAV_NOISE: accelerometer noise for gravity-vector (tilt) fusion, m/s².
     pub grav_noise: f64,
+    /// EKF2_MAG_NOISE: magnetometer noise for fusing the field's direction (only during an
+    /// attitude fault), gauss.
+    pub mag_noise: f64,
     /// EKF2_GPS_P_GATE: GPS position innovation gate, σ.
     pub gps_p_gate: f64,
     /// EKF2_GPS_V_GATE: GPS velocity innovation gate, σ.
@@ -49,6 +54,8 @@ pub struct EkfParams {
     pub hdg_gate: f64,
     /// Gravity-vector innovation gate, σ.
     pub grav_gate: f64,
+    /// EKF2_MAG_GATE: field-direction innovation gate, σ.
+    pub mag_gate: f64,
     /// EKF2_REQ_EPH: largest eph for a usable fix, m (PX4: 3; raised so the noisy sensor
     /// preset's 3.4 m fixes are still used).
     pub req_eph: f64,
@@ -88,6 +95,21 @@ pub struct EkfParams {
     pub yaw_valid_sigma: f64,
     /// Velocity valid while its horizontal σ (per axis, larger one) is below this, m/s.
     pub vel_valid_sigma: f64,
+    /// Attitude fault: the measured field, rotated to NED with the estimated attitude, is
+    /// further than this from the learned Earth field, degrees (noise: ~1° RMS with the
+    /// default sensors, ~2.5° with the noisy preset) …
+    pub fault_angle_deg: f64,
+    /// … for this long, s.
+    pub fault_time_s: f64,
+    /// Attitude σ a fault opens the covariance to, rad.
+    pub fault_att_sigma: f64,
+    /// GPS and field-direction gates are this many times wider during a fault: the errors
+    /// the linear model sees at tens of degrees are off by their second-order terms.
+    pub fault_gate_scale: f64,
+    /// A fault that has not cleared after this long is ended (gravity fusion resumes; if
+    /// the tilt is settled the field, not the attitude, is taken to be what was wrong and
+    /// is learned again), s.
+    pub fault_tout_s: f64,
     /// Horizontal position valid while its σ (per axis, larger one) is below this, m
     /// (PX4's COM_POS_FS_EPH, 5 m, on the EKF's own uncertainty).
     pub hpos_valid_sigma: f64,
@@ -109,15 +131,18 @@ impl Default for EkfParams {
             baro_b_nsd: 0.0083,
             gps_p_noise: 0.5,
             gps_v_noise: 0.3,
+            hgt_ref: HeightRef::Baro,
             gps_hgt_scale: 3.0,
             baro_noise: 0.3,
             head_noise: 0.3,
             grav_noise: 1.0,
+            mag_noise: 0.05,
             gps_p_gate: 5.0,
             gps_v_gate: 5.0,
             baro_gate: 5.0,
             hdg_gate: 2.6,
             grav_gate: 3.0,
+            mag_gate: 3.0,
             req_eph: 5.0,
             req_epv: 8.0,
             req_nsats: 6,
@@ -133,8 +158,25 @@ impl Default for EkfParams {
             tilt_valid_sigma: 0.1,
             yaw_valid_sigma: 0.3,
             vel_valid_sigma: 1.0,
+            fault_angle_deg: 20.0,
+            fault_time_s: 0.1,
+            fault_att_sigma: 1.0,
+            fault_gate_scale: 3.0,
+            fault_tout_s: 5.0,
             hpos_valid_sigma: 5.0,
             alt_valid_sigma: 3.0,
         }
     }
+}
+
+/// Which sensor the height estimate follows (PX4's EKF2_HGT_REF).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HeightRef {
+    /// Barometric height; GPS height is not fused. Baro drift (0.5 m/h here) shows as
+    /// altitude error, GPS's slowly varying vertical error (2 m σ, τ 100 s) does not: a hold
+    /// stays where it was set.
+    Baro,
+    /// GPS height, with the baro offset learnt against it (PX4's default on real vehicles,
+    /// where GPS height is trusted over long flights).
+    Gps,
 }

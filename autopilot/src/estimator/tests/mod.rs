@@ -65,3 +65,4 @@ mod accuracy;
 mod complementary;
 mod robustness;
 mod synth;
+mod upset;

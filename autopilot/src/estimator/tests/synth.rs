@@ -50,6 +50,10 @@ pub enum Motion {
     Velocity(Vector3<f64>),
     /// At rest, turning about NED down at this rate, rad/s.
     YawRate(f64),
+    /// Hovering (thrust g along body −z) at rest until `at_s`, when the attitude is turned
+    /// by `rot` (NED frame) at once and without a rate the gyro could see; the thrust then
+    /// accelerates the vehicle along the tilted body −z, open loop.
+    Upset { at_s: f64, rot: UnitQuaternion<f64> },
 }
 
 /// Ground truth at one instant.
@@ -63,6 +67,8 @@ pub struct Truth {
     pub att: UnitQuaternion<f64>,
     /// Body rate, rad/s.
     pub rate: Vector3<f64>,
+    /// NED acceleration, m/s².
+    pub accel: Vector3<f64>,
 }
 
 /// Sensor error figures (defaults: the build's default preset): white-noise densities
@@ -110,6 +116,26 @@ impl Default for Noise {
 }
 
 impl Noise {
+    /// Three times the default noise, biases and drift (the plant's noisy preset).
+    pub fn noisy() -> Self {
+        let d = Self::default();
+        Self {
+            gyro_nd: 3.0 * d.gyro_nd,
+            gyro_bias: 3.0 * d.gyro_bias,
+            accel_nd: 3.0 * d.accel_nd,
+            accel_bias: 3.0 * d.accel_bias,
+            baro_white_m: 3.0 * d.baro_white_m,
+            baro_drift_nsd: 3.0 * d.baro_drift_nsd,
+            mag_white_gauss: 3.0 * d.mag_white_gauss,
+            gps_h_gm_m: 3.0 * d.gps_h_gm_m,
+            gps_v_gm_m: 3.0 * d.gps_v_gm_m,
+            gps_h_white_m: 3.0 * d.gps_h_white_m,
+            gps_v_white_m: 3.0 * d.gps_v_white_m,
+            gps_vel_white_mps: 3.0 * d.gps_vel_white_mps,
+            ..d
+        }
+    }
+
     /// The default figures with the GPS's slowly varying error removed.
     pub fn white_gps() -> Self {
         Self {
@@ -142,6 +168,9 @@ pub struct Synth {
     pub gps_outage_s: Option<(f64, f64)>,
     /// Fixes sent in [start, end) s are displaced by this, m NED.
     pub gps_jump: Option<(f64, f64, Vector3<f64>)>,
+    /// From this time (s) on the field the magnetometer measures is turned by this (NED) at
+    /// its own strength: a disturbance the attitude monitor cannot tell from an upset.
+    pub field_turn: Option<(f64, UnitQuaternion<f64>)>,
     rng: Rng,
     frame: u64,
     gm: Vector3<f64>,
@@ -161,6 +190,7 @@ impl Synth {
             rate_hz: 250,
             gps_outage_s: None,
             gps_jump: None,
+            field_turn: None,
             rng,
             frame: 0,
             gm,
@@ -170,6 +200,7 @@ impl Synth {
 
     /// The truth at `t` seconds.
     pub fn truth(&self, t: f64) -> Truth {
+        let mut accel = Vector3::zeros();
         let (pos, vel, att, rate_ned) = match self.motion {
             Motion::Static => (
                 Vector3::zeros(),
@@ -187,6 +218,19 @@ impl Synth {
                     Vector3::new(0.0, 0.0, r),
                 )
             }
+            Motion::Upset { at_s, .. } if t < at_s => (
+                Vector3::zeros(),
+                Vector3::zeros(),
+                self.att0,
+                Vector3::zeros(),
+            ),
+            Motion::Upset { at_s, rot } => {
+                let att = rot * self.att0;
+                let g = Vector3::new(0.0, 0.0, GRAVITY_MPS2);
+                accel = g - att.transform_vector(&g);
+                let dt = t - at_s;
+                (0.5 * accel * dt * dt, accel * dt, att, Vector3::zeros())
+            }
         };
         let rate = att.inverse_transform_vector(&rate_ned);
         Truth {
@@ -194,6 +238,7 @@ impl Synth {
             vel,
             att,
             rate,
+            accel,
         }
     }
 
@@ -208,7 +253,7 @@ impl Synth {
         let n = self.noise;
         let f_body = tr
             .att
-            .inverse_transform_vector(&Vector3::new(0.0, 0.0, -GRAVITY_MPS2));
+            .inverse_transform_vector(&(tr.accel - Vector3::new(0.0, 0.0, GRAVITY_MPS2)));
         let imu = ImuSample {
             time_us,
             accel_mps2: Some(f_body + n.accel_bias + n.accel_nd / dt.sqrt() * self.rng.normal3()),
@@ -230,7 +275,11 @@ impl Synth {
                 pressure_alt_m: alt + n.baro_white_m * self.rng.normal(),
                 temperature_c: 15.0,
             });
-            let m = tr.att.inverse_transform_vector(&field_ned());
+            let field = match self.field_turn {
+                Some((from, turn)) if t >= from => turn * field_ned(),
+                _ => field_ned(),
+            };
+            let m = tr.att.inverse_transform_vector(&field);
             input.mag = Some(MagSample {
                 time_us,
                 field_gauss: m + n.mag_white_gauss * self.rng.normal3(),
