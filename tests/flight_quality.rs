@@ -86,94 +86,116 @@ fn step_figures(samples: &[(f64, f64)], y0: f64, target: f64) -> (f64, f64) {
 
 #[test]
 fn body_rate_steps_rise_fast_without_overshoot() {
-    // 100 °/s roll and pitch steps, 60 °/s yaw, from a converged hover at the hover thrust.
-    for (axis, step_dps, rise_limit_s) in [(0, 100.0, 0.05), (1, 100.0, 0.05), (2, 60.0, 0.15)] {
-        let mut sim = settled(SensorPreset::Ideal);
-        let mut rate = Vector3::zeros();
-        rate[axis] = f64::to_radians(step_dps);
-        // Collective at quad-x's hover fraction.
-        sim.set_setpoint(Setpoint::Rates {
-            rate_radps: rate,
-            thrust_norm: 0.215,
-        });
-        let t0 = sim.time_s();
-        let mut samples = Vec::new();
-        // Roll and pitch for 0.25 s (about 25° of rotation), yaw for 0.5 s.
-        let duration = if axis == 2 { 0.5 } else { 0.25 };
-        while sim.time_s() - t0 < duration {
-            sim.step();
-            samples.push((sim.time_s() - t0, sim.truth().state.rate_body_radps[axis]));
+    // 100 °/s roll and pitch steps, 60 °/s yaw, from a converged hover at the hover thrust;
+    // ideal sensors judged against truth, default sensors against the estimate.
+    for sensors in [SensorPreset::Ideal, SensorPreset::Default] {
+        for (axis, step_dps, rise_limit_s) in [(0, 100.0, 0.05), (1, 100.0, 0.05), (2, 60.0, 0.15)]
+        {
+            let mut sim = settled(sensors);
+            let mut rate = Vector3::zeros();
+            rate[axis] = f64::to_radians(step_dps);
+            // Collective at quad-x's hover fraction.
+            sim.set_setpoint(Setpoint::Rates {
+                rate_radps: rate,
+                thrust_norm: 0.215,
+            });
+            let t0 = sim.time_s();
+            let mut samples = Vec::new();
+            // Roll and pitch for 0.25 s (about 25° of rotation), yaw for 0.5 s.
+            let duration = if axis == 2 { 0.5 } else { 0.25 };
+            while sim.time_s() - t0 < duration {
+                sim.step();
+                let rate_now = match sensors {
+                    SensorPreset::Ideal => sim.truth().state.rate_body_radps,
+                    _ => sim.estimate().rate_body_radps,
+                };
+                samples.push((sim.time_s() - t0, rate_now[axis]));
+            }
+            let (rise, overshoot) = step_figures(&samples, 0.0, rate[axis]);
+            let tail: Vec<f64> = samples
+                .iter()
+                .filter(|(t, _)| *t > duration - 0.1)
+                .map(|s| s.1 / rate[axis])
+                .collect();
+            let spread = tail.iter().cloned().fold(f64::MIN, f64::max)
+                - tail.iter().cloned().fold(f64::MAX, f64::min);
+            println!(
+                "{sensors:?} sensors, rate step axis {axis} ({step_dps} °/s): rise {:.1} ms, overshoot {:.1} %, last 0.1 s spread {:.1} %",
+                rise * 1e3,
+                overshoot * 100.0,
+                spread * 100.0
+            );
+            assert!(rise < rise_limit_s, "rise {rise}");
+            assert!(overshoot < 0.10, "overshoot {overshoot}");
+            assert!(spread < 0.05, "sustained oscillation");
         }
-        let (rise, overshoot) = step_figures(&samples, 0.0, rate[axis]);
-        let tail: Vec<f64> = samples
-            .iter()
-            .filter(|(t, _)| *t > duration - 0.1)
-            .map(|s| s.1 / rate[axis])
-            .collect();
-        let spread = tail.iter().cloned().fold(f64::MIN, f64::max)
-            - tail.iter().cloned().fold(f64::MAX, f64::min);
-        println!(
-            "rate step axis {axis} ({step_dps} °/s): rise {:.1} ms, overshoot {:.1} %, last 0.1 s spread {:.1} %",
-            rise * 1e3,
-            overshoot * 100.0,
-            spread * 100.0
-        );
-        assert!(rise < rise_limit_s, "rise {rise}");
-        assert!(overshoot < 0.10, "overshoot {overshoot}");
-        assert!(spread < 0.05, "sustained oscillation");
     }
 }
 
 #[test]
 fn roll_attitude_step_settles_in_under_0_6_s() {
-    let mut sim = settled(SensorPreset::Ideal);
-    let target = 20f64.to_radians();
-    sim.set_setpoint(Setpoint::Attitude(autopilot::control::AttitudeSetpoint {
-        q_sp: Euler {
-            roll_rad: target,
-            pitch_rad: 0.0,
-            yaw_rad: 0.0,
+    for sensors in [SensorPreset::Ideal, SensorPreset::Default] {
+        let mut sim = settled(sensors);
+        let target = 20f64.to_radians();
+        sim.set_setpoint(Setpoint::Attitude(autopilot::control::AttitudeSetpoint {
+            q_sp: Euler {
+                roll_rad: target,
+                pitch_rad: 0.0,
+                yaw_rad: 0.0,
+            }
+            .to_quaternion(),
+            thrust_norm: 0.215 / target.cos(),
+            yaw_rate_ff_radps: 0.0,
+        }));
+        let t0 = sim.time_s();
+        let mut settle = 0.0;
+        while sim.time_s() - t0 < 1.5 {
+            sim.step();
+            let attitude = match sensors {
+                SensorPreset::Ideal => sim.truth().state.attitude(),
+                _ => sim.estimate().attitude,
+            };
+            let roll = Euler::from_quaternion(&attitude).roll_rad;
+            if ((roll - target) / target).abs() > 0.02 {
+                settle = sim.time_s() - t0;
+            }
         }
-        .to_quaternion(),
-        thrust_norm: 0.215 / target.cos(),
-        yaw_rate_ff_radps: 0.0,
-    }));
-    let t0 = sim.time_s();
-    let mut settle = 0.0;
-    while sim.time_s() - t0 < 1.5 {
-        sim.step();
-        let roll = Euler::from_quaternion(&sim.truth().state.attitude()).roll_rad;
-        if ((roll - target) / target).abs() > 0.02 {
-            settle = sim.time_s() - t0;
-        }
+        println!(
+            "{sensors:?} sensors, 20° roll step: within 2 % after {:.3} s",
+            settle
+        );
+        assert!(settle < 0.6);
     }
-    println!("20° roll step: within 2 % after {:.3} s", settle);
-    assert!(settle < 0.6);
 }
 
 #[test]
 fn ten_metre_position_step() {
-    let mut sim = settled(SensorPreset::Ideal);
-    let origin = sim.origin_in_plant_ned().unwrap();
-    sim.set_setpoint(hold(Vector3::new(10.0, 0.0, 0.0)));
-    let t0 = sim.time_s();
-    let (mut peak, mut within) = (0.0f64, 0.0);
-    while sim.time_s() - t0 < 12.0 {
-        sim.step();
-        let p = sim.truth().state.pos_ned_m - origin;
-        peak = peak.max(p.x);
-        if (p - Vector3::new(10.0, 0.0, 0.0)).norm() > 0.5 {
-            within = sim.time_s() - t0;
+    for sensors in [SensorPreset::Ideal, SensorPreset::Default] {
+        let mut sim = settled(sensors);
+        let origin = sim.origin_in_plant_ned().unwrap();
+        sim.set_setpoint(hold(Vector3::new(10.0, 0.0, 0.0)));
+        let t0 = sim.time_s();
+        let (mut peak, mut within) = (0.0f64, 0.0);
+        while sim.time_s() - t0 < 12.0 {
+            sim.step();
+            let p = match sensors {
+                SensorPreset::Ideal => sim.truth().state.pos_ned_m - origin,
+                _ => sim.estimate().pos_ned_m,
+            };
+            peak = peak.max(p.x);
+            if (p - Vector3::new(10.0, 0.0, 0.0)).norm() > 0.5 {
+                within = sim.time_s() - t0;
+            }
         }
+        let overshoot = (peak - 10.0).max(0.0) / 10.0;
+        println!(
+            "{sensors:?} sensors, 10 m step: overshoot {:.2} %, within 0.5 m after {:.2} s",
+            overshoot * 100.0,
+            within
+        );
+        assert!(overshoot < 0.05);
+        assert!(within < 6.0);
     }
-    let overshoot = (peak - 10.0).max(0.0) / 10.0;
-    println!(
-        "10 m step: overshoot {:.2} %, within 0.5 m after {:.2} s",
-        overshoot * 100.0,
-        within
-    );
-    assert!(overshoot < 0.05);
-    assert!(within < 6.0);
 }
 
 #[test]
