@@ -14,13 +14,7 @@ use quadsitl::{autopilot_edge, plant_edge};
 use sim_plant::{Plant, PlantConfig};
 
 fn hold() -> Setpoint {
-    Setpoint::Trajectory(TrajectorySetpoint {
-        pos_ned_m: Vector3::zeros(),
-        vel_ned_mps: Vector3::from_element(f64::NAN),
-        acc_ned_mps2: Vector3::from_element(f64::NAN),
-        yaw_rad: 0.0,
-        yaw_rate_radps: f64::NAN,
-    })
+    Setpoint::Trajectory(TrajectorySetpoint::position(Vector3::zeros(), 0.0))
 }
 
 /// Ten seconds of default-noise sensor frames from a hovering plant, as the autopilot edge

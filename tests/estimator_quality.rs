@@ -9,13 +9,7 @@ use quadsitl::sim::{Sim, SimOptions};
 use sim_plant::sensors::{SensorConfig, SensorPreset};
 
 fn hold_origin() -> Setpoint {
-    Setpoint::Trajectory(TrajectorySetpoint {
-        pos_ned_m: Vector3::zeros(),
-        vel_ned_mps: Vector3::from_element(f64::NAN),
-        acc_ned_mps2: Vector3::from_element(f64::NAN),
-        yaw_rad: 0.0,
-        yaw_rate_radps: f64::NAN,
-    })
+    Setpoint::Trajectory(TrajectorySetpoint::position(Vector3::zeros(), 0.0))
 }
 
 fn wrap(a: f64) -> f64 {

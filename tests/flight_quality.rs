@@ -20,13 +20,7 @@ fn hovering_sim(sensors: SensorPreset, seed: u64) -> Sim {
 }
 
 fn hold(pos_ned_m: Vector3<f64>) -> Setpoint {
-    Setpoint::Trajectory(TrajectorySetpoint {
-        pos_ned_m,
-        vel_ned_mps: Vector3::from_element(f64::NAN),
-        acc_ned_mps2: Vector3::from_element(f64::NAN),
-        yaw_rad: 0.0,
-        yaw_rate_radps: f64::NAN,
-    })
+    Setpoint::Trajectory(TrajectorySetpoint::position(pos_ned_m, 0.0))
 }
 
 #[test]
