@@ -21,11 +21,115 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// The whole SITL (what `cargo run --release` runs). Until the autopilot exists this
-    /// starts the plant alone.
-    Sitl(PlantArgs),
+    /// The whole SITL (what `cargo run --release` runs): the plant and the autopilot as two
+    /// processes spawned from this executable.
+    Sitl(SitlArgs),
     /// The physics plant alone, serving the HIL link (or `plant replay` for open-loop replay).
     Plant(PlantCommand),
+    /// The autopilot alone: the HIL link to a plant, the GCS and API links to ground stations.
+    Autopilot(AutopilotArgs),
+}
+
+/// Options of `quadsitl sitl`: the plant's, and the autopilot's that are not the plant's too.
+#[derive(Debug, Args, Clone)]
+pub struct SitlArgs {
+    #[command(flatten)]
+    pub plant: PlantArgs,
+    #[command(flatten)]
+    pub links: LinkArgs,
+}
+
+/// Options of `quadsitl autopilot`.
+#[derive(Debug, Args, Clone)]
+pub struct AutopilotArgs {
+    /// Instance 0..=199: system id I+1, HIL port 4560+I, API 14540+I (15000+I above 9),
+    /// local ports 14580+I (API) and 18570+I (GCS).
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=199))]
+    pub instance: u16,
+    /// The HIL link: `udp` (the plant on 127.0.0.1:4560+I), `udp:HOST:PORT`, or
+    /// `tcp:HOST:PORT` (a TCP client, for PX4-compatible simulators).
+    #[arg(long, default_value = "udp")]
+    pub hil: HilTarget,
+    /// The autopilot's model of the vehicle: quad-x | hexa-x | FILE.
+    #[arg(long, default_value = "quad-x")]
+    pub airframe: String,
+    #[command(flatten)]
+    pub links: LinkArgs,
+}
+
+/// What the autopilot's GCS/API links and parameters are set up with (shared by `sitl`).
+#[derive(Debug, Args, Clone)]
+pub struct LinkArgs {
+    /// Parameter file: read at start, written on every change (default
+    /// `quadsitl-params-I.txt` in the working directory).
+    #[arg(long)]
+    pub params: Option<PathBuf>,
+    /// A parameter for this run, NAME=VALUE (repeatable; not persisted).
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    pub param_overrides: Vec<ParamOverride>,
+    /// MAVLink 2 signing key, 64 hex digits: unsigned messages other than HEARTBEAT and
+    /// RADIO_STATUS are then dropped.
+    #[arg(long)]
+    pub signing_key: Option<String>,
+    /// Address the GCS and API ports bind (127.0.0.1 unless opened to a network on purpose).
+    #[arg(long, default_value = "127.0.0.1")]
+    pub bind: std::net::IpAddr,
+    /// Where the GCS stream goes before a GCS writes back.
+    #[arg(long, default_value = "127.0.0.1:14550")]
+    pub gcs: std::net::SocketAddr,
+}
+
+/// A `NAME=VALUE` parameter given on the command line.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParamOverride {
+    pub name: String,
+    pub value: f64,
+}
+
+impl FromStr for ParamOverride {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (name, value) = s
+            .split_once('=')
+            .ok_or_else(|| format!("{s:?}: expected NAME=VALUE"))?;
+        let value = value
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| format!("{s:?}: {value:?} is not a finite number"))?;
+        Ok(ParamOverride {
+            name: name.trim().to_string(),
+            value,
+        })
+    }
+}
+
+/// Where the autopilot's HIL link goes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum HilTarget {
+    /// UDP to the plant's port; `None`: 127.0.0.1:4560+instance.
+    Udp(Option<std::net::SocketAddr>),
+    /// A TCP client to a simulator serving HIL.
+    Tcp(std::net::SocketAddr),
+}
+
+impl FromStr for HilTarget {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let addr = |a: &str| {
+            a.parse::<std::net::SocketAddr>()
+                .map_err(|_| format!("{a:?} is not HOST:PORT (an IP address and a port)"))
+        };
+        match s.split_once(':') {
+            None if s == "udp" => Ok(HilTarget::Udp(None)),
+            Some(("udp", rest)) => Ok(HilTarget::Udp(Some(addr(rest)?))),
+            Some(("tcp", rest)) => Ok(HilTarget::Tcp(addr(rest)?)),
+            _ => Err(format!(
+                "{s:?}: expected udp, udp:HOST:PORT or tcp:HOST:PORT"
+            )),
+        }
+    }
 }
 
 /// `quadsitl plant [replay]`.

@@ -3,10 +3,14 @@
 //! Monte Carlo use. The executable is `src/main.rs`.
 
 pub mod autopilot_edge;
+pub mod autopilot_server;
 pub mod cli;
+pub mod gcs;
 pub mod init;
 pub mod plant_cmd;
 pub mod plant_edge;
 pub mod plant_server;
+pub mod ports;
 pub mod replay;
 pub mod sim;
+pub mod sitl;

@@ -2,14 +2,18 @@
 
 use clap::Parser;
 
-use quadsitl::cli::{self, Cli, Command, PlantAction, PlantArgs, fail};
-use quadsitl::{plant_cmd, plant_server, replay};
+use quadsitl::cli::{self, Cli, Command, PlantAction, PlantArgs, SitlArgs, fail};
+use quadsitl::{autopilot_server, plant_cmd, plant_server, replay, sitl};
 
 fn main() {
     let cli = Cli::parse();
     match cli.command {
-        None => sitl(&default_plant_args()),
-        Some(Command::Sitl(args)) => sitl(&args),
+        None => std::process::exit(sitl::run(&default_sitl_args())),
+        Some(Command::Sitl(args)) => std::process::exit(sitl::run(&args)),
+        Some(Command::Autopilot(args)) => match autopilot_server::run(&args) {
+            Ok(never) => match never {},
+            Err(e) => fail(e),
+        },
         Some(Command::Plant(p)) => match p.action {
             Some(PlantAction::Replay(r)) => replay(r),
             None => serve_plant(&p.serve),
@@ -18,21 +22,11 @@ fn main() {
 }
 
 /// The options `quadsitl sitl` has when none are given.
-fn default_plant_args() -> PlantArgs {
+fn default_sitl_args() -> SitlArgs {
     match Cli::try_parse_from(["quadsitl", "sitl"]).map(|c| c.command) {
         Ok(Some(Command::Sitl(args))) => args,
         _ => fail("internal: default sitl arguments do not parse"),
     }
-}
-
-/// The whole SITL. The autopilot is not built yet, so this runs the plant alone.
-fn sitl(args: &PlantArgs) {
-    eprintln!(
-        "quadsitl: the autopilot is not part of this build yet: starting the plant alone on \
-         127.0.0.1:{} — connect a PX4-compatible autopilot to it (PX4 SITL with the simulator_mavlink module)",
-        4560 + args.instance
-    );
-    serve_plant(args);
 }
 
 fn serve_plant(args: &PlantArgs) {

@@ -64,9 +64,9 @@ struct Server {
 
 /// Run the plant process until it is killed.
 pub fn serve(plant: Plant, opts: ServeOptions) -> Result<std::convert::Infallible, String> {
-    let port = 4560 + opts.instance;
+    let port = crate::ports::hil_port(opts.instance);
     let addr = SocketAddr::V4(SocketAddrV4::new(Ipv4Addr::LOCALHOST, port));
-    let seq = Sequencer::new(1 + opts.instance as u8, PLANT_COMPONENT_ID);
+    let seq = Sequencer::new(crate::ports::system_id(opts.instance), PLANT_COMPONENT_ID);
     let link = if opts.tcp {
         Link::TcpServer(TcpServerLink::bind(addr, seq).map_err(|e| format!("tcp {addr}: {e}"))?)
     } else {

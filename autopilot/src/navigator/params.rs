@@ -1,0 +1,76 @@
+//! The navigator's parameters, under PX4's names and in PX4's units.
+
+/// Every navigator (auto-mode trajectory and mission) parameter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NavigatorParams {
+    /// `MIS_TAKEOFF_ALT`: takeoff altitude above the start point, m.
+    pub mis_takeoff_alt: f64,
+    /// `MIS_YAWMODE`: 0 heading as the mission item says, 1 toward the next waypoint.
+    pub mis_yawmode: i32,
+    /// `NAV_ACC_RAD`: default horizontal acceptance radius of a waypoint, m.
+    pub nav_acc_rad: f64,
+    /// `NAV_MC_ALT_RAD`: vertical acceptance radius, m.
+    pub nav_mc_alt_rad: f64,
+    /// `MPC_XY_CRUISE`: horizontal cruise speed in auto modes, m/s.
+    pub mpc_xy_cruise: f64,
+    /// `MPC_XY_VEL_MAX`: horizontal speed limit, m/s.
+    pub mpc_xy_vel_max: f64,
+    /// `MPC_Z_V_AUTO_UP`: climb speed in auto modes, m/s.
+    pub mpc_z_v_auto_up: f64,
+    /// `MPC_Z_V_AUTO_DN`: descent speed in auto modes, m/s.
+    pub mpc_z_v_auto_dn: f64,
+    /// `MPC_TKO_SPEED`: takeoff climb speed, m/s.
+    pub mpc_tko_speed: f64,
+    /// `MPC_LAND_SPEED`: final landing descent speed, m/s.
+    pub mpc_land_speed: f64,
+    /// `MPC_LAND_ALT1`: below this height above home the descent slows toward
+    /// MPC_LAND_SPEED, m.
+    pub mpc_land_alt1: f64,
+    /// `MPC_LAND_ALT2`: below this height the descent is MPC_LAND_SPEED, m.
+    pub mpc_land_alt2: f64,
+    /// `MPC_ACC_HOR`: horizontal acceleration limit in auto modes, m/s².
+    pub mpc_acc_hor: f64,
+    /// `MPC_ACC_UP_MAX`: upward acceleration limit, m/s².
+    pub mpc_acc_up_max: f64,
+    /// `MPC_ACC_DOWN_MAX`: downward acceleration limit, m/s².
+    pub mpc_acc_down_max: f64,
+    /// `MPC_JERK_AUTO`: jerk limit in auto modes, m/s³.
+    pub mpc_jerk_auto: f64,
+    /// `MPC_YAWRAUTO_MAX`: heading rate limit in auto modes, deg/s.
+    pub mpc_yawrauto_max: f64,
+    /// `RTL_RETURN_ALT`: return at least this high above home, m.
+    pub rtl_return_alt: f64,
+    /// `RTL_DESCEND_ALT`: descend to this height above home before landing, m.
+    pub rtl_descend_alt: f64,
+    /// `RTL_LAND_DELAY`: hover this long at RTL_DESCEND_ALT before landing, s (< 0: stay).
+    pub rtl_land_delay: f64,
+}
+
+impl Default for NavigatorParams {
+    fn default() -> Self {
+        // PX4's defaults except NAV_ACC_RAD (PX4: 10 m, which a multicopter only uses as an
+        // upper bound; 2 m makes a mission fly through its waypoints).
+        Self {
+            mis_takeoff_alt: 2.5,
+            mis_yawmode: 1,
+            nav_acc_rad: 2.0,
+            nav_mc_alt_rad: 0.8,
+            mpc_xy_cruise: 5.0,
+            mpc_xy_vel_max: 12.0,
+            mpc_z_v_auto_up: 3.0,
+            mpc_z_v_auto_dn: 1.5,
+            mpc_tko_speed: 1.5,
+            mpc_land_speed: 0.7,
+            mpc_land_alt1: 10.0,
+            mpc_land_alt2: 5.0,
+            mpc_acc_hor: 3.0,
+            mpc_acc_up_max: 4.0,
+            mpc_acc_down_max: 3.0,
+            mpc_jerk_auto: 4.0,
+            mpc_yawrauto_max: 45.0,
+            rtl_return_alt: 60.0,
+            rtl_descend_alt: 30.0,
+            rtl_land_delay: 0.0,
+        }
+    }
+}

@@ -1,0 +1,120 @@
+//! What makes a mission item acceptable, independent of where it came from.
+
+use crate::item::{Altitude, GlobalPosition, MissionItem};
+
+/// The most items a mission holds (MISSION_ACK NO_SPACE beyond).
+pub const MAX_ITEMS: usize = 2000;
+
+/// Why an item is refused.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum ItemError {
+    #[error("latitude {0} is outside −90..90")]
+    Latitude(f64),
+    #[error("longitude {0} is outside −180..180")]
+    Longitude(f64),
+    #[error("altitude {0} m is not usable")]
+    Altitude(f64),
+    #[error("parameter {name} = {value} is out of range")]
+    Param { name: &'static str, value: f64 },
+    #[error("jump target {target} is outside the mission of {count} items")]
+    JumpTarget { target: u16, count: usize },
+}
+
+fn check_lat_lon(lat: f64, lon: f64) -> Result<(), ItemError> {
+    if !(lat.is_finite() && (-90.0..=90.0).contains(&lat)) {
+        return Err(ItemError::Latitude(lat));
+    }
+    if !(lon.is_finite() && (-180.0..=180.0).contains(&lon)) {
+        return Err(ItemError::Longitude(lon));
+    }
+    Ok(())
+}
+
+fn check_alt(alt: &Altitude) -> Result<(), ItemError> {
+    let v = match *alt {
+        Altitude::AboveHome(h) => h,
+        Altitude::Amsl(a) => a,
+    };
+    if v.is_finite() && (-1000.0..=20_000.0).contains(&v) {
+        Ok(())
+    } else {
+        Err(ItemError::Altitude(v))
+    }
+}
+
+fn check_position(p: &GlobalPosition) -> Result<(), ItemError> {
+    check_lat_lon(p.lat_deg, p.lon_deg)?;
+    check_alt(&p.alt)
+}
+
+fn check_param(name: &'static str, value: f64, min: f64, max: f64) -> Result<(), ItemError> {
+    if value.is_finite() && (min..=max).contains(&value) {
+        Ok(())
+    } else {
+        Err(ItemError::Param { name, value })
+    }
+}
+
+fn check_yaw(yaw: Option<f64>) -> Result<(), ItemError> {
+    match yaw {
+        Some(y) => check_param("yaw", y, -360.0, 360.0),
+        None => Ok(()),
+    }
+}
+
+/// Checks one item of a mission of `count` items.
+pub fn validate_item(item: &MissionItem, count: usize) -> Result<(), ItemError> {
+    match item {
+        MissionItem::Waypoint(w) => {
+            check_position(&w.position)?;
+            check_param("hold", w.hold_s, 0.0, 3600.0)?;
+            if let Some(r) = w.acceptance_radius_m {
+                check_param("acceptance radius", r, 0.0, 1000.0)?;
+            }
+            check_yaw(w.yaw_deg)
+        }
+        MissionItem::Takeoff {
+            alt,
+            lat_lon_deg,
+            yaw_deg,
+        } => {
+            check_alt(alt)?;
+            if let Some((lat, lon)) = lat_lon_deg {
+                check_lat_lon(*lat, *lon)?;
+            }
+            check_yaw(*yaw_deg)
+        }
+        MissionItem::LoiterTime {
+            position,
+            time_s,
+            yaw_deg,
+        } => {
+            check_position(position)?;
+            check_param("loiter time", *time_s, 0.0, 86_400.0)?;
+            check_yaw(*yaw_deg)
+        }
+        MissionItem::Land {
+            lat_lon_deg,
+            yaw_deg,
+        } => {
+            if let Some((lat, lon)) = lat_lon_deg {
+                check_lat_lon(*lat, *lon)?;
+            }
+            check_yaw(*yaw_deg)
+        }
+        MissionItem::ReturnToLaunch => Ok(()),
+        MissionItem::ChangeSpeed { speed_mps } => match speed_mps {
+            Some(s) => check_param("speed", *s, 0.0, 50.0),
+            None => Ok(()),
+        },
+        MissionItem::Jump { target, repeat } => {
+            if *target as usize >= count {
+                return Err(ItemError::JumpTarget {
+                    target: *target,
+                    count,
+                });
+            }
+            check_param("repeat", *repeat as f64, -1.0, 10_000.0)
+        }
+    }
+}
