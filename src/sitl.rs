@@ -1,9 +1,181 @@
 //! `quadsitl sitl`: the plant and the autopilot as two supervised child processes.
+//!
+//! Both are this executable (`quadsitl plant …`, then `quadsitl autopilot …`, see
+//! [`command_lines`]), in the launcher's process group so a terminal's Ctrl-C reaches all
+//! three. The children die with the launcher even when it is SIGKILLed (PR_SET_PDEATHSIG).
+//! The autopilot starts once the plant has opened its HIL port, and the connection line is
+//! printed once the autopilot has opened its API port.
+//!
+//! Exit codes: 0 when stopped by SIGINT (Ctrl-C) or SIGTERM — a stop the user asked for is
+//! a normal end, whichever way it was asked; 1 when a child exits by itself (its last stderr
+//! lines are printed); 2 when a child cannot be started.
+
+mod child;
+mod command_lines;
+mod ready;
+mod signals;
+
+use std::time::{Duration, Instant};
+
+use child::Child;
+use ready::Transport;
 
 use crate::cli::SitlArgs;
+use crate::ports;
+
+/// Wall-clock period of the supervision loop.
+const POLL: Duration = Duration::from_millis(50);
+/// How long a child may take to open its port before the launcher goes on without seeing it.
+const READY_WAIT: Duration = Duration::from_secs(10);
+
+/// Where the start-up is.
+enum Phase {
+    /// The plant runs; the autopilot starts once the plant's HIL port is open.
+    PlantStarting(Instant),
+    /// Both run; the connection line is printed once the autopilot's API port is open.
+    AutopilotStarting(Instant),
+    Running,
+}
 
 /// Runs the SITL until Ctrl-C or a child dies; returns the exit code.
-pub fn run(_args: &SitlArgs) -> i32 {
-    eprintln!("quadsitl: sitl is not built yet");
+pub fn run(args: &SitlArgs) -> i32 {
+    let exe = match std::env::current_exe() {
+        Ok(exe) => exe,
+        Err(e) => {
+            return refuse(format!(
+                "cannot find this executable to start the plant: {e}"
+            ));
+        }
+    };
+    if let Err(e) = signals::install() {
+        return refuse(format!("cannot handle SIGINT/SIGTERM: {e}"));
+    }
+    let instance = args.plant.instance;
+    let hil_transport = if args.plant.tcp {
+        Transport::Tcp
+    } else {
+        Transport::Udp
+    };
+    let mut plant = match Child::spawn("plant", &exe, &command_lines::plant(args)) {
+        Ok(c) => c,
+        Err(e) => return refuse(format!("cannot start the plant ({}): {e}", exe.display())),
+    };
+    let mut autopilot: Option<Child> = None;
+    let mut phase = Phase::PlantStarting(Instant::now());
+    loop {
+        if let Some(signal) = signals::requested() {
+            let name = if signal == libc::SIGINT {
+                "SIGINT"
+            } else {
+                "SIGTERM"
+            };
+            eprintln!("quadsitl: stopping ({name})");
+            child::stop_all(&mut children(&mut plant, &mut autopilot));
+            return 0;
+        }
+        if let Some(code) = report_if_dead(&mut plant, &mut autopilot) {
+            return code;
+        }
+        match phase {
+            Phase::PlantStarting(since) => {
+                let port = ports::hil_port(instance);
+                if !is_open_or_late(port, hil_transport, since, "plant", "HIL") {
+                    std::thread::sleep(POLL);
+                    continue;
+                }
+                match Child::spawn("autopilot", &exe, &command_lines::autopilot(args)) {
+                    Ok(c) => autopilot = Some(c),
+                    Err(e) => {
+                        child::stop_all(&mut [&mut plant]);
+                        return refuse(format!(
+                            "cannot start the autopilot ({}): {e}",
+                            exe.display()
+                        ));
+                    }
+                }
+                phase = Phase::AutopilotStarting(Instant::now());
+            }
+            Phase::AutopilotStarting(since) => {
+                let port = ports::api_local_port(instance);
+                if is_open_or_late(port, Transport::Udp, since, "autopilot", "API") {
+                    eprintln!("{}", where_to_connect(args));
+                    phase = Phase::Running;
+                }
+            }
+            Phase::Running => {}
+        }
+        std::thread::sleep(POLL);
+    }
+}
+
+/// The children that exist so far.
+fn children<'a>(plant: &'a mut Child, autopilot: &'a mut Option<Child>) -> Vec<&'a mut Child> {
+    std::iter::once(plant).chain(autopilot.as_mut()).collect()
+}
+
+/// If a child has exited: stops the other, prints the dead one's last words, and returns 1.
+fn report_if_dead(plant: &mut Child, autopilot: &mut Option<Child>) -> Option<i32> {
+    let mut all = children(plant, autopilot);
+    let dead = all.iter_mut().position(|c| c.exited().is_some())?;
+    child::stop_all(&mut all);
+    let c = &mut all[dead];
+    let status = c.exited().map_or_else(String::new, |s| s.to_string());
+    let mut report = format!(
+        "quadsitl: the {} exited ({status}); its last words:",
+        c.name
+    );
+    let words = c.last_words();
+    if words.is_empty() {
+        report.push_str("\n    (nothing on stderr)");
+    }
+    for line in words {
+        report.push_str("\n    ");
+        report.push_str(&line);
+    }
+    eprintln!("{report}");
+    Some(1)
+}
+
+/// Whether the child has opened `port`, or has had `READY_WAIT` to do so (said once, and
+/// then the launcher goes on: the check is a courtesy, not a condition).
+fn is_open_or_late(port: u16, transport: Transport, since: Instant, who: &str, what: &str) -> bool {
+    match ready::port_is_open(port, transport) {
+        Some(true) | None => true,
+        Some(false) if since.elapsed() < READY_WAIT => false,
+        Some(false) => {
+            eprintln!(
+                "quadsitl: the {who} has not opened its {what} port {port} after {} s; going on",
+                READY_WAIT.as_secs()
+            );
+            true
+        }
+    }
+}
+
+/// The line that tells a user where to point a ground station or a script.
+fn where_to_connect(args: &SitlArgs) -> String {
+    let i = args.plant.instance;
+    let api = ports::api_remote_port(i);
+    let default_gcs = std::net::SocketAddr::from(([127, 0, 0, 1], ports::GCS_REMOTE_PORT));
+    let gcs = if args.links.gcs == default_gcs {
+        format!(
+            "QGroundControl on UDP {} (autoconnect)",
+            ports::GCS_REMOTE_PORT
+        )
+    } else {
+        format!("GCS stream to {}", args.links.gcs)
+    };
+    let hil = if args.plant.tcp { "tcp" } else { "udp" };
+    format!(
+        "quadsitl: vehicle {} (instance {i}): {gcs}; MAVSDK udpin://0.0.0.0:{api}; \
+         pymavlink udpin:0.0.0.0:{api}; HIL on {hil} 127.0.0.1:{}",
+        ports::system_id(i),
+        ports::hil_port(i)
+    )
+}
+
+/// One line on stderr and exit code 2.
+fn refuse(message: String) -> i32 {
+    eprintln!("quadsitl: error: {message}");
     2
 }

@@ -1,0 +1,167 @@
+//! One supervised child process: started so that it dies with the launcher, its stderr relayed
+//! line by line and its last lines kept, stopped politely and then firmly.
+
+use std::collections::VecDeque;
+use std::ffi::OsString;
+use std::io::{BufRead, BufReader, Write};
+use std::os::unix::process::CommandExt;
+use std::path::Path;
+use std::process::{ExitStatus, Stdio};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// How many of a child's last stderr lines are kept for the report when it dies.
+const KEPT_LINES: usize = 20;
+/// How long a stopped child gets between SIGTERM and SIGKILL.
+pub const STOP_GRACE: Duration = Duration::from_secs(2);
+/// How long the relay may take to drain what a dead child wrote before the report.
+const DRAIN_WAIT: Duration = Duration::from_secs(1);
+/// Poll period while waiting for a child to exit.
+const WAIT_POLL: Duration = Duration::from_millis(10);
+
+/// A child process and the relay of its stderr.
+pub struct Child {
+    /// What the messages call it: "plant" or "autopilot".
+    pub name: &'static str,
+    process: std::process::Child,
+    /// Set once the child has been reaped (its PID may then belong to someone else).
+    status: Option<ExitStatus>,
+    relay: Option<JoinHandle<()>>,
+    last_lines: Arc<Mutex<VecDeque<String>>>,
+}
+
+impl Child {
+    /// Starts `exe args…` with stdout inherited and stderr relayed as `[name] line`.
+    ///
+    /// The child asks the kernel for SIGTERM when its parent dies (PR_SET_PDEATHSIG), so it
+    /// does not outlive a launcher that is SIGKILLed. Linux sends that signal when the
+    /// *thread* that forked the child ends, so children must be spawned from the launcher's
+    /// main thread, which lives as long as the process.
+    pub fn spawn(name: &'static str, exe: &Path, args: &[OsString]) -> std::io::Result<Child> {
+        let launcher = std::process::id() as libc::pid_t;
+        let mut command = std::process::Command::new(exe);
+        command
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::inherit())
+            .stderr(Stdio::piped());
+        // SAFETY: the closure runs between fork and exec and calls only async-signal-safe
+        // functions (prctl, getppid); it allocates nothing.
+        unsafe {
+            command.pre_exec(move || {
+                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM as libc::c_ulong) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                // The launcher may have died between fork and prctl; then no signal will come.
+                if libc::getppid() != launcher {
+                    return Err(std::io::Error::from_raw_os_error(libc::ESRCH));
+                }
+                Ok(())
+            });
+        }
+        let mut process = command.spawn()?;
+        let last_lines = Arc::new(Mutex::new(VecDeque::with_capacity(KEPT_LINES)));
+        let relay = process.stderr.take().map(|stderr| {
+            let kept = Arc::clone(&last_lines);
+            std::thread::spawn(move || relay(name, stderr, &kept))
+        });
+        Ok(Child {
+            name,
+            process,
+            status: None,
+            relay,
+            last_lines,
+        })
+    }
+
+    /// The child's PID.
+    pub fn pid(&self) -> u32 {
+        self.process.id()
+    }
+
+    /// The exit status if the child has exited (reaping it), without waiting.
+    pub fn exited(&mut self) -> Option<ExitStatus> {
+        if self.status.is_none() {
+            // An error here means there is no child to wait for: count it as gone.
+            self.status = match self.process.try_wait() {
+                Ok(s) => s,
+                Err(_) => Some(ExitStatus::default()),
+            };
+        }
+        self.status
+    }
+
+    /// Sends SIGTERM unless the child has already exited.
+    pub fn terminate(&mut self) {
+        if self.exited().is_none() {
+            // SAFETY: kill(2) with the PID of our own unreaped child, which cannot be reused.
+            unsafe { libc::kill(self.pid() as libc::pid_t, libc::SIGTERM) };
+        }
+    }
+
+    /// SIGKILLs the child if it still runs and reaps it.
+    pub fn kill(&mut self) {
+        if self.exited().is_none() {
+            let _ = self.process.kill();
+            self.status = self.process.wait().ok().or(Some(ExitStatus::default()));
+        }
+    }
+
+    /// The last lines the child wrote to stderr, after waiting briefly for the relay to
+    /// reach the end of what it wrote.
+    pub fn last_words(&mut self) -> Vec<String> {
+        let deadline = Instant::now() + DRAIN_WAIT;
+        while self.relay.as_ref().is_some_and(|r| !r.is_finished()) && Instant::now() < deadline {
+            std::thread::sleep(WAIT_POLL);
+        }
+        if self.relay.as_ref().is_some_and(JoinHandle::is_finished) {
+            let _ = self.relay.take().map(JoinHandle::join);
+        }
+        let kept = self.last_lines.lock().unwrap_or_else(|e| e.into_inner());
+        kept.iter().cloned().collect()
+    }
+}
+
+impl Drop for Child {
+    /// A child never outlives its handle, whatever path the launcher leaves by.
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+/// SIGTERM to every child still running, up to `STOP_GRACE` for them to go, then SIGKILL.
+pub fn stop_all(children: &mut [&mut Child]) {
+    for c in children.iter_mut() {
+        c.terminate();
+    }
+    let deadline = Instant::now() + STOP_GRACE;
+    while children.iter_mut().any(|c| c.exited().is_none()) && Instant::now() < deadline {
+        std::thread::sleep(WAIT_POLL);
+    }
+    for c in children.iter_mut() {
+        c.kill();
+    }
+}
+
+/// Copies the child's stderr to ours line by line, keeping the last `KEPT_LINES`.
+fn relay(name: &str, stderr: std::process::ChildStderr, kept: &Mutex<VecDeque<String>>) {
+    let mut reader = BufReader::new(stderr);
+    let mut buf = Vec::new();
+    loop {
+        buf.clear();
+        match reader.read_until(b'\n', &mut buf) {
+            Ok(0) | Err(_) => return,
+            Ok(_) => {}
+        }
+        let line = String::from_utf8_lossy(&buf);
+        let line = line.trim_end_matches(['\n', '\r']);
+        // A closed stderr of ours must not stop the draining, or the child would block.
+        let _ = writeln!(std::io::stderr().lock(), "[{name}] {line}");
+        let mut kept = kept.lock().unwrap_or_else(|e| e.into_inner());
+        if kept.len() == KEPT_LINES {
+            kept.pop_front();
+        }
+        kept.push_back(line.to_owned());
+    }
+}

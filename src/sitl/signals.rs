@@ -1,0 +1,39 @@
+//! SIGINT and SIGTERM to the launcher become a request to stop, read by its supervision loop.
+
+use std::sync::atomic::{AtomicI32, Ordering};
+
+/// The signal that asked the launcher to stop, 0 while none has.
+static REQUESTED: AtomicI32 = AtomicI32::new(0);
+
+/// Only an atomic store: the one thing a signal handler may safely do here.
+extern "C" fn on_signal(signal: libc::c_int) {
+    REQUESTED.store(signal, Ordering::SeqCst);
+}
+
+/// Route SIGINT and SIGTERM to the stop request (the children get the default handling back
+/// at exec, so Ctrl-C still stops them directly too).
+pub fn install() -> std::io::Result<()> {
+    for signal in [libc::SIGINT, libc::SIGTERM] {
+        // SAFETY: a zeroed sigaction is a valid "no flags, empty mask" value, and the
+        // handler only stores to an atomic.
+        let rc = unsafe {
+            let mut action: libc::sigaction = std::mem::zeroed();
+            action.sa_sigaction = on_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
+            action.sa_flags = libc::SA_RESTART;
+            libc::sigemptyset(&mut action.sa_mask);
+            libc::sigaction(signal, &action, std::ptr::null_mut())
+        };
+        if rc != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+    }
+    Ok(())
+}
+
+/// The signal that asked to stop, if one has.
+pub fn requested() -> Option<libc::c_int> {
+    match REQUESTED.load(Ordering::SeqCst) {
+        0 => None,
+        s => Some(s),
+    }
+}
