@@ -1,0 +1,405 @@
+//! `quadsitl sitl` from the outside: the launcher as a user runs it, its two children found
+//! in /proc by their command lines, signals sent by PID.
+//!
+//! Each test has an instance of its own in 150..160, so its children's ports and command
+//! lines (`quadsitl plant --instance=I …`) are its own even with tests running in parallel.
+//! Every process a test starts, and every child of its instance, is SIGKILLed by PID when
+//! the test ends, passed or failed.
+//!
+//! To hold the launcher in a known state without any switch in the product, some tests give
+//! it a FIFO as the airframe file: the plant then blocks opening it, alive but without its
+//! HIL port, and the launcher waits for that port before it starts the autopilot. Tests that
+//! need both children running check that the autopilot stays up for a second; while the
+//! autopilot process still exits at once, they check the launcher's handling of that instead.
+
+use std::ffi::CString;
+use std::io::Read;
+use std::path::PathBuf;
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+const EXE: &str = env!("CARGO_BIN_EXE_quadsitl");
+/// How long a child may take to go once its launcher is gone or has stopped it (the
+/// launcher's grace is 2 s before SIGKILL; PR_SET_PDEATHSIG acts at once).
+const GONE_WITHIN: Duration = Duration::from_secs(2);
+
+/// A launcher started by a test.
+struct Launcher {
+    process: Child,
+    instance: u16,
+    status: Option<ExitStatus>,
+    stderr: mpsc::Receiver<String>,
+}
+
+impl Launcher {
+    /// `quadsitl sitl --instance=I --speed max EXTRA…`, stdout discarded, stderr collected.
+    fn start(instance: u16, extra: &[&str]) -> Launcher {
+        let mut process = Command::new(EXE)
+            .arg("sitl")
+            .arg(format!("--instance={instance}"))
+            .args(["--speed", "max"])
+            .args(extra)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("start quadsitl sitl");
+        let mut pipe = process.stderr.take().expect("stderr is piped");
+        let (tx, stderr) = mpsc::channel();
+        std::thread::spawn(move || {
+            let mut text = String::new();
+            let _ = pipe.read_to_string(&mut text);
+            let _ = tx.send(text);
+        });
+        Launcher {
+            process,
+            instance,
+            status: None,
+            stderr,
+        }
+    }
+
+    fn pid(&self) -> libc::pid_t {
+        self.process.id() as libc::pid_t
+    }
+
+    /// The exit status once the launcher has exited.
+    fn exited(&mut self) -> Option<ExitStatus> {
+        if self.status.is_none() {
+            self.status = self.process.try_wait().expect("try_wait on the launcher");
+        }
+        self.status
+    }
+
+    /// Waits up to `within` for the launcher to exit.
+    fn wait_exit(&mut self, within: Duration) -> Option<ExitStatus> {
+        wait_until(within, || self.exited().is_some());
+        self.exited()
+    }
+
+    /// Sends `signal` to the launcher (still running: it has not been reaped).
+    fn signal(&mut self, signal: libc::c_int) {
+        assert!(self.exited().is_none(), "the launcher is not running");
+        // SAFETY: kill(2) on our own unreaped child.
+        assert_eq!(unsafe { libc::kill(self.pid(), signal) }, 0);
+    }
+
+    /// Everything the launcher wrote to stderr (call once it has exited).
+    fn stderr(&self) -> String {
+        self.stderr
+            .recv_timeout(Duration::from_secs(5))
+            .expect("the launcher's stderr reaches its end")
+    }
+
+    fn plants(&self) -> Vec<libc::pid_t> {
+        children("plant", self.instance)
+    }
+
+    fn autopilots(&self) -> Vec<libc::pid_t> {
+        children("autopilot", self.instance)
+    }
+
+    /// Waits until the plant runs, blocked on the FIFO airframe, and returns its PID.
+    fn waiting_plant(&mut self) -> libc::pid_t {
+        let mut plant = None;
+        wait_until(Duration::from_secs(5), || {
+            plant = self.plants().first().copied();
+            plant.is_some() || self.exited().is_some()
+        });
+        let plant = plant.unwrap_or_else(|| panic!("no plant started: {}", self.stderr()));
+        // Held on the FIFO, the plant never opens its port, so the autopilot must not start.
+        std::thread::sleep(Duration::from_millis(300));
+        assert!(self.autopilots().is_empty(), "the autopilot started early");
+        assert!(
+            self.exited().is_none(),
+            "the launcher exited: {}",
+            self.stderr()
+        );
+        plant
+    }
+
+    /// Whether both children come up and the autopilot stays up for a second (a real
+    /// autopilot), or the launcher exits first (an autopilot that dies at once).
+    fn both_children_stay_up(&mut self) -> bool {
+        let deadline = Instant::now() + Duration::from_secs(10);
+        let mut up_since: Option<Instant> = None;
+        while Instant::now() < deadline {
+            if self.exited().is_some() {
+                return false;
+            }
+            let up = !self.plants().is_empty() && !self.autopilots().is_empty();
+            match up_since {
+                _ if !up => up_since = None,
+                None => up_since = Some(Instant::now()),
+                Some(t) if t.elapsed() >= Duration::from_secs(1) => return true,
+                Some(_) => {}
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        panic!("within 10 s neither did both children stay up nor did the launcher exit");
+    }
+
+    /// What the launcher does today, with an autopilot process that exits at once: stops
+    /// the plant, reports the autopilot's last words, exits 1.
+    fn assert_reports_the_dead_autopilot(&mut self) {
+        let status = self
+            .wait_exit(Duration::from_secs(5))
+            .expect("the launcher exits once the autopilot has died");
+        let stderr = self.stderr();
+        assert_eq!(status.code(), Some(1), "{stderr}");
+        assert!(
+            stderr.contains("quadsitl: the autopilot exited (exit status: 2); its last words:"),
+            "{stderr}"
+        );
+        assert!(stderr.contains("not built yet"), "{stderr}");
+        assert!(self.plants().is_empty(), "the plant outlived the launcher");
+    }
+}
+
+impl Drop for Launcher {
+    fn drop(&mut self) {
+        if self.exited().is_none() {
+            let _ = self.process.kill();
+            let _ = self.process.wait();
+        }
+        for pid in self.plants().into_iter().chain(self.autopilots()) {
+            // SAFETY: kill(2) by PID on a process of this test's own instance.
+            unsafe { libc::kill(pid, libc::SIGKILL) };
+        }
+    }
+}
+
+/// Live processes whose command line is `quadsitl ROLE … --instance=I …` (a zombie's
+/// command line reads empty, so a dead child no longer counts).
+fn children(role: &str, instance: u16) -> Vec<libc::pid_t> {
+    let instance = format!("--instance={instance}");
+    let Ok(entries) = std::fs::read_dir("/proc") else {
+        return Vec::new();
+    };
+    entries
+        .flatten()
+        .filter_map(|e| e.file_name().to_str()?.parse::<libc::pid_t>().ok())
+        .filter(|pid| {
+            let Ok(raw) = std::fs::read(format!("/proc/{pid}/cmdline")) else {
+                return false;
+            };
+            let argv: Vec<&[u8]> = raw.split(|b| *b == 0).collect();
+            argv.get(1) == Some(&role.as_bytes()) && argv.contains(&instance.as_bytes())
+        })
+        .collect()
+}
+
+/// Whether `pid` is a live process (neither gone nor a zombie).
+fn alive(pid: libc::pid_t) -> bool {
+    let Ok(stat) = std::fs::read_to_string(format!("/proc/{pid}/stat")) else {
+        return false;
+    };
+    // The state follows the parenthesized command name, which may itself hold ") ".
+    let state = stat
+        .rsplit_once(") ")
+        .and_then(|(_, rest)| rest.chars().next());
+    !matches!(state, Some('Z' | 'X') | None)
+}
+
+/// Polls `done` every 20 ms for up to `within`; returns whether it came true.
+fn wait_until(within: Duration, mut done: impl FnMut() -> bool) -> bool {
+    let deadline = Instant::now() + within;
+    loop {
+        if done() {
+            return true;
+        }
+        if Instant::now() >= deadline {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// A FIFO to give the plant as its airframe file, removed on drop.
+struct Fifo(PathBuf);
+
+impl Fifo {
+    fn new(test: &str) -> Fifo {
+        let path =
+            std::env::temp_dir().join(format!("quadsitl-sitl-{}-{test}.fifo", std::process::id()));
+        let _ = std::fs::remove_file(&path);
+        let c = CString::new(path.to_str().expect("a UTF-8 temp path")).expect("no NUL");
+        // SAFETY: a valid NUL-terminated path.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0, "mkfifo");
+        Fifo(path)
+    }
+
+    fn airframe(&self) -> String {
+        format!("--airframe={}", self.0.display())
+    }
+}
+
+impl Drop for Fifo {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+#[test]
+fn an_autopilot_that_dies_stops_the_plant_and_is_reported() {
+    let mut l = Launcher::start(150, &[]);
+    if l.wait_exit(Duration::from_secs(5)).is_none() {
+        // A real autopilot: nothing dies by itself. The plant failing to start is tested
+        // below; here it is enough that both children run.
+        assert!(!l.plants().is_empty() && !l.autopilots().is_empty());
+        return;
+    }
+    l.assert_reports_the_dead_autopilot();
+}
+
+#[test]
+fn a_plant_that_cannot_start_is_reported_and_no_autopilot_starts() {
+    let mut l = Launcher::start(151, &["--airframe=/nonexistent/quadsitl-airframe.toml"]);
+    let status = l
+        .wait_exit(Duration::from_secs(5))
+        .expect("the launcher exits");
+    let stderr = l.stderr();
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("quadsitl: the plant exited (exit status: 2); its last words:"),
+        "{stderr}"
+    );
+    assert!(
+        stderr.contains("no such built-in airframe or file"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("[autopilot]"), "{stderr}");
+    assert!(l.plants().is_empty() && l.autopilots().is_empty());
+}
+
+#[test]
+fn the_plant_dies_with_a_sigkilled_launcher() {
+    let fifo = Fifo::new("sigkill");
+    let mut l = Launcher::start(152, &[&fifo.airframe()]);
+    let plant = l.waiting_plant();
+    l.signal(libc::SIGKILL);
+    // No handler runs in a SIGKILLed launcher: only PR_SET_PDEATHSIG can stop the plant.
+    assert!(
+        wait_until(GONE_WITHIN, || !alive(plant)),
+        "the plant outlived its SIGKILLed launcher"
+    );
+}
+
+#[test]
+fn both_children_die_with_a_sigkilled_launcher() {
+    let mut l = Launcher::start(153, &[]);
+    if !l.both_children_stay_up() {
+        l.assert_reports_the_dead_autopilot();
+        return;
+    }
+    let pids: Vec<_> = l.plants().into_iter().chain(l.autopilots()).collect();
+    l.signal(libc::SIGKILL);
+    assert!(
+        wait_until(GONE_WITHIN, || !pids.iter().any(|p| alive(*p))),
+        "a child outlived its SIGKILLed launcher"
+    );
+}
+
+#[test]
+fn sigterm_stops_the_plant_and_exits_0() {
+    let fifo = Fifo::new("sigterm");
+    let mut l = Launcher::start(154, &[&fifo.airframe()]);
+    let plant = l.waiting_plant();
+    l.signal(libc::SIGTERM);
+    let status = l.wait_exit(GONE_WITHIN + Duration::from_secs(1));
+    let status = status.expect("the launcher exits on SIGTERM");
+    assert_eq!(status.code(), Some(0), "{}", l.stderr());
+    assert!(!alive(plant), "the plant outlived the launcher");
+}
+
+#[test]
+fn sigterm_stops_both_children_and_exits_0() {
+    let mut l = Launcher::start(155, &[]);
+    if !l.both_children_stay_up() {
+        l.assert_reports_the_dead_autopilot();
+        return;
+    }
+    let pids: Vec<_> = l.plants().into_iter().chain(l.autopilots()).collect();
+    l.signal(libc::SIGTERM);
+    let status = l.wait_exit(GONE_WITHIN + Duration::from_secs(1));
+    let status = status.expect("the launcher exits on SIGTERM");
+    assert_eq!(status.code(), Some(0), "{}", l.stderr());
+    assert!(
+        !pids.iter().any(|p| alive(*p)),
+        "a child outlived the launcher"
+    );
+}
+
+#[test]
+fn sigint_stops_the_plant_and_exits_0() {
+    let fifo = Fifo::new("sigint");
+    let mut l = Launcher::start(156, &[&fifo.airframe()]);
+    let plant = l.waiting_plant();
+    // Only the launcher: a terminal's Ctrl-C would reach the children too, and the
+    // launcher must stop them when it alone is interrupted.
+    l.signal(libc::SIGINT);
+    let status = l.wait_exit(GONE_WITHIN + Duration::from_secs(1));
+    let status = status.expect("the launcher exits on SIGINT");
+    assert_eq!(status.code(), Some(0), "{}", l.stderr());
+    assert!(!alive(plant), "the plant outlived the launcher");
+}
+
+#[test]
+fn the_plant_gets_the_options_as_given() {
+    let fifo = Fifo::new("options");
+    let airframe = fifo.airframe();
+    let mut l = Launcher::start(
+        157,
+        &[
+            &airframe,
+            "--home",
+            "-35.36,149.16,584",
+            "--wind=-1,2,0.5",
+            "--sensors",
+            "ideal",
+            "--seed",
+            "9",
+            "--rate",
+            "500",
+            "--tcp",
+        ],
+    );
+    let plant = l.waiting_plant();
+    let raw = std::fs::read(format!("/proc/{plant}/cmdline")).expect("the plant's cmdline");
+    let argv: Vec<String> = raw
+        .split(|b| *b == 0)
+        .filter(|a| !a.is_empty())
+        .map(|a| String::from_utf8_lossy(a).into_owned())
+        .collect();
+    for expected in [
+        "plant",
+        "--instance=157",
+        "--speed=max",
+        "--home=-35.36,149.16,584",
+        "--wind=-1,2,0.5",
+        "--sensors=ideal",
+        "--seed=9",
+        "--rate=500",
+        "--tcp",
+        airframe.as_str(),
+    ] {
+        assert!(
+            argv.iter().any(|a| a == expected),
+            "{expected} not in {argv:?}"
+        );
+    }
+}
+
+#[test]
+fn bad_options_are_refused_before_anything_starts() {
+    for bad in [&["--instance=200"][..], &["--speed=0"], &["--home=91,0,0"]] {
+        let out = Command::new(EXE)
+            .arg("sitl")
+            .args(bad)
+            .stdin(Stdio::null())
+            .output()
+            .expect("run quadsitl sitl");
+        assert_eq!(out.status.code(), Some(2), "{bad:?}");
+    }
+}
