@@ -66,6 +66,8 @@ pub struct FlightCore {
     last_allocation: Option<Allocation>,
     /// MPC_THR_HOVER: the collective that holds a level hover.
     hover_thrust: f64,
+    /// The collective commanded on the latest frame (0 when disarmed).
+    thrust_norm: f64,
 }
 
 impl FlightCore {
@@ -84,7 +86,28 @@ impl FlightCore {
             last_position_us: None,
             last_allocation: None,
             hover_thrust: params.control.mpc_thr_hover,
+            thrust_norm: 0.0,
         }
+    }
+
+    /// New gains and limits, taking effect from the next frame without resetting any
+    /// integrator or the estimate (a parameter changed in flight).
+    pub fn set_params(&mut self, params: &FlightParams) {
+        self.ekf.set_params(params.ekf);
+        self.position.set_params(&params.control);
+        self.attitude.set_params(&params.control);
+        self.rate.set_params(&params.control);
+        self.hover_thrust = params.control.mpc_thr_hover;
+    }
+
+    /// The collective commanded on the latest frame, fraction of maximum thrust.
+    pub fn thrust_norm(&self) -> f64 {
+        self.thrust_norm
+    }
+
+    /// MPC_THR_HOVER.
+    pub fn hover_thrust(&self) -> f64 {
+        self.hover_thrust
     }
 
     /// The estimator's current output.
@@ -111,6 +134,7 @@ impl FlightCore {
         let (rate_sp, thrust) = match setpoint {
             Setpoint::Idle => {
                 self.reset_loops();
+                self.thrust_norm = 0.0;
                 return Output {
                     armed: false,
                     controls: [0.0; 16],
@@ -169,6 +193,7 @@ impl FlightCore {
         let torque = self
             .rate
             .update(est.rate_body_radps, rate_sp, dt, &self.saturation, false);
+        self.thrust_norm = thrust;
         let allocation = self.allocator.allocate(torque, thrust);
         self.saturation = allocation.saturation;
         let out = Output {

@@ -2,9 +2,15 @@
 //! Pure: commands and client inputs arrive as values with the clocks they were read at;
 //! the simulated clock comes with each sensor frame.
 
+mod arming;
+mod failsafe;
+mod land_detector;
 mod mode;
 mod params;
 
+pub use arming::{PrearmFacts, PrearmFailure, prearm_check};
+pub use failsafe::{BatteryLevel, FailsafeFlags, FailsafeReason, failsafe_action};
+pub use land_detector::{LandDetector, LandDetectorParams, LandInput};
 pub use mode::Mode;
 pub use params::{CommanderParams, FailsafeAction};
 

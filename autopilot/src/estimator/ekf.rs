@@ -109,6 +109,11 @@ impl Ekf {
         *self = Ekf::new(self.params);
     }
 
+    /// New noise figures, gates and delays from the next frame on (the state is kept).
+    pub fn set_params(&mut self, params: EkfParams) {
+        self.params = params;
+    }
+
     /// The parameters in use.
     pub fn params(&self) -> &EkfParams {
         &self.params

@@ -1,0 +1,161 @@
+//! The land detector: decides from the estimate and the commanded thrust whether the vehicle
+//! is on the ground. Like PX4's multicopter detector it needs every sign of ground contact
+//! — low thrust, no vertical or horizontal motion — to hold for a while before it says
+//! landed, and a clear climb (or height) to say airborne.
+
+/// Thresholds of the land detector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LandDetectorParams {
+    /// Vertical speed below which the vehicle may be landed, m/s (PX4's LNDMC_Z_VEL_MAX).
+    pub z_vel_max_mps: f64,
+    /// Horizontal speed below which the vehicle may be landed, m/s (LNDMC_XY_VEL_MAX).
+    pub xy_vel_max_mps: f64,
+    /// Commanded collective below this fraction of hover thrust counts as "not lifting".
+    pub low_thrust_ratio: f64,
+    /// Every landed sign must hold this long, s.
+    pub landed_time_s: f64,
+    /// Height above the point of arming that counts as airborne, m.
+    pub takeoff_height_m: f64,
+}
+
+impl Default for LandDetectorParams {
+    fn default() -> Self {
+        Self {
+            z_vel_max_mps: 0.5,
+            xy_vel_max_mps: 1.5,
+            low_thrust_ratio: 0.6,
+            landed_time_s: 1.0,
+            takeoff_height_m: 0.5,
+        }
+    }
+}
+
+/// What the detector looks at each frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LandInput {
+    pub time_us: u64,
+    pub armed: bool,
+    /// Estimated NED velocity, m/s.
+    pub vel_ned_mps: [f64; 3],
+    /// Estimated down position, m (local frame).
+    pub pos_d_m: f64,
+    /// Commanded collective thrust, fraction of maximum.
+    pub thrust_norm: f64,
+    /// MPC_THR_HOVER.
+    pub hover_thrust: f64,
+}
+
+/// The detector's state.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LandDetector {
+    params: LandDetectorParams,
+    landed: bool,
+    /// When the landed signs started to hold.
+    maybe_since_us: Option<u64>,
+    /// Down position where the vehicle was last on the ground.
+    ground_d_m: Option<f64>,
+}
+
+impl LandDetector {
+    /// On the ground (the vehicle starts there).
+    pub fn new(params: LandDetectorParams) -> Self {
+        Self {
+            params,
+            landed: true,
+            maybe_since_us: None,
+            ground_d_m: None,
+        }
+    }
+
+    /// Whether the vehicle is on the ground.
+    pub fn landed(&self) -> bool {
+        self.landed
+    }
+
+    /// Height above where the vehicle last stood, m (0 before it has stood anywhere).
+    pub fn height_above_ground_m(&self, pos_d_m: f64) -> f64 {
+        self.ground_d_m.map_or(0.0, |g| g - pos_d_m)
+    }
+
+    /// One frame; returns whether the vehicle is landed now.
+    pub fn update(&mut self, x: &LandInput) -> bool {
+        let p = &self.params;
+        if !x.armed {
+            // Disarmed: on the ground by definition (a disarmed vehicle in the air falls).
+            self.landed = true;
+            self.maybe_since_us = None;
+            if x.pos_d_m.is_finite() {
+                self.ground_d_m = Some(x.pos_d_m);
+            }
+            return true;
+        }
+        let [vn, ve, vd] = x.vel_ned_mps;
+        let finite = vn.is_finite() && ve.is_finite() && vd.is_finite() && x.pos_d_m.is_finite();
+        if self.landed {
+            let height = self.height_above_ground_m(x.pos_d_m);
+            let lifting = x.thrust_norm > p.low_thrust_ratio * x.hover_thrust;
+            let climbing = lifting && vd < -p.z_vel_max_mps;
+            if finite && (height > p.takeoff_height_m || climbing) {
+                self.landed = false;
+                self.maybe_since_us = None;
+            }
+            return self.landed;
+        }
+        let still = finite
+            && vd.abs() < p.z_vel_max_mps
+            && vn.hypot(ve) < p.xy_vel_max_mps
+            && x.thrust_norm < p.low_thrust_ratio * x.hover_thrust;
+        if !still {
+            self.maybe_since_us = None;
+            return false;
+        }
+        let since = *self.maybe_since_us.get_or_insert(x.time_us);
+        if x.time_us.saturating_sub(since) as f64 * 1e-6 >= p.landed_time_s {
+            self.landed = true;
+            self.maybe_since_us = None;
+            self.ground_d_m = Some(x.pos_d_m);
+        }
+        self.landed
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn input(t_s: f64, armed: bool, vd: f64, pd: f64, thrust: f64) -> LandInput {
+        LandInput {
+            time_us: (t_s * 1e6) as u64,
+            armed,
+            vel_ned_mps: [0.0, 0.0, vd],
+            pos_d_m: pd,
+            thrust_norm: thrust,
+            hover_thrust: 0.22,
+        }
+    }
+
+    #[test]
+    fn takes_off_on_height_and_lands_after_a_second_of_stillness() {
+        let mut d = LandDetector::new(LandDetectorParams::default());
+        assert!(d.update(&input(0.0, false, 0.0, 0.0, 0.0)));
+        // Armed at idle on the ground: still landed.
+        assert!(d.update(&input(0.1, true, 0.0, 0.0, 0.05)));
+        // Climbing under thrust: airborne.
+        assert!(!d.update(&input(0.2, true, -1.0, -0.2, 0.3)));
+        // Hovering (thrust at hover, no motion): not landed.
+        for i in 0..200 {
+            assert!(!d.update(&input(0.3 + i as f64 * 0.01, true, 0.0, -5.0, 0.22)));
+        }
+        // Touchdown: thrust drops, no motion; landed only after 1 s.
+        assert!(!d.update(&input(3.0, true, 0.0, 0.0, 0.05)));
+        assert!(!d.update(&input(3.9, true, 0.0, 0.0, 0.05)));
+        assert!(d.update(&input(4.0, true, 0.0, 0.0, 0.05)));
+    }
+
+    #[test]
+    fn a_nan_estimate_never_reports_airborne_or_landed_changes() {
+        let mut d = LandDetector::new(LandDetectorParams::default());
+        d.update(&input(0.0, true, 0.0, 0.0, 0.05));
+        assert!(d.update(&input(0.1, true, f64::NAN, f64::NAN, 0.3)));
+    }
+}
