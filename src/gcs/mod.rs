@@ -1,4 +1,7 @@
 //! The autopilot's GCS and API links (SPEC §4): telemetry, commands, parameters and
 //! missions in MAVLink terms, translated to and from the autopilot's own types.
 
+#[cfg(test)]
+mod fixture;
+pub mod messages;
 pub mod px4_mode;
