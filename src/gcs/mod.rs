@@ -5,3 +5,4 @@
 mod fixture;
 pub mod messages;
 pub mod px4_mode;
+pub mod service;
