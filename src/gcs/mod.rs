@@ -6,3 +6,4 @@ mod fixture;
 pub mod messages;
 pub mod px4_mode;
 pub mod service;
+pub mod telemetry;
