@@ -1,0 +1,333 @@
+use super::*;
+use MavMissionResult::*;
+
+/// A waypoint as MAVSDK sends it: 47.3980 N 8.5460 E, 10 m above home.
+fn waypoint() -> MISSION_ITEM_INT_DATA {
+    MISSION_ITEM_INT_DATA {
+        param1: 0.5,
+        param2: 1.0,
+        param3: 0.0,
+        param4: f32::NAN,
+        x: 473_980_000,
+        y: 85_460_000,
+        z: 10.0,
+        seq: 0,
+        command: MavCmd::MAV_CMD_NAV_WAYPOINT,
+        target_system: 1,
+        target_component: 1,
+        frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        current: 1,
+        autocontinue: 1,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+    }
+}
+
+fn with(f: impl FnOnce(&mut MISSION_ITEM_INT_DATA)) -> MISSION_ITEM_INT_DATA {
+    let mut m = waypoint();
+    f(&mut m);
+    m
+}
+
+#[test]
+fn mavsdk_waypoint() {
+    let item = item_from_int(&waypoint(), 1).unwrap();
+    let MissionItem::Waypoint(w) = item else {
+        panic!("{item:?}")
+    };
+    assert!((w.position.lat_deg - 47.398).abs() < 1e-9);
+    assert!((w.position.lon_deg - 8.546).abs() < 1e-9);
+    assert_eq!(w.position.alt, Altitude::AboveHome(10.0));
+    assert_eq!(w.hold_s, 0.5);
+    assert_eq!(w.acceptance_radius_m, Some(1.0));
+    assert_eq!(w.yaw_deg, None);
+}
+
+#[test]
+fn qgc_non_int_global_frames_carry_1e7_degrees() {
+    let m = with(|m| m.frame = MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT);
+    let Ok(MissionItem::Waypoint(w)) = item_from_int(&m, 1) else {
+        panic!()
+    };
+    assert!((w.position.lat_deg - 47.398).abs() < 1e-9);
+    let m = with(|m| {
+        m.frame = MavFrame::MAV_FRAME_GLOBAL;
+        m.z = 498.0;
+    });
+    let Ok(MissionItem::Waypoint(w)) = item_from_int(&m, 1) else {
+        panic!()
+    };
+    assert_eq!(w.position.alt, Altitude::Amsl(498.0));
+}
+
+#[test]
+fn zero_acceptance_radius_is_the_default() {
+    let m = with(|m| m.param2 = 0.0);
+    let Ok(MissionItem::Waypoint(w)) = item_from_int(&m, 1) else {
+        panic!()
+    };
+    assert_eq!(w.acceptance_radius_m, None);
+}
+
+#[test]
+fn refusals_name_the_field() {
+    let cases: [(&str, MISSION_ITEM_INT_DATA, MavMissionResult); 12] = [
+        (
+            "terrain frame",
+            with(|m| m.frame = MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT_INT),
+            MAV_MISSION_UNSUPPORTED_FRAME,
+        ),
+        (
+            "local frame",
+            with(|m| m.frame = MavFrame::MAV_FRAME_LOCAL_NED),
+            MAV_MISSION_UNSUPPORTED_FRAME,
+        ),
+        (
+            "waypoint in the mission frame",
+            with(|m| m.frame = MavFrame::MAV_FRAME_MISSION),
+            MAV_MISSION_UNSUPPORTED_FRAME,
+        ),
+        (
+            "latitude 95°",
+            with(|m| m.x = 950_000_000),
+            MAV_MISSION_INVALID_PARAM5_X,
+        ),
+        (
+            "longitude −181°",
+            with(|m| m.y = -1_810_000_000),
+            MAV_MISSION_INVALID_PARAM6_Y,
+        ),
+        (
+            "altitude NaN",
+            with(|m| m.z = f32::NAN),
+            MAV_MISSION_INVALID_PARAM7,
+        ),
+        (
+            "hold NaN",
+            with(|m| m.param1 = f32::NAN),
+            MAV_MISSION_INVALID_PARAM1,
+        ),
+        (
+            "hold −1 s",
+            with(|m| m.param1 = -1.0),
+            MAV_MISSION_INVALID_PARAM1,
+        ),
+        (
+            "radius NaN",
+            with(|m| m.param2 = f32::NAN),
+            MAV_MISSION_INVALID_PARAM2,
+        ),
+        (
+            "yaw 400°",
+            with(|m| m.param4 = 400.0),
+            MAV_MISSION_INVALID_PARAM4,
+        ),
+        (
+            "NAV_DELAY",
+            with(|m| m.command = MavCmd::MAV_CMD_NAV_DELAY),
+            MAV_MISSION_UNSUPPORTED,
+        ),
+        (
+            "loiter forever",
+            with(|m| m.command = MavCmd::MAV_CMD_NAV_LOITER_UNLIM),
+            MAV_MISSION_UNSUPPORTED,
+        ),
+    ];
+    for (what, m, want) in cases {
+        assert_eq!(item_from_int(&m, 1), Err(want), "{what}");
+    }
+}
+
+fn do_item(command: MavCmd, params: [f32; 4]) -> MISSION_ITEM_INT_DATA {
+    with(|m| {
+        m.command = command;
+        m.frame = MavFrame::MAV_FRAME_MISSION;
+        [m.param1, m.param2, m.param3, m.param4] = params;
+        (m.x, m.y, m.z) = (0, 0, f32::NAN);
+    })
+}
+
+#[test]
+fn change_speed_as_mavsdk_sends_it() {
+    let m = do_item(MavCmd::MAV_CMD_DO_CHANGE_SPEED, [1.0, 7.5, -1.0, 0.0]);
+    assert_eq!(
+        item_from_int(&m, 1),
+        Ok(MissionItem::ChangeSpeed {
+            speed_mps: Some(7.5)
+        })
+    );
+    let m = do_item(MavCmd::MAV_CMD_DO_CHANGE_SPEED, [1.0, -1.0, -1.0, 0.0]);
+    assert_eq!(
+        item_from_int(&m, 1),
+        Ok(MissionItem::ChangeSpeed { speed_mps: None })
+    );
+    let m = do_item(MavCmd::MAV_CMD_DO_CHANGE_SPEED, [1.0, f32::NAN, -1.0, 0.0]);
+    assert_eq!(item_from_int(&m, 1), Err(MAV_MISSION_INVALID_PARAM2));
+    let m = do_item(MavCmd::MAV_CMD_DO_CHANGE_SPEED, [1.0, 80.0, -1.0, 0.0]);
+    assert_eq!(item_from_int(&m, 1), Err(MAV_MISSION_INVALID_PARAM2));
+}
+
+#[test]
+fn jump_targets_and_repeats() {
+    let jump =
+        |target: f32, repeat: f32| do_item(MavCmd::MAV_CMD_DO_JUMP, [target, repeat, 0.0, 0.0]);
+    assert_eq!(
+        item_from_int(&jump(1.0, 3.0), 4),
+        Ok(MissionItem::Jump {
+            target: 1,
+            repeat: 3
+        })
+    );
+    assert_eq!(
+        item_from_int(&jump(4.0, 3.0), 4),
+        Err(MAV_MISSION_INVALID_PARAM1)
+    );
+    assert_eq!(
+        item_from_int(&jump(1.5, 3.0), 4),
+        Err(MAV_MISSION_INVALID_PARAM1)
+    );
+    assert_eq!(
+        item_from_int(&jump(f32::NAN, 3.0), 4),
+        Err(MAV_MISSION_INVALID_PARAM1)
+    );
+    assert_eq!(
+        item_from_int(&jump(-1.0, 3.0), 4),
+        Err(MAV_MISSION_INVALID_PARAM1)
+    );
+    assert_eq!(
+        item_from_int(&jump(1.0, f32::NAN), 4),
+        Err(MAV_MISSION_INVALID_PARAM2)
+    );
+    assert_eq!(
+        item_from_int(&jump(1.0, -2.0), 4),
+        Err(MAV_MISSION_INVALID_PARAM2)
+    );
+}
+
+#[test]
+fn takeoff_and_land_without_a_position_stay_where_they_are() {
+    let takeoff = with(|m| {
+        m.command = MavCmd::MAV_CMD_NAV_TAKEOFF;
+        (m.x, m.y, m.z) = (0, 0, 15.0);
+    });
+    assert_eq!(
+        item_from_int(&takeoff, 1),
+        Ok(MissionItem::Takeoff {
+            alt: Altitude::AboveHome(15.0),
+            lat_lon_deg: None,
+            yaw_deg: None
+        })
+    );
+    let land = with(|m| {
+        m.command = MavCmd::MAV_CMD_NAV_LAND;
+        (m.x, m.y, m.z, m.param4) = (0, 0, 0.0, 90.0);
+    });
+    assert_eq!(
+        item_from_int(&land, 1),
+        Ok(MissionItem::Land {
+            lat_lon_deg: None,
+            yaw_deg: Some(90.0)
+        })
+    );
+}
+
+#[test]
+fn legacy_float_item_in_degrees() {
+    let m = MISSION_ITEM_DATA {
+        param1: 30.0,
+        param2: 0.0,
+        param3: 0.0,
+        param4: 45.0,
+        x: 47.398,
+        y: 8.546,
+        z: 20.0,
+        seq: 0,
+        command: MavCmd::MAV_CMD_NAV_LOITER_TIME,
+        target_system: 1,
+        target_component: 1,
+        frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT,
+        current: 0,
+        autocontinue: 1,
+        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+    };
+    let Ok(MissionItem::LoiterTime {
+        position,
+        time_s,
+        yaw_deg,
+    }) = item_from_float(&m, 1)
+    else {
+        panic!()
+    };
+    assert!((position.lat_deg - 47.398).abs() < 1e-5);
+    assert_eq!((time_s, yaw_deg), (30.0, Some(45.0)));
+    let nan_lat = MISSION_ITEM_DATA { x: f32::NAN, ..m };
+    assert_eq!(
+        item_from_float(&nan_lat, 1),
+        Err(MAV_MISSION_INVALID_PARAM5_X)
+    );
+}
+
+#[test]
+fn every_validation_name_maps_to_a_param() {
+    for name in [
+        "hold",
+        "loiter time",
+        "acceptance radius",
+        "speed",
+        "repeat",
+        "yaw",
+    ] {
+        let e = ItemError::Param { name, value: 0.0 };
+        assert_ne!(item_error_result(&e), MAV_MISSION_INVALID, "{name}");
+    }
+}
+
+/// Fields compared bit for bit, so NaN yaw equals NaN yaw.
+fn wire(m: &MISSION_ITEM_INT_DATA) -> (MavFrame, MavCmd, [u32; 4], i32, i32, u32) {
+    let p = [m.param1, m.param2, m.param3, m.param4].map(f32::to_bits);
+    (m.frame, m.command, p, m.x, m.y, m.z.to_bits())
+}
+
+#[test]
+fn canonical_forms_round_trip() {
+    let items = [
+        with(|m| {
+            m.command = MavCmd::MAV_CMD_NAV_TAKEOFF;
+            [m.param1, m.param2, m.param3] = [0.0; 3];
+            (m.x, m.y) = (0, 0);
+        }),
+        waypoint(),
+        with(|m| {
+            m.frame = MavFrame::MAV_FRAME_GLOBAL_INT;
+            (m.param1, m.param2, m.param4, m.z) = (0.0, 0.0, -90.0, 520.5);
+        }),
+        with(|m| {
+            m.command = MavCmd::MAV_CMD_NAV_LOITER_TIME;
+            (m.param1, m.param2, m.param4) = (12.0, 0.0, 180.0);
+        }),
+        with(|m| {
+            m.command = MavCmd::MAV_CMD_NAV_LAND;
+            [m.param1, m.param2, m.param3] = [0.0; 3];
+            m.z = 0.0;
+        }),
+        do_item(MavCmd::MAV_CMD_DO_CHANGE_SPEED, [1.0, 4.0, -1.0, 0.0]),
+        do_item(MavCmd::MAV_CMD_DO_CHANGE_SPEED, [1.0, -1.0, -1.0, 0.0]),
+        do_item(MavCmd::MAV_CMD_DO_JUMP, [1.0, 2.0, 0.0, 0.0]),
+        do_item(MavCmd::MAV_CMD_DO_JUMP, [0.0, -1.0, 0.0, 0.0]),
+        do_item(MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH, [0.0; 4]),
+    ];
+    for (seq, sent) in items.iter().enumerate() {
+        let mut sent = sent.clone();
+        if sent.frame == MavFrame::MAV_FRAME_MISSION {
+            sent.z = 0.0;
+        }
+        let item = item_from_int(&sent, items.len()).unwrap();
+        let back = item_to_int(&item, seq as u16, (255, 190));
+        assert_eq!(wire(&back), wire(&sent), "{item:?}");
+        assert_eq!(
+            (back.seq, back.target_system, back.target_component),
+            (seq as u16, 255, 190)
+        );
+        assert_eq!(back.mission_type, MavMissionType::MAV_MISSION_TYPE_MISSION);
+        assert_eq!(item_from_int(&back, items.len()), Ok(item));
+    }
+}
