@@ -2,3 +2,4 @@
 //! missions in MAVLink terms, translated to and from the autopilot's own types.
 
 pub mod mission_items;
+pub mod mission_transfer;
