@@ -4,6 +4,8 @@
 #[cfg(test)]
 mod fixture;
 pub mod messages;
+pub mod mission_items;
+pub mod mission_transfer;
 pub mod px4_mode;
 pub mod service;
 pub mod telemetry;
