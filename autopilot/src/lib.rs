@@ -8,5 +8,6 @@ pub mod control;
 pub mod estimator;
 pub mod flight;
 pub mod navigator;
+pub mod params;
 pub mod sensors;
 pub mod status;

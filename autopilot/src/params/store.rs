@@ -1,0 +1,139 @@
+//! The parameter store: the typed structs, read and written by name or index through the
+//! table.
+
+use super::def::ParamDef;
+use super::{ParamError, ParamInfo, ParamType, VehicleParams};
+use super::{commander, control, ekf, navigator, system};
+
+/// The table, in the order a ground station lists it (indices are positions here).
+static GROUPS: [&[ParamDef]; 5] = [
+    system::DEFS,
+    ekf::DEFS,
+    control::DEFS,
+    commander::DEFS,
+    navigator::DEFS,
+];
+
+/// Every row, in index order.
+pub(super) fn defs() -> impl Iterator<Item = &'static ParamDef> {
+    GROUPS.iter().flat_map(|g| g.iter())
+}
+
+fn def(index: usize) -> Option<&'static ParamDef> {
+    let mut i = index;
+    for g in GROUPS {
+        if i < g.len() {
+            return Some(&g[i]);
+        }
+        i -= g.len();
+    }
+    None
+}
+
+/// The vehicle's parameters, with every write checked against the table.
+#[derive(Debug, Clone)]
+pub struct ParamStore {
+    params: VehicleParams,
+    /// Each row's value in `VehicleParams::default()`, by index.
+    defaults: Vec<f64>,
+}
+
+impl Default for ParamStore {
+    fn default() -> Self {
+        Self::new(VehicleParams::default())
+    }
+}
+
+impl ParamStore {
+    /// A store holding `params` (not checked: they are the caller's starting point).
+    pub fn new(params: VehicleParams) -> Self {
+        let d = VehicleParams::default();
+        Self {
+            params,
+            defaults: defs().map(|def| (def.get)(&d)).collect(),
+        }
+    }
+
+    /// The typed parameters, as the cores take them.
+    pub fn params(&self) -> &VehicleParams {
+        &self.params
+    }
+
+    /// Number of parameters.
+    pub fn len(&self) -> usize {
+        self.defaults.len()
+    }
+
+    /// Never true: there is always a table.
+    pub fn is_empty(&self) -> bool {
+        self.defaults.is_empty()
+    }
+
+    /// Name, type, unit, range and meaning of parameter `index`.
+    pub fn info(&self, index: usize) -> Option<&'static ParamInfo> {
+        def(index).map(|d| &d.info)
+    }
+
+    /// The index of the parameter called `name` (exact, case-sensitive, as PX4).
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        defs().position(|d| d.info.name == name)
+    }
+
+    /// The current value of parameter `index`.
+    pub fn get(&self, index: usize) -> Option<f64> {
+        def(index).map(|d| (d.get)(&self.params))
+    }
+
+    /// The default value of parameter `index`.
+    pub fn default_value(&self, index: usize) -> Option<f64> {
+        self.defaults.get(index).copied()
+    }
+
+    /// Sets parameter `name` and returns the value now stored. A value that is not finite,
+    /// out of range or (for an integer parameter) not whole is refused, the old value kept.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<f64, ParamError> {
+        let index = self
+            .index_of(name)
+            .ok_or_else(|| ParamError::Unknown(name.to_string()))?;
+        self.set_index(index, value)
+    }
+
+    /// [`Self::set`] by index.
+    pub fn set_index(&mut self, index: usize, value: f64) -> Result<f64, ParamError> {
+        let d = def(index).ok_or_else(|| ParamError::Unknown(format!("#{index}")))?;
+        let i = &d.info;
+        if !value.is_finite() {
+            return Err(ParamError::NotFinite { name: i.name });
+        }
+        if i.ty == ParamType::Int32 && value.fract() != 0.0 {
+            return Err(ParamError::NotInteger {
+                name: i.name,
+                value,
+            });
+        }
+        if !(i.min..=i.max).contains(&value) {
+            return Err(ParamError::OutOfRange {
+                name: i.name,
+                value,
+                min: i.min,
+                max: i.max,
+            });
+        }
+        (d.set)(&mut self.params, value);
+        Ok((d.get)(&self.params))
+    }
+
+    /// Every parameter whose value differs from its default, in index order, with its value.
+    /// Floats count as changed only where a 32-bit float (what MAVLink carries) tells them
+    /// apart, so a value read from a ground station and written back unchanged stays default.
+    pub fn changed_from_default(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
+        defs().zip(&self.defaults).filter_map(|(d, &default)| {
+            let v = (d.get)(&self.params);
+            let same = match d.info.ty {
+                ParamType::Int32 => v == default,
+                ParamType::Float => v as f32 == default as f32,
+            };
+            (!same).then_some((d.info.name, v))
+        })
+    }
+}
