@@ -36,6 +36,9 @@ pub struct ParamStore {
     params: VehicleParams,
     /// Each row's value in `VehicleParams::default()`, by index.
     defaults: Vec<f64>,
+    /// For a parameter set only for this run ([`ParamStore::set_for_run`]), the value it
+    /// replaced: the one to persist.
+    run_only: Vec<Option<f64>>,
 }
 
 impl Default for ParamStore {
@@ -48,9 +51,11 @@ impl ParamStore {
     /// A store holding `params` (not checked: they are the caller's starting point).
     pub fn new(params: VehicleParams) -> Self {
         let d = VehicleParams::default();
+        let defaults: Vec<f64> = defs().map(|def| (def.get)(&d)).collect();
         Self {
             params,
-            defaults: defs().map(|def| (def.get)(&d)).collect(),
+            run_only: vec![None; defaults.len()],
+            defaults,
         }
     }
 
@@ -100,6 +105,35 @@ impl ParamStore {
 
     /// [`Self::set`] by index.
     pub fn set_index(&mut self, index: usize, value: f64) -> Result<f64, ParamError> {
+        let stored = self.write(index, value)?;
+        self.run_only[index] = None;
+        Ok(stored)
+    }
+
+    /// Like [`Self::set`], for this run only (`--param NAME=VALUE`, a value derived from the
+    /// simulation's setup): [`Self::changed_from_default`], what the parameter file saves,
+    /// keeps the value this one replaced, until an ordinary [`Self::set`] of the parameter.
+    pub fn set_for_run(&mut self, name: &str, value: f64) -> Result<f64, ParamError> {
+        let index = self
+            .index_of(name)
+            .ok_or_else(|| ParamError::Unknown(name.to_string()))?;
+        let persisted = self.persisted(index);
+        let stored = self.write(index, value)?;
+        self.run_only[index] = persisted;
+        Ok(stored)
+    }
+
+    /// The value of `index` to persist: the current one unless it is set for this run only.
+    fn persisted(&self, index: usize) -> Option<f64> {
+        self.run_only
+            .get(index)
+            .copied()
+            .flatten()
+            .or_else(|| self.get(index))
+    }
+
+    /// Checks `value` against row `index` and writes it.
+    fn write(&mut self, index: usize, value: f64) -> Result<f64, ParamError> {
         let d = def(index).ok_or_else(|| ParamError::Unknown(format!("#{index}")))?;
         let i = &d.info;
         if !value.is_finite() {
@@ -123,12 +157,14 @@ impl ParamStore {
         Ok((d.get)(&self.params))
     }
 
-    /// Every parameter whose value differs from its default, in index order, with its value.
-    /// Floats count as changed only where a 32-bit float (what MAVLink carries) tells them
-    /// apart, so a value read from a ground station and written back unchanged stays default.
+    /// Every parameter whose value differs from its default, in index order, with its value:
+    /// what the parameter file saves (a value set for this run only counts as the value it
+    /// replaced). Floats count as changed only where a 32-bit float (what MAVLink carries)
+    /// tells them apart, so a value read by a ground station and written back stays default.
     pub fn changed_from_default(&self) -> impl Iterator<Item = (&'static str, f64)> + '_ {
-        defs().zip(&self.defaults).filter_map(|(d, &default)| {
-            let v = (d.get)(&self.params);
+        defs().enumerate().filter_map(|(i, d)| {
+            let default = self.defaults[i];
+            let v = self.persisted(i)?;
             let same = match d.info.ty {
                 ParamType::Int32 => v == default,
                 ParamType::Float => v as f32 == default as f32,

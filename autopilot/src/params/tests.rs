@@ -212,3 +212,25 @@ fn index_and_name_agree() {
     assert_eq!(s.get(s.len()), None);
     assert_eq!(s.index_of("mpc_xy_vel_max"), None);
 }
+
+#[test]
+fn a_value_for_this_run_is_not_what_is_persisted() {
+    let mut s = store();
+    s.set("MPC_XY_VEL_MAX", 8.0).unwrap();
+    s.set_for_run("MPC_XY_VEL_MAX", 10.0).unwrap();
+    s.set_for_run("MPC_XY_VEL_MAX", 11.0).unwrap();
+    s.set_for_run("EKF2_GPS_DELAY", 0.0).unwrap();
+    assert_eq!(s.params().flight.control.mpc_xy_vel_max, 11.0);
+    assert_eq!(s.params().flight.ekf.gps_delay_ms, 0.0);
+    let persisted: Vec<_> = s.changed_from_default().collect();
+    assert_eq!(persisted, [("MPC_XY_VEL_MAX", 8.0)]);
+    // A refused value for this run changes nothing.
+    assert!(s.set_for_run("MPC_XY_VEL_MAX", 99.0).is_err());
+    assert_eq!(s.changed_from_default().collect::<Vec<_>>(), persisted);
+    // An ordinary set (a ground station's) is persisted again.
+    s.set("MPC_XY_VEL_MAX", 9.0).unwrap();
+    assert_eq!(
+        s.changed_from_default().collect::<Vec<_>>(),
+        [("MPC_XY_VEL_MAX", 9.0)]
+    );
+}
