@@ -7,6 +7,7 @@ pub mod autopilot_server;
 pub mod cli;
 pub mod gcs;
 pub mod init;
+pub mod params_file;
 pub mod plant_cmd;
 pub mod plant_edge;
 pub mod plant_server;
