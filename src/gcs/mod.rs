@@ -6,6 +6,7 @@ mod fixture;
 pub mod messages;
 pub mod mission_items;
 pub mod mission_transfer;
+pub mod params;
 pub mod px4_mode;
 pub mod service;
 pub mod telemetry;
