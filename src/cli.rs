@@ -61,7 +61,7 @@ pub struct AutopilotArgs {
 #[derive(Debug, Args, Clone)]
 pub struct LinkArgs {
     /// Parameter file: read at start, written on every change (default
-    /// `quadsitl-params-I.txt` in the working directory).
+    /// `quadsitl-params-I.toml` in the working directory).
     #[arg(long)]
     pub params: Option<PathBuf>,
     /// A parameter for this run, NAME=VALUE (repeatable; not persisted).

@@ -4,8 +4,9 @@
 
 use airframe::{Airframe, MAX_CHANNELS};
 use mavlink_io::mavlink::dialects::common::{
-    FailureType, FailureUnit, HIL_ACTUATOR_CONTROLS_DATA, HIL_GPS_DATA, HIL_SENSOR_DATA,
-    HIL_STATE_QUATERNION_DATA, HilSensorUpdatedFlags, MavModeFlag, MavResult,
+    BATTERY_STATUS_DATA, FailureType, FailureUnit, HIL_ACTUATOR_CONTROLS_DATA, HIL_GPS_DATA,
+    HIL_SENSOR_DATA, HIL_STATE_QUATERNION_DATA, HilSensorUpdatedFlags, MavBatteryChargeState,
+    MavBatteryFault, MavBatteryFunction, MavBatteryMode, MavBatteryType, MavModeFlag, MavResult,
 };
 use sim_plant::faults::{Fault, RotorHealth, SensorKind};
 use sim_plant::sensors::{GpsFix, SensorFault, SensorFrame};
@@ -188,4 +189,28 @@ pub fn inject_failure(
         kind: kind_of_sensor,
         fault,
     })
+}
+
+/// BATTERY_STATUS as a power module reports the pack: total voltage in the first cell slot
+/// (the others unknown), current, charge drawn and remaining (SPEC's HIL set plus the one
+/// measurement a real vehicle also has).
+pub fn battery_status(b: &sim_plant::battery::BatteryState) -> BATTERY_STATUS_DATA {
+    let mut voltages = [u16::MAX; 10];
+    voltages[0] = (b.voltage_v * 1000.0).round().clamp(0.0, 65_534.0) as u16;
+    BATTERY_STATUS_DATA {
+        current_consumed: b.consumed_mah.round().clamp(0.0, i32::MAX as f64) as i32,
+        energy_consumed: -1,
+        temperature: i16::MAX,
+        voltages,
+        current_battery: (b.current_a * 100.0).round().clamp(0.0, i16::MAX as f64) as i16,
+        id: 0,
+        battery_function: MavBatteryFunction::MAV_BATTERY_FUNCTION_ALL,
+        mavtype: MavBatteryType::MAV_BATTERY_TYPE_LIPO,
+        battery_remaining: (b.soc * 100.0).round().clamp(0.0, 100.0) as i8,
+        time_remaining: 0,
+        charge_state: MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_OK,
+        voltages_ext: [0; 4],
+        mode: MavBatteryMode::MAV_BATTERY_MODE_UNKNOWN,
+        fault_bitmask: MavBatteryFault::empty(),
+    }
 }

@@ -60,7 +60,12 @@ struct Server {
     said_link_error: bool,
     /// The latest published frame, sent again verbatim on a resend.
     last_frame: Option<sim_plant::sensors::SensorFrame>,
+    /// When BATTERY_STATUS goes out next (simulated µs).
+    next_battery_us: u64,
 }
+
+/// BATTERY_STATUS to the autopilot at 10 Hz of simulated time (the power module).
+const BATTERY_PERIOD_US: u64 = 100_000;
 
 /// Run the plant process until it is killed.
 pub fn serve(plant: Plant, opts: ServeOptions) -> Result<std::convert::Infallible, String> {
@@ -90,6 +95,7 @@ pub fn serve(plant: Plant, opts: ServeOptions) -> Result<std::convert::Infallibl
         said_silent: false,
         said_link_error: false,
         last_frame: None,
+        next_battery_us: 0,
     };
     server.run()
 }
@@ -269,6 +275,14 @@ impl Server {
                 partner,
                 &MavMessage::HIL_GPS(plant_edge::hil_gps(fix, time_us)),
             );
+        }
+        if time_us >= self.next_battery_us {
+            // Before the frame, so the autopilot has it when it steps.
+            let battery = plant_edge::battery_status(self.plant.battery());
+            let _ = self
+                .link
+                .send_to(partner, &MavMessage::BATTERY_STATUS(battery));
+            self.next_battery_us = time_us + BATTERY_PERIOD_US;
         }
         let _ = self.link.send_to(
             partner,

@@ -5,8 +5,10 @@
 
 use airframe::Airframe;
 use autopilot::estimator::Estimate;
-use autopilot::flight::{FlightCore, FlightParams, Setpoint};
-use autopilot::sensors::GpsSample;
+use autopilot::flight::{FlightCore, FlightParams, Output, Setpoint};
+use autopilot::params::VehicleParams;
+use autopilot::sensors::{GpsSample, SensorInput};
+use autopilot::vehicle::Vehicle;
 use nalgebra::Vector3;
 use sim_plant::sensors::{SensorConfig, SensorPreset};
 use sim_plant::{Plant, PlantConfig, Truth};
@@ -34,12 +36,40 @@ impl Default for SimOptions {
     }
 }
 
+/// Who flies the plant: the flight core on a fixed setpoint (controller tests), or the
+/// whole vehicle with its commander and navigator.
+#[derive(Debug, Clone)]
+enum Pilot {
+    Setpoint {
+        core: Box<FlightCore>,
+        setpoint: Setpoint,
+    },
+    Vehicle(Box<Vehicle>),
+}
+
+impl Pilot {
+    fn step(&mut self, input: &SensorInput) -> Output {
+        match self {
+            Pilot::Setpoint { core, setpoint } => core.step(input, setpoint),
+            // In-process the client clock is the simulated clock (SPEC §4), so runs stay
+            // bit-exact.
+            Pilot::Vehicle(v) => v.step(input, input.imu.time_us),
+        }
+    }
+
+    fn core(&self) -> &FlightCore {
+        match self {
+            Pilot::Setpoint { core, .. } => core,
+            Pilot::Vehicle(v) => v.core(),
+        }
+    }
+}
+
 /// The plant and the autopilot in lockstep.
 #[derive(Debug, Clone)]
 pub struct Sim {
     plant: Plant,
-    core: FlightCore,
-    setpoint: Setpoint,
+    pilot: Pilot,
     frame_period_us: u64,
     /// The plant's down-position when the estimator set its origin: the estimator's local
     /// z is zero there (its origin altitude itself carries the first fix's GPS error).
@@ -59,10 +89,41 @@ impl Sim {
     pub fn with_options(
         plant_airframe: &Airframe,
         autopilot_airframe: &Airframe,
-        mut params: FlightParams,
+        params: FlightParams,
         seed: u64,
         options: SimOptions,
     ) -> Sim {
+        let (plant, frame_period_us) = Sim::plant(plant_airframe, seed, &options);
+        let mut params = params;
+        // The autopilot knows the GPS latency only as its parameter, as `quadsitl sitl` sets it.
+        params.ekf.gps_delay_ms = plant.gps_latency_us() as f64 / 1000.0;
+        Sim::assemble(
+            plant,
+            Pilot::Setpoint {
+                core: Box::new(FlightCore::new(autopilot_airframe, params)),
+                setpoint: Setpoint::Idle,
+            },
+            frame_period_us,
+        )
+    }
+
+    /// A closed loop flown by the whole vehicle (commander, navigator, flight core), on the
+    /// ground unless `options` start it in the air.
+    pub fn with_vehicle(
+        plant_airframe: &Airframe,
+        autopilot_airframe: &Airframe,
+        params: VehicleParams,
+        seed: u64,
+        options: SimOptions,
+    ) -> Sim {
+        let (plant, frame_period_us) = Sim::plant(plant_airframe, seed, &options);
+        let mut params = params;
+        params.flight.ekf.gps_delay_ms = plant.gps_latency_us() as f64 / 1000.0;
+        let vehicle = Vehicle::new(autopilot_airframe, params);
+        Sim::assemble(plant, Pilot::Vehicle(Box::new(vehicle)), frame_period_us)
+    }
+
+    fn plant(plant_airframe: &Airframe, seed: u64, options: &SimOptions) -> (Plant, u64) {
         let mut config = PlantConfig::new(plant_airframe.clone());
         config.sensors = options.sensors;
         config.seed = seed;
@@ -70,14 +131,14 @@ impl Sim {
             Some(h) => Plant::hovering_state(&config, Vector3::new(0.0, 0.0, -h)),
             None => Plant::resting_state(&config.airframe, config.effects),
         };
-        let plant = Plant::new(config, initial);
-        // The autopilot knows the GPS latency only as its parameter, as `quadsitl sitl` sets it.
-        params.ekf.gps_delay_ms = plant.gps_latency_us() as f64 / 1000.0;
+        (Plant::new(config, initial), options.frame_period_us)
+    }
+
+    fn assemble(plant: Plant, pilot: Pilot, frame_period_us: u64) -> Sim {
         Sim {
-            core: FlightCore::new(autopilot_airframe, params),
             plant,
-            setpoint: Setpoint::Idle,
-            frame_period_us: options.frame_period_us,
+            pilot,
+            frame_period_us,
             origin_truth_pd_m: None,
             last_gps: None,
         }
@@ -90,8 +151,8 @@ impl Sim {
         let gps = frame.gps.as_ref().map(|f| plant_edge::hil_gps(f, time_us));
         let input = autopilot_edge::sensor_input(&plant_edge::hil_sensor(&frame), gps.as_ref());
         self.last_gps = input.gps;
-        let out = self.core.step(&input, &self.setpoint);
-        if self.origin_truth_pd_m.is_none() && self.core.estimate().origin.is_some() {
+        let out = self.pilot.step(&input);
+        if self.origin_truth_pd_m.is_none() && self.pilot.core().estimate().origin.is_some() {
             self.origin_truth_pd_m = Some(self.plant.state().pos_ned_m.z);
         }
         let answer = autopilot_edge::actuator_controls(time_us, out.armed, &out.controls);
@@ -119,13 +180,14 @@ impl Sim {
 
     /// The autopilot's estimate.
     pub fn estimate(&self) -> Estimate {
-        self.core.estimate()
+        self.pilot.core().estimate()
     }
 
     /// Where the autopilot's local origin lies in the plant's NED frame (home on the ground),
     /// once the estimator has one: what turns the autopilot's positions into truth's.
     pub fn origin_in_plant_ned(&self) -> Option<Vector3<f64>> {
-        self.core
+        self.pilot
+            .core()
             .estimate()
             .origin
             .map(|o| self.plant.home().ned_to(&o))
@@ -138,7 +200,7 @@ impl Sim {
     /// origin's altitude itself carries that fix's GPS error).
     pub fn estimated_pos_in_plant_ned(&self) -> Option<Vector3<f64>> {
         let origin = self.origin_in_plant_ned()?;
-        let est = self.core.estimate().pos_ned_m;
+        let est = self.pilot.core().estimate().pos_ned_m;
         Some(Vector3::new(
             origin.x + est.x,
             origin.y + est.y,
@@ -151,9 +213,20 @@ impl Sim {
         self.last_gps
     }
 
-    /// What the autopilot is asked to fly from now on.
+    /// What the flight core is asked to fly from now on (a loop flown by the whole vehicle
+    /// takes its orders through [`Sim::vehicle_mut`] instead, and ignores this).
     pub fn set_setpoint(&mut self, setpoint: Setpoint) {
-        self.setpoint = setpoint;
+        if let Pilot::Setpoint { setpoint: sp, .. } = &mut self.pilot {
+            *sp = setpoint;
+        }
+    }
+
+    /// The vehicle, when the whole vehicle flies.
+    pub fn vehicle_mut(&mut self) -> Option<&mut Vehicle> {
+        match &mut self.pilot {
+            Pilot::Vehicle(v) => Some(v),
+            Pilot::Setpoint { .. } => None,
+        }
     }
 
     /// The plant, for scripted upsets, faults and parameter overrides.
@@ -161,8 +234,8 @@ impl Sim {
         &mut self.plant
     }
 
-    /// The autopilot.
+    /// The autopilot's flight core.
     pub fn core(&self) -> &FlightCore {
-        &self.core
+        self.pilot.core()
     }
 }

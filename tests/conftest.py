@@ -220,3 +220,59 @@ def hil(start_plant, peers):
         client.connect()
         return plant, client
     return connect
+
+
+def api_port(instance: int) -> int:
+    """Where the autopilot's API stream goes (SPEC §2): 14540+I up to 9, 15000+I above."""
+    return 14540 + instance if instance <= 9 else 15000 + instance
+
+
+def gcs_local_port(instance: int) -> int:
+    """The autopilot's own GCS port (18570+I)."""
+    return 18570 + instance
+
+
+class Sitl:
+    """A running `quadsitl sitl` (plant and autopilot) on its own instance."""
+
+    def __init__(self, proc: Proc, instance: int, params_path: Path):
+        self.proc = proc
+        self.instance = instance
+        self.system_id = instance + 1
+        self.api_port = api_port(instance)
+        self.hil_port = HIL_BASE_PORT + instance
+        self.params_path = params_path
+
+    def wait_ready(self, timeout_s: float = 20.0):
+        """Until the launcher says where to connect (both children are up)."""
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            if "MAVSDK udpin://" in self.proc.stderr():
+                return
+            if not self.proc.alive():
+                raise AssertionError(f"sitl exited with {self.proc.popen.returncode}:\n"
+                                     f"{self.proc.stderr()}")
+            time.sleep(0.02)
+        raise AssertionError(f"sitl not ready within {timeout_s} s:\n{self.proc.stderr()}")
+
+
+def _api_port_free(instance: int) -> bool:
+    return all(_port_free(p) for p in (api_port(instance), 14580 + instance,
+                                       gcs_local_port(instance), HIL_BASE_PORT + instance))
+
+
+@pytest.fixture
+def start_sitl(quadsitl_bin, launch, alloc_instance, tmp_path):
+    """Returns start(*extra_flags, speed="max") -> Sitl: the whole SITL on a fresh instance
+    (its parameter file in the test's tmp dir), once the launcher says where to connect."""
+    def start(*extra: str, speed: str = "max", params: Path | None = None) -> Sitl:
+        instance = alloc_instance()
+        while not _api_port_free(instance):
+            instance = alloc_instance()
+        params_path = params or tmp_path / f"params-{instance}.toml"
+        proc = launch([quadsitl_bin, "sitl", "--instance", instance, "--speed", speed,
+                       "--params", params_path, *extra], name=f"sitl{instance}")
+        sitl = Sitl(proc, instance, params_path)
+        sitl.wait_ready()
+        return sitl
+    return start

@@ -11,3 +11,4 @@ pub mod navigator;
 pub mod params;
 pub mod sensors;
 pub mod status;
+pub mod vehicle;

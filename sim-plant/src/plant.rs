@@ -325,6 +325,11 @@ impl Plant {
         }
     }
 
+    /// The battery pack's state now (what a power module measures).
+    pub fn battery(&self) -> &BatteryState {
+        &self.battery
+    }
+
     /// Ground truth now.
     pub fn truth(&self) -> Truth {
         let e = self.evaluate_now();

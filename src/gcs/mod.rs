@@ -1,11 +1,15 @@
 //! The autopilot's GCS and API links (SPEC §4): telemetry, commands, parameters and
 //! missions in MAVLink terms, translated to and from the autopilot's own types.
 
+pub mod commands;
+pub mod dispatch;
 #[cfg(test)]
 mod fixture;
+pub mod link;
 pub mod messages;
 pub mod mission_items;
 pub mod mission_transfer;
+pub mod offboard;
 pub mod params;
 pub mod px4_mode;
 pub mod service;

@@ -114,9 +114,9 @@ pub fn failsafe_action(
     }
     // Returning needs somewhere to return to and a position to get there.
     worst.map(|(action, reason)| {
-        if action == FailsafeAction::Return && (!f.has_home || f.position_lost) {
-            (FailsafeAction::Land, reason)
-        } else if action == FailsafeAction::Hold && f.position_lost {
+        let needs_position = matches!(action, FailsafeAction::Return | FailsafeAction::Hold);
+        if (action == FailsafeAction::Return && !f.has_home) || (needs_position && f.position_lost)
+        {
             (FailsafeAction::Land, reason)
         } else {
             (action, reason)

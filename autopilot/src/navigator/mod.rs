@@ -4,6 +4,8 @@
 //! estimator's origin.
 
 mod params;
+mod stub;
+pub use stub::Navigator;
 
 pub use params::NavigatorParams;
 

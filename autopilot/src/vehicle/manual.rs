@@ -1,0 +1,215 @@
+//! POSCTL and ALTCTL: a pilot's sticks (MANUAL_CONTROL, QGC's virtual joystick or a gamepad)
+//! into a trajectory setpoint. Centre sticks hold: position in POSCTL once the vehicle has
+//! braked, altitude in both.
+
+use airframe::frames::GRAVITY_MPS2;
+use nalgebra::Vector3;
+
+use crate::control::TrajectorySetpoint;
+
+/// Stick positions, normalized: `pitch` forward +, `roll` right +, `yaw` clockwise +, each
+/// −1..1; `throttle` 0..1 with 0.5 the centre (hold altitude).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sticks {
+    pub pitch: f64,
+    pub roll: f64,
+    pub throttle: f64,
+    pub yaw: f64,
+}
+
+impl Sticks {
+    /// Centred sticks: hold.
+    pub const CENTRE: Sticks = Sticks {
+        pitch: 0.0,
+        roll: 0.0,
+        throttle: 0.5,
+        yaw: 0.0,
+    };
+
+    /// The throttle stick asks to climb (used on the ground to take off).
+    pub fn wants_climb(&self) -> bool {
+        self.throttle > 0.5 + 2.0 * DEADZONE
+    }
+}
+
+/// Stick travel ignored around centre.
+const DEADZONE: f64 = 0.05;
+/// MPC_VEL_MANUAL: full-stick horizontal speed in POSCTL, m/s.
+const VEL_MANUAL_MPS: f64 = 10.0;
+/// MPC_Z_VEL_MAX_UP / DN: full-stick climb and descent speeds, m/s.
+const Z_VEL_UP_MPS: f64 = 3.0;
+const Z_VEL_DN_MPS: f64 = 1.5;
+/// MPC_MAN_Y_MAX: full-stick yaw rate, rad/s (150 °/s).
+const YAW_RATE_MAX_RADPS: f64 = 150.0 * std::f64::consts::PI / 180.0;
+/// MPC_MAN_TILT_MAX: full-stick tilt in ALTCTL, rad (35°).
+const TILT_MAX_RAD: f64 = 35.0 * std::f64::consts::PI / 180.0;
+/// Below these speeds a centred stick locks the position (or altitude) being held.
+const LOCK_XY_MPS: f64 = 0.5;
+const LOCK_Z_MPS: f64 = 0.3;
+
+fn deadzone(v: f64) -> f64 {
+    if !v.is_finite() {
+        return 0.0;
+    }
+    let v = v.clamp(-1.0, 1.0);
+    if v.abs() < DEADZONE {
+        0.0
+    } else {
+        (v - DEADZONE * v.signum()) / (1.0 - DEADZONE)
+    }
+}
+
+/// The manual modes' memory: the held position, altitude and heading.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ManualControl {
+    hold_xy: Option<(f64, f64)>,
+    hold_d: Option<f64>,
+    yaw_sp: Option<f64>,
+}
+
+impl ManualControl {
+    /// Forget what was held (on entering a manual mode).
+    pub fn reset(&mut self) {
+        *self = ManualControl::default();
+    }
+
+    /// One position-loop tick of POSCTL (`position` true) or ALTCTL.
+    pub fn update(
+        &mut self,
+        sticks: &Sticks,
+        position: bool,
+        pos_ned_m: Vector3<f64>,
+        vel_ned_mps: Vector3<f64>,
+        yaw_rad: f64,
+        dt_s: f64,
+    ) -> TrajectorySetpoint {
+        let (fwd, right) = (deadzone(sticks.pitch), deadzone(sticks.roll));
+        let climb = deadzone((sticks.throttle - 0.5) * 2.0);
+        let yaw_in = deadzone(sticks.yaw);
+        let yaw_sp = self.yaw_sp.get_or_insert(yaw_rad);
+        *yaw_sp = wrap_pi(*yaw_sp + yaw_in * YAW_RATE_MAX_RADPS * dt_s);
+        // Stick frame → NED through the present heading (forward is where the nose points).
+        let (s, c) = yaw_sp.sin_cos();
+        let to_ned = |f: f64, r: f64| (c * f - s * r, s * f + c * r);
+        let mut sp = TrajectorySetpoint {
+            yaw_rad: *yaw_sp,
+            yaw_rate_radps: yaw_in * YAW_RATE_MAX_RADPS,
+            ..TrajectorySetpoint::default()
+        };
+        if position {
+            if fwd == 0.0 && right == 0.0 {
+                let speed = vel_ned_mps.x.hypot(vel_ned_mps.y);
+                if self.hold_xy.is_none() && speed < LOCK_XY_MPS {
+                    self.hold_xy = Some((pos_ned_m.x, pos_ned_m.y));
+                }
+                match self.hold_xy {
+                    Some((n, e)) => {
+                        sp.pos_ned_m.x = n;
+                        sp.pos_ned_m.y = e;
+                    }
+                    None => {
+                        sp.vel_ned_mps.x = 0.0;
+                        sp.vel_ned_mps.y = 0.0;
+                    }
+                }
+            } else {
+                self.hold_xy = None;
+                let (vn, ve) = to_ned(fwd * VEL_MANUAL_MPS, right * VEL_MANUAL_MPS);
+                sp.vel_ned_mps.x = vn;
+                sp.vel_ned_mps.y = ve;
+            }
+        } else {
+            // ALTCTL: sticks tilt the vehicle; the tilt's horizontal acceleration is g·tan.
+            let (an, ae) = to_ned(
+                GRAVITY_MPS2 * (fwd * TILT_MAX_RAD).tan(),
+                GRAVITY_MPS2 * (right * TILT_MAX_RAD).tan(),
+            );
+            sp.acc_ned_mps2.x = an;
+            sp.acc_ned_mps2.y = ae;
+        }
+        if climb == 0.0 {
+            if self.hold_d.is_none() && vel_ned_mps.z.abs() < LOCK_Z_MPS {
+                self.hold_d = Some(pos_ned_m.z);
+            }
+            match self.hold_d {
+                Some(d) => sp.pos_ned_m.z = d,
+                None => sp.vel_ned_mps.z = 0.0,
+            }
+        } else {
+            self.hold_d = None;
+            sp.vel_ned_mps.z = if climb > 0.0 {
+                -climb * Z_VEL_UP_MPS
+            } else {
+                -climb * Z_VEL_DN_MPS
+            };
+        }
+        sp
+    }
+}
+
+fn wrap_pi(a: f64) -> f64 {
+    let two_pi = 2.0 * std::f64::consts::PI;
+    let w = (a + std::f64::consts::PI).rem_euclid(two_pi) - std::f64::consts::PI;
+    if w.is_finite() { w } else { 0.0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn full_forward_stick_facing_east_flies_east_at_manual_speed() {
+        let mut m = ManualControl::default();
+        let sticks = Sticks {
+            pitch: 1.0,
+            ..Sticks::CENTRE
+        };
+        let east = std::f64::consts::FRAC_PI_2;
+        let sp = m.update(
+            &sticks,
+            true,
+            Vector3::zeros(),
+            Vector3::zeros(),
+            east,
+            0.02,
+        );
+        assert!(sp.vel_ned_mps.x.abs() < 1e-9);
+        assert!((sp.vel_ned_mps.y - VEL_MANUAL_MPS).abs() < 1e-9);
+        assert!(sp.pos_ned_m.x.is_nan());
+        // Altitude held where the vehicle is.
+        assert_eq!(sp.pos_ned_m.z, 0.0);
+    }
+
+    #[test]
+    fn centred_sticks_brake_then_lock_position() {
+        let mut m = ManualControl::default();
+        let fast = Vector3::new(5.0, 0.0, 0.0);
+        let sp = m.update(&Sticks::CENTRE, true, Vector3::zeros(), fast, 0.0, 0.02);
+        assert_eq!(sp.vel_ned_mps.x, 0.0);
+        let slow = Vector3::new(0.1, 0.0, 0.0);
+        let at = Vector3::new(3.0, 1.0, -5.0);
+        let sp = m.update(&Sticks::CENTRE, true, at, slow, 0.0, 0.02);
+        assert_eq!((sp.pos_ned_m.x, sp.pos_ned_m.y), (3.0, 1.0));
+    }
+
+    #[test]
+    fn throttle_up_climbs_and_nan_sticks_hold() {
+        let mut m = ManualControl::default();
+        let up = Sticks {
+            throttle: 1.0,
+            ..Sticks::CENTRE
+        };
+        let sp = m.update(&up, false, Vector3::zeros(), Vector3::zeros(), 0.0, 0.02);
+        assert!((sp.vel_ned_mps.z + Z_VEL_UP_MPS).abs() < 1e-9);
+        assert!(up.wants_climb());
+        let nan = Sticks {
+            pitch: f64::NAN,
+            roll: f64::NAN,
+            throttle: f64::NAN,
+            yaw: f64::NAN,
+        };
+        let sp = m.update(&nan, true, Vector3::zeros(), Vector3::zeros(), 0.0, 0.02);
+        assert!(sp.yaw_rad.is_finite());
+        assert!(sp.pos_ned_m.z.is_finite() || sp.vel_ned_mps.z.is_finite());
+    }
+}

@@ -1,0 +1,529 @@
+//! The vehicle: the flight core, the commander's state machine and the navigator, stepped
+//! together once per sensor frame. Pure: the simulated clock comes with each frame; the
+//! second clock SPEC §4 names (`client_us`: wall time in a process, simulated time
+//! in-process) comes with every call that waits on a person or a client.
+
+mod commands;
+mod manual;
+mod supervise;
+
+pub use manual::{ManualControl, Sticks};
+
+use airframe::Airframe;
+use airframe::frames::{Euler, Geodetic};
+use missions::Mission;
+use nalgebra::Vector3;
+
+use crate::commander::{
+    BatteryLevel, Command, CommandResult, FailsafeAction, LandDetector, LandDetectorParams, Mode,
+    Notice, Severity,
+};
+use crate::control::TrajectorySetpoint;
+use crate::estimator::Estimate;
+use crate::flight::{FlightCore, Output, Setpoint};
+use crate::navigator::{NavEvent, NavInput, Navigator, Task};
+use crate::params::VehicleParams;
+use crate::sensors::{GpsSample, SensorInput};
+use crate::status::{
+    BatterySample, Health, Home, LandedState, MissionStatus, SystemState, VehicleStatus,
+};
+
+/// The navigator and the manual modes run at the position loop's 50 Hz.
+const NAV_PERIOD_US: u64 = 20_000;
+/// A sensor counts as healthy when it delivered within this long, µs (simulated).
+const BARO_MAG_STALE_US: u64 = 500_000;
+const GPS_STALE_US: u64 = 1_000_000;
+
+/// When a client's input (sticks, offboard setpoint) arrived, by the client clock.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Stamped<T> {
+    value: T,
+    client_us: u64,
+}
+
+/// The whole autopilot of one vehicle.
+#[derive(Debug, Clone)]
+pub struct Vehicle {
+    params: VehicleParams,
+    core: FlightCore,
+    navigator: Navigator,
+    land: LandDetector,
+    manual: ManualControl,
+    motor_count: usize,
+
+    armed: bool,
+    mode: Mode,
+    home: Option<Home>,
+    /// Altitude AMSL to take off to once armed in AUTO.TAKEOFF.
+    pending_takeoff_amsl_m: Option<f64>,
+    /// Client time of arming (COM_DISARM_PRFLT counts from it).
+    armed_client_us: Option<u64>,
+    /// Airborne at least once since arming.
+    flown_since_arm: bool,
+    /// Simulated time the land detector last said landed after a flight.
+    landed_since_us: Option<u64>,
+    /// The failsafe acting now, if any.
+    failsafe: Option<FailsafeAction>,
+    battery_level: BatteryLevel,
+    /// Client time of the latest GCS heartbeat (the data link is watched once one came).
+    gcs_heartbeat_client_us: Option<u64>,
+    data_link_lost: bool,
+    offboard_sp: Option<Stamped<Setpoint>>,
+    sticks: Option<Stamped<Sticks>>,
+    /// Simulated time the horizontal position became invalid (COM_POS_FS_DELAY).
+    pos_invalid_since_us: Option<u64>,
+
+    time_us: u64,
+    client_us: u64,
+    next_nav_us: u64,
+    last_nav_us: Option<u64>,
+    nav_setpoint: Option<TrajectorySetpoint>,
+    last_gps: Option<GpsSample>,
+    last_baro_us: Option<u64>,
+    last_baro_alt_m: Option<f64>,
+    last_mag_us: Option<u64>,
+    gyro_ok: bool,
+    accel_ok: bool,
+    battery: Option<BatterySample>,
+    output: Output,
+    notices: Vec<Notice>,
+    nav_events: Vec<NavEvent>,
+}
+
+impl Vehicle {
+    /// A disarmed vehicle on the ground, flying its own copy of `airframe`.
+    pub fn new(airframe: &Airframe, params: VehicleParams) -> Vehicle {
+        Vehicle {
+            core: FlightCore::new(airframe, params.flight.clone()),
+            navigator: Navigator::new(params.navigator),
+            land: LandDetector::new(LandDetectorParams::default()),
+            manual: ManualControl::default(),
+            motor_count: airframe.rotors.len(),
+            params,
+            armed: false,
+            mode: Mode::Loiter,
+            home: None,
+            pending_takeoff_amsl_m: None,
+            armed_client_us: None,
+            flown_since_arm: false,
+            landed_since_us: None,
+            failsafe: None,
+            battery_level: BatteryLevel::Ok,
+            gcs_heartbeat_client_us: None,
+            data_link_lost: false,
+            offboard_sp: None,
+            sticks: None,
+            pos_invalid_since_us: None,
+            time_us: 0,
+            client_us: 0,
+            next_nav_us: 0,
+            last_nav_us: None,
+            nav_setpoint: None,
+            last_gps: None,
+            last_baro_us: None,
+            last_baro_alt_m: None,
+            last_mag_us: None,
+            gyro_ok: false,
+            accel_ok: false,
+            battery: None,
+            output: Output {
+                armed: false,
+                controls: [0.0; 16],
+            },
+            notices: Vec::new(),
+            nav_events: Vec::new(),
+        }
+    }
+
+    /// One sensor frame: estimate, decide, control. `client_us` is the client clock now.
+    pub fn step(&mut self, input: &SensorInput, client_us: u64) -> Output {
+        self.time_us = input.imu.time_us;
+        self.client_us = client_us;
+        self.note_sensors(input);
+        let setpoint = self.setpoint();
+        self.output = self.core.step(input, &setpoint);
+        self.supervise();
+        self.output
+    }
+
+    /// A command from a ground station; `client_us` is the client clock now.
+    pub fn command(&mut self, cmd: Command, client_us: u64) -> CommandResult {
+        self.client_us = client_us;
+        commands::handle(self, cmd)
+    }
+
+    /// The parameters in use.
+    pub fn params(&self) -> &VehicleParams {
+        &self.params
+    }
+
+    /// New parameters, effective from the next frame (nothing is reset).
+    pub fn set_params(&mut self, params: VehicleParams) {
+        self.core.set_params(&params.flight);
+        self.navigator.set_params(params.navigator);
+        self.params = params;
+    }
+
+    /// A battery measurement.
+    pub fn on_battery(&mut self, sample: BatterySample) {
+        if sample.voltage_v.is_finite() && sample.remaining.is_finite() {
+            self.battery = Some(sample);
+        }
+    }
+
+    /// A ground station's heartbeat arrived (the data link is alive).
+    pub fn on_gcs_heartbeat(&mut self, client_us: u64) {
+        self.gcs_heartbeat_client_us = Some(client_us);
+        if self.data_link_lost {
+            self.data_link_lost = false;
+            self.notice(Severity::Info, "Data link regained");
+        }
+    }
+
+    /// Stick positions from MANUAL_CONTROL.
+    pub fn on_sticks(&mut self, sticks: Sticks, client_us: u64) {
+        self.sticks = Some(Stamped {
+            value: sticks,
+            client_us,
+        });
+    }
+
+    /// An offboard setpoint (SET_POSITION_TARGET_*, SET_ATTITUDE_TARGET), already in the
+    /// local NED frame. `Idle` is refused (offboard cannot stop the motors in the air).
+    pub fn on_offboard(&mut self, setpoint: Setpoint, client_us: u64) {
+        if setpoint != Setpoint::Idle {
+            self.offboard_sp = Some(Stamped {
+                value: setpoint,
+                client_us,
+            });
+        }
+    }
+
+    /// Replaces the mission (a hold replaces a mission being flown).
+    pub fn set_mission(&mut self, mission: Mission) {
+        self.navigator.set_mission(mission);
+        if self.mode == Mode::Mission && self.armed {
+            self.notice(Severity::Info, "Mission replaced: holding");
+            self.enter_mode(Mode::Loiter);
+        }
+    }
+
+    /// The mission on board.
+    pub fn mission(&self) -> &Mission {
+        self.navigator.mission()
+    }
+
+    /// Makes item `seq` the current one; `false` when out of range.
+    pub fn set_mission_current(&mut self, seq: u16) -> bool {
+        let ok = self.navigator.set_current(seq);
+        if ok {
+            self.nav_events.push(NavEvent::CurrentChanged(seq));
+        }
+        ok
+    }
+
+    /// The mission's state for telemetry.
+    pub fn mission_status(&self) -> MissionStatus {
+        self.navigator.mission_status()
+    }
+
+    /// The estimator's output.
+    pub fn estimate(&self) -> Estimate {
+        self.core.estimate()
+    }
+
+    /// The flight core (for logs and tests).
+    pub fn core(&self) -> &FlightCore {
+        &self.core
+    }
+
+    /// Whether the motors are armed.
+    pub fn armed(&self) -> bool {
+        self.armed
+    }
+
+    /// The mode.
+    pub fn mode(&self) -> Mode {
+        self.mode
+    }
+
+    /// The home position, once set.
+    pub fn home(&self) -> Option<Home> {
+        self.home
+    }
+
+    /// Notices since the last call (STATUSTEXT), oldest first.
+    pub fn take_notices(&mut self) -> Vec<Notice> {
+        std::mem::take(&mut self.notices)
+    }
+
+    /// Navigator events since the last call (MISSION_ITEM_REACHED, MISSION_CURRENT).
+    pub fn take_nav_events(&mut self) -> Vec<NavEvent> {
+        std::mem::take(&mut self.nav_events)
+    }
+
+    /// Everything telemetry reports.
+    pub fn status(&self) -> VehicleStatus {
+        let est = self.core.estimate();
+        let health = self.health(&est);
+        VehicleStatus {
+            time_us: self.time_us,
+            armed: self.armed,
+            mode: self.mode,
+            landed: self.landed_state(),
+            system_state: self.system_state(&est),
+            estimate: est,
+            home: self.home,
+            gps: self.last_gps,
+            baro_alt_amsl_m: self.last_baro_alt_m,
+            battery: self.battery,
+            controls: self.output.controls,
+            motor_count: self.motor_count,
+            thrust_norm: self.core.thrust_norm(),
+            mission: self.navigator.mission_status(),
+            health,
+        }
+    }
+
+    fn landed_state(&self) -> LandedState {
+        if self.land.landed() {
+            LandedState::OnGround
+        } else if self.mode == Mode::Takeoff {
+            LandedState::Takeoff
+        } else if self.navigator.is_landing() && self.mode.is_auto() {
+            LandedState::Landing
+        } else {
+            LandedState::InAir
+        }
+    }
+
+    fn system_state(&self, est: &Estimate) -> SystemState {
+        if !est.flags.attitude_valid && !self.armed {
+            SystemState::Boot
+        } else if self.battery_level == BatteryLevel::Emergency && self.armed {
+            SystemState::Emergency
+        } else if self.failsafe.is_some() && self.armed {
+            SystemState::Critical
+        } else if self.armed {
+            SystemState::Active
+        } else {
+            SystemState::Standby
+        }
+    }
+
+    fn health(&self, est: &Estimate) -> Health {
+        let fresh = |t: Option<u64>, stale: u64| t.is_some_and(|t| self.time_us <= t + stale);
+        let gps = self.gps_3d_fix();
+        let local = est.flags.horiz_pos_valid && est.flags.velocity_valid && est.flags.alt_valid;
+        let mut h = Health {
+            gyro: self.gyro_ok,
+            accel: self.accel_ok,
+            mag: fresh(self.last_mag_us, BARO_MAG_STALE_US),
+            baro: fresh(self.last_baro_us, BARO_MAG_STALE_US),
+            gps,
+            attitude: est.flags.attitude_valid,
+            local_position: local,
+            global_position: local && est.origin.is_some(),
+            prearm: false,
+        };
+        h.prearm = commands::prearm_facts(self, est, &h)
+            .is_some_and(|f| crate::commander::prearm_check(&f, &self.params.commander).is_ok());
+        h
+    }
+
+    fn gps_3d_fix(&self) -> bool {
+        self.last_gps
+            .is_some_and(|g| g.fix_type >= 3 && self.time_us <= g.time_us + GPS_STALE_US)
+    }
+
+    fn note_sensors(&mut self, input: &SensorInput) {
+        self.gyro_ok = input.imu.gyro_radps.is_some();
+        self.accel_ok = input.imu.accel_mps2.is_some();
+        if let Some(b) = input.baro {
+            self.last_baro_us = Some(b.time_us);
+            self.last_baro_alt_m = Some(b.pressure_alt_m);
+        }
+        if let Some(m) = input.mag {
+            self.last_mag_us = Some(m.time_us);
+        }
+        if let Some(g) = input.gps {
+            self.last_gps = Some(g);
+        }
+    }
+
+    fn notice(&mut self, severity: Severity, text: impl Into<String>) {
+        self.notices.push(Notice {
+            severity,
+            text: text.into(),
+        });
+    }
+
+    /// The navigator's view of the vehicle, once the estimator has an origin.
+    fn nav_input(&self) -> Option<NavInput> {
+        let est = self.core.estimate();
+        let origin = est.origin?;
+        Some(NavInput {
+            time_us: self.time_us,
+            pos_ned_m: est.pos_ned_m,
+            vel_ned_mps: est.vel_ned_mps,
+            yaw_rad: Euler::from_quaternion(&est.attitude).yaw_rad,
+            origin,
+            home: self.home,
+            landed: self.land.landed(),
+        })
+    }
+
+    /// The present position, geodetic, once there is an origin.
+    fn position(&self) -> Option<Geodetic> {
+        let est = self.core.estimate();
+        est.origin.map(|o| o.offset_ned(&est.pos_ned_m))
+    }
+
+    /// Switches mode and starts what the mode flies.
+    fn enter_mode(&mut self, mode: Mode) {
+        let changed = mode != self.mode;
+        self.mode = mode;
+        self.nav_setpoint = None;
+        if mode.is_manual() {
+            self.manual.reset();
+        }
+        if self.armed {
+            self.start_task();
+        }
+        if changed {
+            self.notice(Severity::Info, format!("Mode: {}", mode.name()));
+        }
+    }
+
+    /// Starts the navigator on the task the present mode flies (armed only).
+    fn start_task(&mut self) {
+        let Some(input) = self.nav_input() else {
+            return;
+        };
+        let task = match self.mode {
+            Mode::Takeoff => {
+                let alt = self
+                    .pending_takeoff_amsl_m
+                    .take()
+                    .unwrap_or_else(|| self.default_takeoff_amsl_m());
+                Task::Takeoff { alt_amsl_m: alt }
+            }
+            Mode::Loiter => Task::Loiter,
+            Mode::Mission => Task::Mission,
+            Mode::Rtl => Task::Rtl,
+            Mode::Land => Task::Land,
+            Mode::PosCtl | Mode::AltCtl | Mode::Offboard => return,
+        };
+        self.navigator.start(task, &input);
+    }
+
+    /// MIS_TAKEOFF_ALT above where the vehicle is now, m AMSL.
+    fn default_takeoff_amsl_m(&self) -> f64 {
+        let here = self.position().map_or(0.0, |p| p.alt_amsl_m);
+        here + self.params.navigator.mis_takeoff_alt
+    }
+
+    /// What the flight core flies this frame.
+    fn setpoint(&mut self) -> Setpoint {
+        if !self.armed {
+            return Setpoint::Idle;
+        }
+        if self.land.landed() && !self.wants_to_leave_ground() {
+            // Armed on the ground: spin at idle, as PX4 does, until something lifts off.
+            return Setpoint::Rates {
+                rate_radps: Vector3::zeros(),
+                thrust_norm: 0.0,
+            };
+        }
+        if self.mode == Mode::Offboard
+            && let Some(sp) = self.offboard_sp
+        {
+            return sp.value;
+        }
+        if self.time_us >= self.next_nav_us || self.nav_setpoint.is_none() {
+            self.nav_setpoint = self.nav_tick();
+            self.next_nav_us = self.time_us + NAV_PERIOD_US;
+        }
+        match self.nav_setpoint {
+            Some(sp) => Setpoint::Trajectory(sp),
+            // No position yet: the flight core holds level at hover thrust.
+            None => Setpoint::Trajectory(TrajectorySetpoint::default()),
+        }
+    }
+
+    /// Whether the present mode is taking the vehicle off the ground.
+    fn wants_to_leave_ground(&self) -> bool {
+        match self.mode {
+            Mode::Takeoff | Mode::Offboard => true,
+            Mode::Mission => !self.navigator.is_landing(),
+            Mode::PosCtl | Mode::AltCtl => self.sticks.is_some_and(|s| s.value.wants_climb()),
+            Mode::Loiter | Mode::Rtl | Mode::Land => false,
+        }
+    }
+
+    /// One 50 Hz tick of the navigator or the manual modes.
+    fn nav_tick(&mut self) -> Option<TrajectorySetpoint> {
+        let input = self.nav_input()?;
+        let dt = self
+            .last_nav_us
+            .filter(|&t| self.time_us > t)
+            .map_or(NAV_PERIOD_US as f64 * 1e-6, |t| {
+                ((self.time_us - t) as f64 * 1e-6).min(0.1)
+            });
+        self.last_nav_us = Some(self.time_us);
+        if self.mode.is_manual() {
+            let sticks = self.sticks.map_or(Sticks::CENTRE, |s| s.value);
+            return Some(self.manual.update(
+                &sticks,
+                self.mode == Mode::PosCtl,
+                input.pos_ned_m,
+                input.vel_ned_mps,
+                input.yaw_rad,
+                dt,
+            ));
+        }
+        if self.navigator.task().is_none() {
+            self.start_task();
+        }
+        let mut events = Vec::new();
+        let sp = self.navigator.step(&input, &mut events);
+        for e in events {
+            self.on_nav_event(e);
+        }
+        Some(sp)
+    }
+
+    fn on_nav_event(&mut self, event: NavEvent) {
+        match event {
+            NavEvent::TakeoffDone if self.mode == Mode::Takeoff => {
+                self.notice(Severity::Info, "Takeoff complete: holding");
+                self.enter_mode(Mode::Loiter);
+            }
+            NavEvent::ReturnRequested if self.mode == Mode::Mission => {
+                self.enter_mode(Mode::Rtl);
+            }
+            NavEvent::MissionDone => {
+                self.notice(Severity::Info, "Mission finished");
+            }
+            NavEvent::LandingStarted => {
+                self.notice(Severity::Info, "Landing");
+            }
+            _ => {}
+        }
+        self.nav_events.push(event);
+    }
+
+    /// Disarms (with a notice saying why) and returns the vehicle to a mode it can arm in.
+    fn disarm(&mut self, why: &str) {
+        self.armed = false;
+        self.armed_client_us = None;
+        self.flown_since_arm = false;
+        self.landed_since_us = None;
+        self.failsafe = None;
+        self.nav_setpoint = None;
+        self.notice(Severity::Info, format!("Disarmed ({why})"));
+        if matches!(self.mode, Mode::Land | Mode::Rtl | Mode::Takeoff) {
+            self.mode = Mode::Loiter;
+        }
+    }
+}

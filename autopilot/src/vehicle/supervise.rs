@@ -1,0 +1,145 @@
+//! What the commander watches every frame: the land detector, home, the disarm timers, the
+//! battery, the links and the failsafes. Simulated time for the vehicle's own behaviour, the
+//! client clock for what waits on a person or a client (SPEC §4).
+
+use super::Vehicle;
+use super::commands::set_home_here;
+use crate::commander::{
+    BatteryLevel, FailsafeAction, FailsafeFlags, LandInput, Mode, Severity, failsafe_action,
+};
+
+fn secs(us: u64) -> f64 {
+    us as f64 * 1e-6
+}
+
+/// The failsafe policy's inputs as of now.
+pub(super) fn flags(v: &Vehicle) -> FailsafeFlags {
+    let offboard_lost = v.offboard_sp.is_none_or(|s| {
+        secs(v.client_us.saturating_sub(s.client_us)) > v.params.commander.com_of_loss_t
+    });
+    let position_lost = v
+        .pos_invalid_since_us
+        .is_some_and(|t| secs(v.time_us.saturating_sub(t)) > v.params.commander.com_pos_fs_delay);
+    FailsafeFlags {
+        armed: v.armed,
+        landed: v.land.landed(),
+        mode: v.mode,
+        data_link_lost: v.data_link_lost,
+        offboard_lost,
+        battery: v.battery_level,
+        position_lost,
+        has_home: v.home.is_some(),
+    }
+}
+
+impl Vehicle {
+    /// After the flight core stepped: update what the commander watches and act on it.
+    pub(super) fn supervise(&mut self) {
+        let est = self.core.estimate();
+        let landed = self.land.update(&LandInput {
+            time_us: self.time_us,
+            armed: self.armed,
+            vel_ned_mps: [est.vel_ned_mps.x, est.vel_ned_mps.y, est.vel_ned_mps.z],
+            pos_d_m: est.pos_ned_m.z,
+            thrust_norm: self.core.thrust_norm(),
+            hover_thrust: self.core.hover_thrust(),
+        });
+        if self.home.is_none() && est.origin.is_some() && set_home_here(self) {
+            self.notice(Severity::Info, "Home position set");
+        }
+        if est.flags.horiz_pos_valid {
+            self.pos_invalid_since_us = None;
+        } else if self.pos_invalid_since_us.is_none() {
+            self.pos_invalid_since_us = Some(self.time_us);
+        }
+        if self.armed {
+            self.watch_disarm_timers(landed);
+        }
+        self.watch_battery();
+        self.watch_data_link();
+        self.apply_failsafes();
+    }
+
+    fn watch_disarm_timers(&mut self, landed: bool) {
+        let p = self.params.commander;
+        if !landed {
+            self.flown_since_arm = true;
+            self.landed_since_us = None;
+            return;
+        }
+        if self.flown_since_arm {
+            let since = *self.landed_since_us.get_or_insert(self.time_us);
+            if p.com_disarm_land > 0.0 && secs(self.time_us - since) >= p.com_disarm_land {
+                self.notice(Severity::Info, "Landing detected");
+                self.disarm("landed");
+            }
+        } else if p.com_disarm_prflt > 0.0
+            && !self.wants_to_leave_ground()
+            && let Some(at) = self.armed_client_us
+            && secs(self.client_us.saturating_sub(at)) >= p.com_disarm_prflt
+        {
+            self.disarm("no takeoff");
+        }
+    }
+
+    fn watch_battery(&mut self) {
+        let Some(b) = self.battery else { return };
+        let level = BatteryLevel::of(b.remaining, &self.params.commander);
+        if level > self.battery_level {
+            let pct = (b.remaining * 100.0).round();
+            let (severity, text) = match level {
+                BatteryLevel::Low => (Severity::Warning, format!("Low battery: {pct}% remaining")),
+                BatteryLevel::Critical => (
+                    Severity::Critical,
+                    format!("Critical battery: {pct}% remaining"),
+                ),
+                BatteryLevel::Emergency => (
+                    Severity::Emergency,
+                    format!("Emergency battery: {pct}% remaining"),
+                ),
+                BatteryLevel::Ok => (Severity::Info, String::new()),
+            };
+            self.notice(severity, text);
+        }
+        self.battery_level = level;
+    }
+
+    fn watch_data_link(&mut self) {
+        let Some(last) = self.gcs_heartbeat_client_us else {
+            return;
+        };
+        let lost = secs(self.client_us.saturating_sub(last)) > self.params.commander.com_dl_loss_t;
+        if lost && !self.data_link_lost {
+            self.data_link_lost = true;
+            self.notice(Severity::Critical, "Data link lost");
+        }
+    }
+
+    /// Acts when the failsafe policy asks for more than what is acting now.
+    fn apply_failsafes(&mut self) {
+        let decided = failsafe_action(&flags(self), &self.params.commander);
+        let Some((action, reason)) = decided else {
+            if self.failsafe.take().is_some() {
+                self.notice(Severity::Info, "Failsafe cleared");
+            }
+            return;
+        };
+        if self.failsafe.is_some_and(|a| a >= action) {
+            return;
+        }
+        self.failsafe = Some(action);
+        let (mode, doing) = match action {
+            FailsafeAction::Hold => (Mode::Loiter, "holding"),
+            FailsafeAction::Return => (Mode::Rtl, "returning"),
+            FailsafeAction::Land => (Mode::Land, "landing"),
+            FailsafeAction::None => return,
+        };
+        self.notice(
+            Severity::Critical,
+            format!("Failsafe: {}, {doing}", reason.text()),
+        );
+        if self.mode != mode {
+            self.enter_mode(mode);
+        }
+    }
+}

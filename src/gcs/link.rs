@@ -1,0 +1,156 @@
+//! One GCS or API link: its socket, its telemetry streams and its mission transfer. Each
+//! ground station talks to its own link, so QGC on 14550 and MAVSDK on 14540 never share
+//! transfer state or stream rates.
+
+use std::net::SocketAddr;
+use std::time::Duration;
+
+use autopilot::commander::Notice;
+use autopilot::navigator::NavEvent;
+use autopilot::status::VehicleStatus;
+use mavlink_io::{Message, Received, Sequencer, Signing, UdpLink};
+
+use crate::gcs::mission_transfer::{self, MissionTransfer};
+use crate::gcs::service::StatusTexts;
+use crate::gcs::telemetry::{self, Streams};
+
+/// MISSION_CURRENT's message id (built here, not by the telemetry builders).
+const MISSION_CURRENT_ID: u32 = 42;
+/// HOME_POSITION's message id.
+const HOME_POSITION_ID: u32 = 242;
+
+/// A ground-station link.
+pub struct GcsLink {
+    pub name: &'static str,
+    link: UdpLink,
+    pub streams: Streams,
+    pub missions: MissionTransfer,
+    texts: StatusTexts,
+    due: Vec<u32>,
+    received: Vec<Received>,
+    last_home: Option<autopilot::status::Home>,
+    last_mission: Option<autopilot::status::MissionStatus>,
+}
+
+impl GcsLink {
+    /// Binds `local`, speaking first to `remote` until a peer writes back.
+    pub fn open(
+        name: &'static str,
+        local: SocketAddr,
+        remote: SocketAddr,
+        seq: Sequencer,
+        key: Option<[u8; 32]>,
+        link_id: u8,
+    ) -> Result<GcsLink, String> {
+        let (sys, comp) = (seq.system_id(), seq.component_id());
+        let mut link = UdpLink::bind(local, seq)
+            .map_err(|e| format!("{name} link {local}: {e}"))?
+            .with_remote(remote);
+        link.set_signing(key.map(|k| Signing::new(k, link_id)));
+        Ok(GcsLink {
+            name,
+            link,
+            streams: Streams::new(),
+            missions: MissionTransfer::new(sys, comp),
+            texts: StatusTexts::new(),
+            due: Vec::with_capacity(32),
+            received: Vec::with_capacity(64),
+            last_home: None,
+            last_mission: None,
+        })
+    }
+
+    /// Sends to the partner (or the configured remote); a full socket drops, never blocks.
+    pub fn send(&mut self, msg: &Message) {
+        let _ = self.link.send(msg);
+    }
+
+    /// Sends to one peer (the sender of a request).
+    pub fn send_to(&mut self, to: SocketAddr, msg: &Message) {
+        let _ = self.link.send_to(to, msg);
+    }
+
+    /// Installs (or removes) a signing key.
+    pub fn set_signing(&mut self, key: Option<[u8; 32]>, link_id: u8) {
+        self.link.set_signing(key.map(|k| Signing::new(k, link_id)));
+    }
+
+    /// Whether a signing key is set.
+    pub fn signing_key(&self) -> Option<[u8; 32]> {
+        self.link.signing().map(|s| *s.key())
+    }
+
+    /// Everything that arrived since the last call.
+    pub fn receive(&mut self) -> Vec<Received> {
+        let mut got = std::mem::take(&mut self.received);
+        let _ = self.link.poll(Duration::ZERO, &mut |from, header, msg| {
+            got.push((from, header, msg))
+        });
+        got
+    }
+
+    /// Hands back the buffer `receive` returned, for reuse.
+    pub fn recycle(&mut self, mut buf: Vec<Received>) {
+        buf.clear();
+        self.received = buf;
+    }
+
+    /// The telemetry due at the latest frame's simulated time.
+    pub fn stream(&mut self, status: &VehicleStatus, unix_us: u64) {
+        if self.last_home != status.home {
+            self.last_home = status.home;
+            self.streams.mark_changed(HOME_POSITION_ID);
+        }
+        if self.last_mission != Some(status.mission) {
+            self.last_mission = Some(status.mission);
+            self.streams.mark_changed(MISSION_CURRENT_ID);
+        }
+        let mut due = std::mem::take(&mut self.due);
+        self.streams.due(status.time_us, &mut |id| due.push(id));
+        for &id in &due {
+            if let Some(msg) = self.build(id, status, unix_us) {
+                self.send(&msg);
+            }
+        }
+        due.clear();
+        self.due = due;
+    }
+
+    /// A message by id, as streams and REQUEST_MESSAGE send it.
+    pub fn build(&self, id: u32, status: &VehicleStatus, unix_us: u64) -> Option<Message> {
+        if id == MISSION_CURRENT_ID {
+            Some(mission_transfer::mission_current(&status.mission))
+        } else {
+            telemetry::build(id, status, unix_us)
+        }
+    }
+
+    /// MISSION_ITEM_REACHED and MISSION_CURRENT as the navigator reports them.
+    pub fn on_nav_event(&mut self, event: &NavEvent, status: &VehicleStatus) {
+        match *event {
+            NavEvent::ItemReached(seq) => self.send(&mission_transfer::mission_item_reached(seq)),
+            NavEvent::CurrentChanged(_) => {
+                let msg = mission_transfer::mission_current(&status.mission);
+                self.send(&msg);
+            }
+            _ => {}
+        }
+    }
+
+    /// A STATUSTEXT for a notice.
+    pub fn notice(&mut self, notice: &Notice) {
+        let link = &mut self.link;
+        self.texts.messages(notice, &mut |msg| {
+            let _ = link.send(&msg);
+        });
+    }
+
+    /// Mission-transfer retries and time-outs (wall clock).
+    pub fn tick(&mut self, wall_us: u64) {
+        let mut out = Vec::new();
+        self.missions.tick(wall_us, &mut out);
+        for m in &out {
+            self.send(m);
+        }
+    }
+}
