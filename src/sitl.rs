@@ -10,9 +10,9 @@
 //! a normal end, whichever way it was asked; 1 when a child exits by itself (its last stderr
 //! lines are printed); 2 when a child cannot be started.
 
-mod child;
-mod command_lines;
-mod ready;
+pub(crate) mod child;
+pub(crate) mod command_lines;
+pub(crate) mod ready;
 mod signals;
 
 use std::time::{Duration, Instant};
