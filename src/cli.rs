@@ -28,6 +28,23 @@ pub enum Command {
     Plant(PlantCommand),
     /// The autopilot alone: the HIL link to a plant, the GCS and API links to ground stations.
     Autopilot(AutopilotArgs),
+    /// Real-time factor and CPU cost of a takeoff → hold → land flight: the two-process SITL
+    /// at `--speed max` flown by a MAVLink client, and the same flight in process.
+    Bench(BenchArgs),
+}
+
+/// Options of `quadsitl bench`.
+#[derive(Debug, Args, Clone)]
+pub struct BenchArgs {
+    /// Flights of each kind; the figures reported are their medians.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=100))]
+    pub runs: u32,
+    /// Instance of the two-process SITL (its ports per SPEC §2), away from a user's own.
+    #[arg(long, default_value_t = 190, value_parser = clap::value_parser!(u16).range(0..=199))]
+    pub instance: u16,
+    /// Simulated seconds to hold in the air between takeoff and landing (0 < s ≤ 3600).
+    #[arg(long, default_value_t = 30.0, value_parser = parse_hold_s)]
+    pub hold_s: f64,
 }
 
 /// Options of `quadsitl sitl`: the plant's, and the autopilot's that are not the plant's too.
@@ -315,6 +332,15 @@ fn parse_effect(s: &str) -> Result<Effect, String> {
             ));
         }
     })
+}
+
+fn parse_hold_s(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= 3600.0 => Ok(v),
+        _ => Err(format!(
+            "{s:?}: the hold is a number of seconds in 0 < s ≤ 3600"
+        )),
+    }
 }
 
 fn parse_rate(s: &str) -> Result<u32, String> {

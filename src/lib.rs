@@ -4,6 +4,7 @@
 
 pub mod autopilot_edge;
 pub mod autopilot_server;
+pub mod bench;
 pub mod cli;
 pub mod gcs;
 pub mod init;

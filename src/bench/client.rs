@@ -1,0 +1,447 @@
+//! The bench's ground station: a small MAVLink client on the autopilot's API link that flies
+//! takeoff → hold → land the way a MAVSDK script does, while it drains the GCS link too, so
+//! both links carry their default telemetry and are really received.
+//!
+//! The client only listens and answers; the plant runs at `--speed max` and never waits for
+//! it (the autopilot's telemetry sends never block). Simulated time is what the telemetry's
+//! `time_boot_ms` says.
+
+use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4, UdpSocket};
+use std::time::{Duration, Instant};
+
+use mavlink_io::mavlink::MavHeader;
+use mavlink_io::mavlink::dialects::common::{
+    COMMAND_LONG_DATA, HEARTBEAT_DATA, MavAutopilot, MavCmd, MavLandedState, MavModeFlag,
+    MavResult, MavState, MavSysStatusSensor, MavType,
+};
+use mavlink_io::{Message, Sequencer, UdpLink};
+
+use crate::ports;
+
+/// The client's MAVLink identity (a ground station: system 255, MAV_COMP_ID_MISSIONPLANNER).
+const SYSTEM_ID: u8 = 255;
+const COMPONENT_ID: u8 = 190;
+/// The autopilot's component id.
+const AUTOPILOT_COMPONENT: u8 = 1;
+/// Longest wait on the API socket per loop; the stream is dense, so it rarely waits at all.
+const POLL_WAIT: Duration = Duration::from_millis(5);
+/// How often the children are checked for life and the client's heartbeat goes out.
+const SUPERVISE_PERIOD: Duration = Duration::from_millis(100);
+/// A ground station's HEARTBEAT, 1 Hz of wall-clock time like MAVSDK's.
+const HEARTBEAT_PERIOD: Duration = Duration::from_secs(1);
+/// A command without an answer is sent again after this long.
+const ACK_WAIT: Duration = Duration::from_millis(500);
+/// A TEMPORARILY_REJECTED command is sent again after this long.
+const RETRY_AFTER: Duration = Duration::from_millis(20);
+/// Height above home that counts as airborne, m. Below MIS_TAKEOFF_ALT − NAV_MC_ALT_RAD
+/// (2.5 − 0.8 m by default), where the takeoff counts as complete: a navigator may hold
+/// there (the placeholder one does, at 1.7 m).
+pub const AIRBORNE_M: f64 = 1.5;
+/// How long after the disarm's ACK a HEARTBEAT must have shown the vehicle disarmed.
+const CONFIRM_WAIT: Duration = Duration::from_secs(3);
+
+/// The client's two sockets.
+pub struct Endpoints {
+    api: UdpLink,
+    gcs: UdpSocket,
+    gcs_buf: Box<[u8]>,
+    autopilot_system: u8,
+}
+
+impl Endpoints {
+    /// Binds the API stream's remote port of `instance` (where the autopilot streams before a
+    /// client writes) and a free port for the GCS stream, returned for `--gcs`.
+    pub fn bind(instance: u16) -> Result<(Endpoints, SocketAddr), String> {
+        let local = |port| SocketAddr::V4(SocketAddrV4::new(Ipv4Addr::LOCALHOST, port));
+        let api_addr = local(ports::api_remote_port(instance));
+        let api = UdpLink::bind(api_addr, Sequencer::new(SYSTEM_ID, COMPONENT_ID))
+            .map_err(|e| format!("the API client port: {e}"))?
+            .with_remote(local(ports::api_local_port(instance)));
+        let gcs = UdpSocket::bind(local(0)).map_err(|e| format!("the GCS sink: {e}"))?;
+        gcs.set_nonblocking(true)
+            .map_err(|e| format!("the GCS sink: {e}"))?;
+        let gcs_addr = gcs.local_addr().map_err(|e| format!("the GCS sink: {e}"))?;
+        let ends = Endpoints {
+            api,
+            gcs,
+            gcs_buf: vec![0; 65_536].into_boxed_slice(),
+            autopilot_system: ports::system_id(instance),
+        };
+        Ok((ends, gcs_addr))
+    }
+
+    /// Reads whatever waits on the GCS socket, without decoding; returns the datagrams (the
+    /// autopilot sends one message per datagram).
+    fn drain_gcs(&mut self) -> u64 {
+        let mut n = 0;
+        while self.gcs.recv_from(&mut self.gcs_buf).is_ok() {
+            n += 1;
+        }
+        n
+    }
+}
+
+/// What the flight needs from whoever runs the processes being measured.
+pub trait Processes {
+    /// An error naming the process, when one has exited.
+    fn check_alive(&mut self) -> Result<(), String>;
+    /// CPU seconds each measured process has used so far (plant, autopilot).
+    fn cpu_s(&self) -> Result<[f64; 2], String>;
+}
+
+/// One instant of the flight as the client saw it.
+#[derive(Debug, Clone, Copy)]
+pub struct Mark {
+    pub wall: Instant,
+    /// The latest `time_boot_ms` received.
+    pub sim_ms: u32,
+    /// CPU seconds of each process then.
+    pub cpu_s: [f64; 2],
+    /// Messages received by then on the API link and the GCS link.
+    pub messages: [u64; 2],
+}
+
+/// The measured window of a flight: from the first telemetry to the disarm.
+#[derive(Debug, Clone, Copy)]
+pub struct Flown {
+    pub start: Mark,
+    pub end: Mark,
+}
+
+/// What the client waits for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    Heartbeat,
+    Prearm,
+    Arm,
+    Takeoff,
+    Climb,
+    Hold { until_ms: u32 },
+    Land,
+    Descend,
+    Disarm,
+    Confirm { since: Instant },
+    Done,
+}
+
+impl Phase {
+    /// What the flight is waiting for, for a time-out's message.
+    fn waiting_for(&self) -> &'static str {
+        match self {
+            Phase::Heartbeat => "a HEARTBEAT",
+            Phase::Prearm => "SYS_STATUS with the PREARM_CHECK health bit",
+            Phase::Arm => "COMMAND_ACK ACCEPTED to the arm command",
+            Phase::Takeoff => "COMMAND_ACK ACCEPTED to NAV_TAKEOFF",
+            Phase::Climb => "landed state IN_AIR at 1.5 m above home",
+            Phase::Hold { .. } => "the end of the hold (simulated time)",
+            Phase::Land => "COMMAND_ACK ACCEPTED to NAV_LAND",
+            Phase::Descend => "landed state ON_GROUND",
+            Phase::Disarm => "COMMAND_ACK ACCEPTED to the disarm command",
+            Phase::Confirm { .. } => "a HEARTBEAT showing the vehicle disarmed",
+            Phase::Done => "nothing",
+        }
+    }
+}
+
+/// The latest of everything the client reads from the vehicle.
+#[derive(Debug, Default)]
+struct Seen {
+    /// SAFETY_ARMED of the latest HEARTBEAT (`None`: none since the last reset).
+    armed: Option<bool>,
+    prearm: bool,
+    landed: Option<MavLandedState>,
+    relative_alt_m: Option<f64>,
+    sim_ms: Option<u32>,
+    /// COMMAND_ACKs addressed to the client since the last look.
+    acks: Vec<(MavCmd, MavResult)>,
+    api_messages: u64,
+    gcs_messages: u64,
+}
+
+impl Seen {
+    /// The state as last seen, for an error message.
+    fn summary(&self) -> String {
+        let opt = |v: Option<String>| v.unwrap_or_else(|| "none".into());
+        format!(
+            "time_boot_ms {}, armed {}, landed state {}, relative_alt {} m, {} API messages",
+            opt(self.sim_ms.map(|t| t.to_string())),
+            opt(self.armed.map(|a| a.to_string())),
+            opt(self.landed.map(|l| format!("{l:?}"))),
+            opt(self.relative_alt_m.map(|h| format!("{h:.2}"))),
+            self.api_messages
+        )
+    }
+
+    fn on_message(&mut self, autopilot_system: u8, header: &MavHeader, msg: &Message) {
+        if header.system_id != u32::from(autopilot_system) {
+            return;
+        }
+        self.api_messages += 1;
+        let time_ms = match msg {
+            Message::HEARTBEAT(h) => {
+                self.armed = Some(
+                    h.base_mode
+                        .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
+                );
+                None
+            }
+            Message::SYS_STATUS(s) => {
+                self.prearm = s
+                    .onboard_control_sensors_health
+                    .contains(MavSysStatusSensor::MAV_SYS_STATUS_PREARM_CHECK);
+                None
+            }
+            Message::EXTENDED_SYS_STATE(s) => {
+                self.landed = Some(s.landed_state);
+                None
+            }
+            Message::COMMAND_ACK(a) if a.target_system == SYSTEM_ID || a.target_system == 0 => {
+                self.acks.push((a.command, a.result));
+                None
+            }
+            Message::GLOBAL_POSITION_INT(g) => {
+                self.relative_alt_m = Some(g.relative_alt as f64 * 1e-3);
+                Some(g.time_boot_ms)
+            }
+            Message::SYSTEM_TIME(t) => Some(t.time_boot_ms),
+            Message::ATTITUDE(a) => Some(a.time_boot_ms),
+            Message::LOCAL_POSITION_NED(l) => Some(l.time_boot_ms),
+            _ => None,
+        };
+        if let Some(t) = time_ms {
+            self.sim_ms = Some(self.sim_ms.map_or(t, |s| s.max(t)));
+        }
+    }
+}
+
+/// The client flying one flight.
+struct Client<'a> {
+    ends: &'a mut Endpoints,
+    seen: Seen,
+    phase: Phase,
+    hold_ms: u32,
+    /// When the command of the current phase is (re)sent next; `None`: not sent yet.
+    resend_at: Option<Instant>,
+    start: Option<Mark>,
+    end: Option<Mark>,
+}
+
+/// Flies takeoff → hold `hold_s` simulated seconds → land → disarm against the autopilot
+/// behind `ends`, by `deadline` (wall clock).
+pub fn fly(
+    ends: &mut Endpoints,
+    procs: &mut dyn Processes,
+    hold_s: f64,
+    deadline: Instant,
+) -> Result<Flown, String> {
+    let mut c = Client {
+        ends,
+        seen: Seen::default(),
+        phase: Phase::Heartbeat,
+        hold_ms: (hold_s * 1000.0).round() as u32,
+        resend_at: None,
+        start: None,
+        end: None,
+    };
+    let mut next_supervise = Instant::now();
+    let mut next_heartbeat = Instant::now();
+    while c.phase != Phase::Done {
+        let now = Instant::now();
+        if now >= deadline {
+            return Err(format!(
+                "the flight did not complete in time (waiting for {}; last seen: {})",
+                c.phase.waiting_for(),
+                c.seen.summary()
+            ));
+        }
+        if now >= next_supervise {
+            procs.check_alive()?;
+            next_supervise = now + SUPERVISE_PERIOD;
+        }
+        if now >= next_heartbeat {
+            c.send(&gcs_heartbeat())?;
+            next_heartbeat = now + HEARTBEAT_PERIOD;
+        }
+        c.receive()?;
+        if c.start.is_none() && c.seen.sim_ms.is_some() {
+            c.start = Some(c.mark(procs)?);
+        }
+        c.advance(procs)?;
+    }
+    match (c.start, c.end) {
+        (Some(start), Some(end)) => Ok(Flown { start, end }),
+        _ => Err("internal: the flight ended without its window".into()),
+    }
+}
+
+impl Client<'_> {
+    fn receive(&mut self) -> Result<(), String> {
+        let Client { ends, seen, .. } = self;
+        let system = ends.autopilot_system;
+        ends.api
+            .poll(POLL_WAIT, &mut |_from, header, msg| {
+                seen.on_message(system, &header, &msg)
+            })
+            .map_err(|e| format!("the API link: {e}"))?;
+        seen.gcs_messages += ends.drain_gcs();
+        Ok(())
+    }
+
+    fn send(&mut self, msg: &Message) -> Result<(), String> {
+        self.ends
+            .api
+            .send(msg)
+            .map_err(|e| format!("the API link: {e}"))
+    }
+
+    fn mark(&self, procs: &dyn Processes) -> Result<Mark, String> {
+        Ok(Mark {
+            wall: Instant::now(),
+            sim_ms: self.seen.sim_ms.unwrap_or(0),
+            cpu_s: procs.cpu_s()?,
+            messages: [self.seen.api_messages, self.seen.gcs_messages],
+        })
+    }
+
+    /// Moves to the next phase when what the current one waits for has come.
+    fn advance(&mut self, procs: &dyn Processes) -> Result<(), String> {
+        let seen = &self.seen;
+        let next = match self.phase {
+            Phase::Heartbeat => seen.armed.is_some().then_some(Phase::Prearm),
+            Phase::Prearm => seen.prearm.then_some(Phase::Arm),
+            Phase::Arm => self
+                .command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, arm_params(1.0))?
+                .then(|| {
+                    // Only heartbeats sent after the arm count from here on.
+                    self.seen.armed = None;
+                    Phase::Takeoff
+                }),
+            // All NaN: MIS_TAKEOFF_ALT above the present position, as MAVSDK sends it.
+            Phase::Takeoff => self
+                .command(MavCmd::MAV_CMD_NAV_TAKEOFF, [f32::NAN; 7])?
+                .then_some(Phase::Climb),
+            Phase::Climb => {
+                let airborne = seen.landed == Some(MavLandedState::MAV_LANDED_STATE_IN_AIR)
+                    && seen.relative_alt_m.is_some_and(|h| h >= AIRBORNE_M);
+                match seen.sim_ms {
+                    Some(now_ms) if airborne => Some(Phase::Hold {
+                        until_ms: now_ms.saturating_add(self.hold_ms),
+                    }),
+                    _ => None,
+                }
+            }
+            Phase::Hold { until_ms } => seen
+                .sim_ms
+                .is_some_and(|t| t >= until_ms)
+                .then_some(Phase::Land),
+            Phase::Land => {
+                let params = [0.0, 0.0, 0.0, f32::NAN, f32::NAN, f32::NAN, f32::NAN];
+                self.command(MavCmd::MAV_CMD_NAV_LAND, params)?.then(|| {
+                    // The landed state from before the landing does not count.
+                    self.seen.landed = None;
+                    Phase::Descend
+                })
+            }
+            Phase::Descend => {
+                if seen.armed == Some(false) {
+                    // COM_DISARM_LAND disarmed it before the client asked.
+                    self.end = Some(self.mark(procs)?);
+                    Some(Phase::Done)
+                } else {
+                    (seen.landed == Some(MavLandedState::MAV_LANDED_STATE_ON_GROUND))
+                        .then_some(Phase::Disarm)
+                }
+            }
+            // The window closes at the disarm's ACK: waiting for the 1 Hz wall-clock
+            // HEARTBEAT inside it would count up to a second of idle simulation on the
+            // ground at --speed max.
+            Phase::Disarm => {
+                if self.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, arm_params(0.0))? {
+                    self.end = Some(self.mark(procs)?);
+                    self.seen.armed = None;
+                    Some(Phase::Confirm {
+                        since: Instant::now(),
+                    })
+                } else {
+                    None
+                }
+            }
+            Phase::Confirm { since } => match seen.armed {
+                Some(false) => Some(Phase::Done),
+                _ if since.elapsed() > CONFIRM_WAIT => {
+                    return Err(format!(
+                        "the disarm was accepted but no HEARTBEAT showed the vehicle disarmed \
+                         within {} s",
+                        CONFIRM_WAIT.as_secs()
+                    ));
+                }
+                _ => None,
+            },
+            Phase::Done => None,
+        };
+        if let Some(p) = next {
+            self.phase = p;
+            self.resend_at = None;
+        }
+        Ok(())
+    }
+
+    /// Sends `command` when due and reads its answers: `true` once ACCEPTED; sent again after
+    /// TEMPORARILY_REJECTED or no answer; any other result is an error.
+    fn command(&mut self, command: MavCmd, params: [f32; 7]) -> Result<bool, String> {
+        let now = Instant::now();
+        for (cmd, result) in std::mem::take(&mut self.seen.acks) {
+            if cmd != command {
+                continue;
+            }
+            match result {
+                MavResult::MAV_RESULT_ACCEPTED => return Ok(true),
+                MavResult::MAV_RESULT_TEMPORARILY_REJECTED => {
+                    self.resend_at = Some(now + RETRY_AFTER);
+                }
+                MavResult::MAV_RESULT_IN_PROGRESS => {}
+                other => return Err(format!("{command:?} was answered {other:?}")),
+            }
+        }
+        if self.resend_at.is_none_or(|t| now >= t) {
+            let msg = command_long(self.ends.autopilot_system, command, params);
+            self.send(&msg)?;
+            self.resend_at = Some(now + ACK_WAIT);
+        }
+        Ok(false)
+    }
+}
+
+/// COMPONENT_ARM_DISARM's parameters: `arm` 1 or 0, without force.
+fn arm_params(arm: f32) -> [f32; 7] {
+    [arm, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+}
+
+fn command_long(target_system: u8, command: MavCmd, p: [f32; 7]) -> Message {
+    Message::COMMAND_LONG(COMMAND_LONG_DATA {
+        param1: p[0],
+        param2: p[1],
+        param3: p[2],
+        param4: p[3],
+        param5: p[4],
+        param6: p[5],
+        param7: p[6],
+        command,
+        target_system,
+        target_component: AUTOPILOT_COMPONENT,
+        confirmation: 0,
+    })
+}
+
+/// A ground station's HEARTBEAT. Every field is set: the generated `Default` of a bitflag
+/// field is its first flag, not the empty set.
+fn gcs_heartbeat() -> Message {
+    Message::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: 0,
+        mavtype: MavType::MAV_TYPE_GCS,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_INVALID,
+        base_mode: MavModeFlag::empty(),
+        system_status: MavState::MAV_STATE_ACTIVE,
+        mavlink_version: 3,
+    })
+}

@@ -1,0 +1,180 @@
+//! One flight of the two-process SITL: `quadsitl plant --speed max` and `quadsitl autopilot`
+//! started as `quadsitl sitl` starts them (its command lines, its death signal), flown by the
+//! bench's client, measured, and killed by PID.
+
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use clap::Parser;
+
+use super::client::{self, Endpoints, Flown, Processes};
+use super::cpu;
+use crate::cli::{Cli, Command, SitlArgs};
+use crate::ports;
+use crate::sitl::child::Child;
+use crate::sitl::command_lines;
+use crate::sitl::ready::{self, Transport};
+
+/// How long the plant may take to open its HIL port.
+const PLANT_READY_WAIT: Duration = Duration::from_secs(10);
+/// Wall-clock cap of one flight, on top of a tenth of the hold (a real-time factor of 10).
+const FLIGHT_CAP: Duration = Duration::from_secs(120);
+
+/// The figures of one two-process flight.
+#[derive(Debug, Clone, Copy)]
+pub struct Run {
+    pub sim_s: f64,
+    pub wall_s: f64,
+    pub plant_cpu_s: f64,
+    pub autopilot_cpu_s: f64,
+    /// Messages received on the API and the GCS link.
+    pub messages: [u64; 2],
+}
+
+impl Run {
+    fn from_flown(f: &Flown) -> Run {
+        let d = |i: usize| f.end.cpu_s[i] - f.start.cpu_s[i];
+        Run {
+            sim_s: f64::from(f.end.sim_ms.saturating_sub(f.start.sim_ms)) * 1e-3,
+            wall_s: (f.end.wall - f.start.wall).as_secs_f64(),
+            plant_cpu_s: d(0),
+            autopilot_cpu_s: d(1),
+            messages: [
+                f.end.messages[0] - f.start.messages[0],
+                f.end.messages[1] - f.start.messages[1],
+            ],
+        }
+    }
+
+    /// CPU of both processes together.
+    pub fn cpu_s(&self) -> f64 {
+        self.plant_cpu_s + self.autopilot_cpu_s
+    }
+}
+
+/// The plant and the autopilot of one flight.
+struct Children {
+    plant: Child,
+    autopilot: Option<Child>,
+}
+
+impl Children {
+    fn all(&mut self) -> impl Iterator<Item = &mut Child> {
+        std::iter::once(&mut self.plant).chain(self.autopilot.as_mut())
+    }
+
+    /// SIGKILL by PID and reap (the children hold no state worth a graceful stop).
+    fn kill(&mut self) {
+        for c in self.all() {
+            c.kill();
+        }
+    }
+}
+
+impl Processes for Children {
+    fn check_alive(&mut self) -> Result<(), String> {
+        for c in self.all() {
+            if let Some(status) = c.exited() {
+                return Err(dead(c, &status.to_string()));
+            }
+        }
+        Ok(())
+    }
+
+    fn cpu_s(&self) -> Result<[f64; 2], String> {
+        let autopilot = self
+            .autopilot
+            .as_ref()
+            .ok_or("internal: no autopilot to measure")?;
+        Ok([
+            cpu::process_cpu_s(self.plant.pid())?,
+            cpu::process_cpu_s(autopilot.pid())?,
+        ])
+    }
+}
+
+/// "the plant exited (status); its last words: …".
+fn dead(c: &mut Child, status: &str) -> String {
+    let mut report = format!("the {} exited ({status})", c.name);
+    let words = c.last_words();
+    if !words.is_empty() {
+        report.push_str("; its last words: ");
+        report.push_str(&words.join(" | "));
+    }
+    report
+}
+
+/// Flies one flight on `instance` with `exe` as the two children.
+pub fn fly_once(exe: &Path, instance: u16, hold_s: f64) -> Result<Run, String> {
+    let params = params_path(instance);
+    // A parameter file left by an earlier run would change the vehicle.
+    let _ = std::fs::remove_file(&params);
+    let result = fly_with_params(exe, instance, hold_s, &params);
+    let _ = std::fs::remove_file(&params);
+    result
+}
+
+fn fly_with_params(exe: &Path, instance: u16, hold_s: f64, params: &Path) -> Result<Run, String> {
+    // Bound before the autopilot starts, so its first telemetry already arrives.
+    let (mut ends, gcs_sink) = Endpoints::bind(instance)?;
+    let args = sitl_args(instance, gcs_sink, params)?;
+    let plant = Child::spawn("plant", exe, &command_lines::plant(&args))
+        .map_err(|e| format!("cannot start the plant ({}): {e}", exe.display()))?;
+    let mut children = Children {
+        plant,
+        autopilot: None,
+    };
+    // `children` kills both on every way out of here (Child's Drop kills too).
+    let result = (|| {
+        wait_for_plant(&mut children, instance)?;
+        let autopilot = Child::spawn("autopilot", exe, &command_lines::autopilot(&args))
+            .map_err(|e| format!("cannot start the autopilot ({}): {e}", exe.display()))?;
+        children.autopilot = Some(autopilot);
+        let deadline = Instant::now() + FLIGHT_CAP + Duration::from_secs_f64(hold_s / 10.0);
+        client::fly(&mut ends, &mut children, hold_s, deadline)
+    })();
+    children.kill();
+    result.map(|f| Run::from_flown(&f))
+}
+
+/// The options `quadsitl sitl --speed max --instance I` runs with, the GCS stream sent to
+/// the bench and parameters kept in a file of the bench's own.
+fn sitl_args(instance: u16, gcs: SocketAddr, params: &Path) -> Result<SitlArgs, String> {
+    let argv = [
+        "quadsitl".to_string(),
+        "sitl".into(),
+        format!("--instance={instance}"),
+        "--speed=max".into(),
+        format!("--gcs={gcs}"),
+    ];
+    let mut args = match Cli::try_parse_from(argv).map(|c| c.command) {
+        Ok(Some(Command::Sitl(a))) => a,
+        _ => return Err("internal: the bench's sitl options do not parse".into()),
+    };
+    args.links.params = Some(params.to_path_buf());
+    Ok(args)
+}
+
+/// A parameter file no user has: in the temporary directory, named by PID and instance.
+fn params_path(instance: u16) -> PathBuf {
+    std::env::temp_dir().join(format!(
+        "quadsitl-bench-{}-{instance}.toml",
+        std::process::id()
+    ))
+}
+
+/// Waits until the plant has opened its HIL port (or a time-out passes, then goes on, as
+/// `quadsitl sitl` does); an error if the plant dies meanwhile.
+fn wait_for_plant(children: &mut Children, instance: u16) -> Result<(), String> {
+    let since = Instant::now();
+    let port = ports::hil_port(instance);
+    while since.elapsed() < PLANT_READY_WAIT {
+        children.check_alive()?;
+        match ready::port_is_open(port, Transport::Udp) {
+            Some(true) | None => return Ok(()),
+            Some(false) => std::thread::sleep(Duration::from_millis(5)),
+        }
+    }
+    Ok(())
+}
