@@ -1,0 +1,64 @@
+//! `quadsitl bench` from the outside: one short flight of each kind completes and reports its
+//! figures. No timing threshold is asserted (machines are noisy; the figures go to the
+//! README); instance 191 keeps the bench's children apart from other tests' ports.
+
+use std::process::Command;
+
+const EXE: &str = env!("CARGO_BIN_EXE_quadsitl");
+
+#[test]
+fn one_short_flight_of_each_kind_completes_and_reports_its_figures() {
+    let out = Command::new(EXE)
+        .args(["bench", "--runs", "1", "--hold-s", "2", "--instance", "191"])
+        .output()
+        .expect("run quadsitl bench");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "exit {:?}\nstdout:\n{stdout}\nstderr:\n{stderr}",
+        out.status
+    );
+    let line = |start: &str| {
+        stdout
+            .lines()
+            .find(|l| l.starts_with(start))
+            .unwrap_or_else(|| panic!("no line starting {start:?} in:\n{stdout}"))
+    };
+    let figure = |l: &str| -> f64 {
+        let after = l.split_once("): ").map_or("", |(_, rest)| rest);
+        let number = after.split_whitespace().next().unwrap_or("");
+        number
+            .parse()
+            .unwrap_or_else(|_| panic!("no figure in {l:?}"))
+    };
+    let rtf = figure(line("real-time factor, two processes (median of 1): "));
+    let cpu = figure(line(
+        "CPU per simulated second, both processes (median of 1): ",
+    ));
+    assert!(rtf.is_finite() && rtf > 0.0, "{rtf}");
+    assert!(cpu.is_finite() && cpu > 0.0, "{cpu}");
+    line("in process, the same flight (median of 1): real-time factor ");
+    // The flight was flown through: the hold and the landing took simulated time.
+    let sim_s: f64 = line("     1 ")
+        .split_whitespace()
+        .nth(1)
+        .and_then(|s| s.parse().ok())
+        .expect("a simulated-seconds column");
+    assert!(sim_s > 2.0, "{sim_s} simulated s");
+}
+
+#[test]
+fn bad_arguments_are_refused_with_exit_code_2() {
+    for args in [
+        &["bench", "--runs", "0"][..],
+        &["bench", "--hold-s", "-1"],
+        &["bench", "--hold-s", "nan"],
+        &["bench", "--instance", "200"],
+    ] {
+        let out = Command::new(EXE).args(args).output().expect("run quadsitl");
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(stderr.contains("error"), "{args:?}: {stderr}");
+    }
+}
