@@ -192,6 +192,10 @@ pub struct PlantArgs {
     /// Effects to switch off: battery, ground-effect, rotor-drag, density, ground-contact.
     #[arg(long, value_delimiter = ',', value_parser = parse_effect)]
     pub disable: Vec<Effect>,
+    /// The charge the simulated pack never drains below, % (PX4 SITL's SIM_BAT_MIN_PCT;
+    /// 0 lets a long flight reach the low-battery failsafes).
+    #[arg(long, default_value_t = 50.0, value_parser = parse_percent)]
+    pub battery_min: f64,
     /// Earth field at home: DECLINATION_DEG,INCLINATION_DEG,GAUSS.
     #[arg(long, default_value = "3.0,63.3,0.48", allow_hyphen_values = true)]
     pub mag_field: Triple,
@@ -315,6 +319,13 @@ fn parse_effect(s: &str) -> Result<Effect, String> {
             ));
         }
     })
+}
+
+fn parse_percent(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if (0.0..=100.0).contains(&v) => Ok(v),
+        _ => Err(format!("{s:?} is not a percentage 0..100")),
+    }
 }
 
 fn parse_rate(s: &str) -> Result<u32, String> {

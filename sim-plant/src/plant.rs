@@ -25,6 +25,9 @@ pub struct PlantConfig {
     pub seed: u64,
     /// Physics step, µs (1000 = 1 kHz).
     pub physics_dt_us: u64,
+    /// The charge the pack never drains below, 0..1 (PX4 SITL's SIM_BAT_MIN_PCT: a SITL at
+    /// 100× real time would otherwise empty a pack while a script waits; 0 = physics only).
+    pub battery_min_soc: f64,
 }
 
 impl PlantConfig {
@@ -40,6 +43,7 @@ impl PlantConfig {
             mag_field: MagField::default(),
             seed: 0,
             physics_dt_us: 1000,
+            battery_min_soc: 0.0,
         }
     }
 }
@@ -85,6 +89,7 @@ pub struct Plant {
     model: Model,
     home: Geodetic,
     physics_dt_us: u64,
+    battery_min_soc: f64,
     time_us: u64,
     state: State,
     command: RotorCommand,
@@ -113,6 +118,7 @@ impl Plant {
             model,
             home: config.home,
             physics_dt_us: config.physics_dt_us.max(1),
+            battery_min_soc: config.battery_min_soc.clamp(0.0, 1.0),
             time_us: 0,
             state: initial,
             command: RotorCommand::Normalized {
@@ -306,6 +312,7 @@ impl Plant {
                 })
                 .sum();
             self.battery.step(&self.airframe.battery, shaft_w, dt);
+            self.battery.soc = self.battery.soc.max(self.battery_min_soc);
         }
         self.time_us += self.physics_dt_us;
         let in_contact = self.touching();

@@ -38,6 +38,7 @@ pub fn plant(args: &SitlArgs) -> Vec<OsString> {
         flag("disable", names.join(","));
     }
     flag("mag-field", triple(&p.mag_field));
+    flag("battery-min", p.battery_min.to_string());
     if p.tcp {
         out.push("--tcp".into());
     }
