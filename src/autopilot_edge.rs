@@ -3,9 +3,10 @@
 //! undone here and nowhere else; a frame's groups count only where `fields_updated` says so.
 
 use autopilot::sensors::{BaroSample, GpsSample, ImuSample, MagSample, SensorInput};
+use autopilot::status::BatterySample;
 use mavlink_io::mavlink::dialects::common::{
-    HIL_ACTUATOR_CONTROLS_DATA, HIL_GPS_DATA, HIL_SENSOR_DATA, HilActuatorControlsFlags,
-    HilSensorUpdatedFlags, MavModeFlag,
+    BATTERY_STATUS_DATA, HIL_ACTUATOR_CONTROLS_DATA, HIL_GPS_DATA, HIL_SENSOR_DATA,
+    HilActuatorControlsFlags, HilSensorUpdatedFlags, MavModeFlag,
 };
 use nalgebra::Vector3;
 
@@ -123,4 +124,24 @@ pub fn actuator_controls(
         mode,
         flags: HilActuatorControlsFlags::HIL_ACTUATOR_CONTROLS_FLAGS_LOCKSTEP,
     }
+}
+
+/// A BATTERY_STATUS from the plant as the vehicle's battery measurement.
+pub fn battery_sample(b: &BATTERY_STATUS_DATA, time_us: u64) -> Option<BatterySample> {
+    let cells = b.voltages.iter().take_while(|&&v| v != u16::MAX);
+    let voltage_v = cells.map(|&v| v as f64 * 1e-3).sum::<f64>();
+    if voltage_v <= 0.0 || !(0..=100).contains(&b.battery_remaining) {
+        return None;
+    }
+    Some(BatterySample {
+        time_us,
+        voltage_v,
+        current_a: if b.current_battery < 0 {
+            0.0
+        } else {
+            b.current_battery as f64 * 0.01
+        },
+        remaining: b.battery_remaining as f64 / 100.0,
+        consumed_mah: b.current_consumed.max(0) as f64,
+    })
 }

@@ -10,7 +10,7 @@ use autopilot::params::ParamStore;
 use autopilot::vehicle::Vehicle;
 use mavlink_io::mavlink::MavHeader;
 use mavlink_io::mavlink::dialects::common::{
-    BATTERY_STATUS_DATA, HEARTBEAT_DATA, MavAutopilot, MavModeFlag, MavState, MavType,
+    HEARTBEAT_DATA, MavAutopilot, MavModeFlag, MavState, MavType,
 };
 use mavlink_io::{Link, LockstepClient, Message, SensorVerdict, Sequencer, TcpClientLink, UdpLink};
 
@@ -212,7 +212,9 @@ impl Server {
             },
             Message::HIL_GPS(g) => self.pending_gps = Some(g),
             Message::BATTERY_STATUS(b) => {
-                if let Some(sample) = battery_sample(&b, self.vehicle.status().time_us) {
+                if let Some(sample) =
+                    autopilot_edge::battery_sample(&b, self.vehicle.status().time_us)
+                {
                     self.vehicle.on_battery(sample);
                 }
             }
@@ -312,27 +314,4 @@ fn unix_time_us() -> u64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_micros() as u64)
-}
-
-/// A BATTERY_STATUS from the plant as the vehicle's battery measurement.
-fn battery_sample(
-    b: &BATTERY_STATUS_DATA,
-    time_us: u64,
-) -> Option<autopilot::status::BatterySample> {
-    let cells = b.voltages.iter().take_while(|&&v| v != u16::MAX);
-    let voltage_v = cells.map(|&v| v as f64 * 1e-3).sum::<f64>();
-    if voltage_v <= 0.0 || !(0..=100).contains(&b.battery_remaining) {
-        return None;
-    }
-    Some(autopilot::status::BatterySample {
-        time_us,
-        voltage_v,
-        current_a: if b.current_battery < 0 {
-            0.0
-        } else {
-            b.current_battery as f64 * 0.01
-        },
-        remaining: b.battery_remaining as f64 / 100.0,
-        consumed_mah: b.current_consumed.max(0) as f64,
-    })
 }

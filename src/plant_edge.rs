@@ -191,6 +191,9 @@ pub fn inject_failure(
     })
 }
 
+/// BATTERY_STATUS goes to the autopilot at 10 Hz of simulated time (the power module).
+pub const BATTERY_PERIOD_US: u64 = 100_000;
+
 /// BATTERY_STATUS as a power module reports the pack: total voltage in the first cell slot
 /// (the others unknown), current, charge drawn and remaining (SPEC's HIL set plus the one
 /// measurement a real vehicle also has).

@@ -64,9 +64,6 @@ struct Server {
     next_battery_us: u64,
 }
 
-/// BATTERY_STATUS to the autopilot at 10 Hz of simulated time (the power module).
-const BATTERY_PERIOD_US: u64 = 100_000;
-
 /// Run the plant process until it is killed.
 pub fn serve(plant: Plant, opts: ServeOptions) -> Result<std::convert::Infallible, String> {
     let port = crate::ports::hil_port(opts.instance);
@@ -282,7 +279,7 @@ impl Server {
             let _ = self
                 .link
                 .send_to(partner, &MavMessage::BATTERY_STATUS(battery));
-            self.next_battery_us = time_us + BATTERY_PERIOD_US;
+            self.next_battery_us = time_us + plant_edge::BATTERY_PERIOD_US;
         }
         let _ = self.link.send_to(
             partner,

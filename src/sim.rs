@@ -151,6 +151,14 @@ impl Sim {
         let gps = frame.gps.as_ref().map(|f| plant_edge::hil_gps(f, time_us));
         let input = autopilot_edge::sensor_input(&plant_edge::hil_sensor(&frame), gps.as_ref());
         self.last_gps = input.gps;
+        if let Pilot::Vehicle(v) = &mut self.pilot
+            && time_us % plant_edge::BATTERY_PERIOD_US < self.frame_period_us
+        {
+            let status = plant_edge::battery_status(self.plant.battery());
+            if let Some(b) = autopilot_edge::battery_sample(&status, time_us) {
+                v.on_battery(b);
+            }
+        }
         let out = self.pilot.step(&input);
         if self.origin_truth_pd_m.is_none() && self.pilot.core().estimate().origin.is_some() {
             self.origin_truth_pd_m = Some(self.plant.state().pos_ned_m.z);
