@@ -74,3 +74,36 @@ impl Default for NavigatorParams {
         }
     }
 }
+
+impl NavigatorParams {
+    /// These parameters with every unusable value (NaN, or ≤ 0 where a positive one is
+    /// needed) replaced by its default, so no limit can make a trajectory undefined.
+    pub(crate) fn sanitized(self) -> Self {
+        let d = Self::default();
+        let pos = |v: f64, dv: f64| if v.is_finite() && v > 0.0 { v } else { dv };
+        let non_neg = |v: f64, dv: f64| if v.is_finite() && v >= 0.0 { v } else { dv };
+        let finite = |v: f64, dv: f64| if v.is_finite() { v } else { dv };
+        Self {
+            mis_takeoff_alt: pos(self.mis_takeoff_alt, d.mis_takeoff_alt),
+            mis_yawmode: self.mis_yawmode,
+            nav_acc_rad: pos(self.nav_acc_rad, d.nav_acc_rad),
+            nav_mc_alt_rad: pos(self.nav_mc_alt_rad, d.nav_mc_alt_rad),
+            mpc_xy_cruise: pos(self.mpc_xy_cruise, d.mpc_xy_cruise),
+            mpc_xy_vel_max: pos(self.mpc_xy_vel_max, d.mpc_xy_vel_max),
+            mpc_z_v_auto_up: pos(self.mpc_z_v_auto_up, d.mpc_z_v_auto_up),
+            mpc_z_v_auto_dn: pos(self.mpc_z_v_auto_dn, d.mpc_z_v_auto_dn),
+            mpc_tko_speed: pos(self.mpc_tko_speed, d.mpc_tko_speed),
+            mpc_land_speed: pos(self.mpc_land_speed, d.mpc_land_speed),
+            mpc_land_alt1: non_neg(self.mpc_land_alt1, d.mpc_land_alt1),
+            mpc_land_alt2: non_neg(self.mpc_land_alt2, d.mpc_land_alt2),
+            mpc_acc_hor: pos(self.mpc_acc_hor, d.mpc_acc_hor),
+            mpc_acc_up_max: pos(self.mpc_acc_up_max, d.mpc_acc_up_max),
+            mpc_acc_down_max: pos(self.mpc_acc_down_max, d.mpc_acc_down_max),
+            mpc_jerk_auto: pos(self.mpc_jerk_auto, d.mpc_jerk_auto),
+            mpc_yawrauto_max: pos(self.mpc_yawrauto_max, d.mpc_yawrauto_max),
+            rtl_return_alt: finite(self.rtl_return_alt, d.rtl_return_alt),
+            rtl_descend_alt: finite(self.rtl_descend_alt, d.rtl_descend_alt),
+            rtl_land_delay: finite(self.rtl_land_delay, d.rtl_land_delay),
+        }
+    }
+}
