@@ -257,13 +257,7 @@ impl MissionRun {
                         .push_leg(p1, speeds, turn2, yaw, t)
                         .map(|id| (a1.seq, id));
                 }
-                self.phase = Phase::Fly {
-                    seq,
-                    target,
-                    leg,
-                    inside_since: None,
-                };
-                None
+                self.fly(seq, target, leg)
             }
             Target::Climb { z } => {
                 if ctx.input.pos_ned_m.z <= z + ctx.p.nav_mc_alt_rad {
@@ -274,13 +268,7 @@ impl MissionRun {
                 let leg = ctx
                     .traj
                     .push_leg(Vector3::new(end.x, end.y, z), speeds, None, None, t);
-                self.phase = Phase::Fly {
-                    seq,
-                    target,
-                    leg,
-                    inside_since: None,
-                };
-                None
+                self.fly(seq, target, leg)
             }
             Target::Land { north_east } => {
                 if let Some((n, e)) = north_east {
@@ -315,6 +303,17 @@ impl MissionRun {
                 None
             }
         }
+    }
+
+    /// Fly to item `seq` along `leg` (not over yet).
+    fn fly(&mut self, seq: usize, target: Target, leg: Option<u64>) -> Option<bool> {
+        self.phase = Phase::Fly {
+            seq,
+            target,
+            leg,
+            inside_since: None,
+        };
+        None
     }
 }
 

@@ -66,16 +66,21 @@ fn fly(traj: &mut Trajectory, t0: f64, polyline: &[Vector3<f64>]) -> Figures {
     f
 }
 
+/// The corner into a leg ending at `to`, at cruise, for a 2 m acceptance radius.
+fn turn_to(to: Vector3<f64>) -> Turn {
+    Turn {
+        to,
+        speeds: CRUISE,
+        radius_m: 2.0,
+    }
+}
+
 /// Plans legs through `points` (from the first), rounding every inner corner.
 fn plan(points: &[Vector3<f64>], round: bool) -> Trajectory {
     let mut traj = Trajectory::new(LIMITS);
     traj.start(points[0], Vector3::zeros(), Vector3::zeros(), 0.0);
     for (i, p) in points.iter().enumerate().skip(1) {
-        let turn = points.get(i + 1).filter(|_| round).map(|n| Turn {
-            to: *n,
-            speeds: CRUISE,
-            radius_m: 2.0,
-        });
+        let turn = points.get(i + 1).filter(|_| round).map(|n| turn_to(*n));
         traj.push_leg(*p, CRUISE, turn, None, 0.0);
     }
     traj
@@ -164,11 +169,7 @@ fn a_leg_planned_late_still_joins_smoothly() {
     let points = square();
     let mut traj = Trajectory::new(LIMITS);
     traj.start(points[0], Vector3::zeros(), Vector3::zeros(), 0.0);
-    let turn = Turn {
-        to: points[2],
-        speeds: CRUISE,
-        radius_m: 2.0,
-    };
+    let turn = turn_to(points[2]);
     traj.push_leg(points[1], CRUISE, Some(turn), None, 0.0);
     let end = traj.end_time().unwrap();
     // Flown until 0.2 s before the corner, then the next leg arrives.
@@ -210,11 +211,7 @@ fn headings_follow_the_leg_under_way() {
     let points = square();
     let mut traj = Trajectory::new(LIMITS);
     traj.start(points[0], Vector3::zeros(), Vector3::zeros(), 0.0);
-    let turn = Turn {
-        to: points[2],
-        speeds: CRUISE,
-        radius_m: 2.0,
-    };
+    let turn = turn_to(points[2]);
     traj.push_leg(points[1], CRUISE, Some(turn), Some(0.0), 0.0);
     traj.push_leg(points[2], CRUISE, None, Some(1.5), 0.0);
     assert_eq!(traj.heading(0.1), Some(0.0));
