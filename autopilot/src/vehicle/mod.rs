@@ -496,8 +496,11 @@ impl Vehicle {
     fn on_nav_event(&mut self, event: NavEvent) {
         match event {
             NavEvent::TakeoffDone if self.mode == Mode::Takeoff => {
+                // The navigator goes on to hold the takeoff altitude itself (as PX4's loiter
+                // after takeoff holds the takeoff setpoint): switch mode, keep its task.
+                self.mode = Mode::Loiter;
                 self.notice(Severity::Info, "Takeoff complete: holding");
-                self.enter_mode(Mode::Loiter);
+                self.notice(Severity::Info, format!("Mode: {}", Mode::Loiter.name()));
             }
             NavEvent::ReturnRequested if self.mode == Mode::Mission => {
                 self.enter_mode(Mode::Rtl);

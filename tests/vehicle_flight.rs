@@ -1,0 +1,267 @@
+//! The whole vehicle in the in-process closed loop: ready to arm, arm, take off, hold, land
+//! and disarm by itself — commander, navigator and flight core together, default sensors.
+
+use autopilot::commander::{Command, CommandResult, Mode};
+use autopilot::params::VehicleParams;
+use autopilot::status::LandedState;
+use quadsitl::sim::{Sim, SimOptions};
+
+fn sim() -> Sim {
+    let af = airframe::resolve("quad-x").expect("built-in").airframe;
+    Sim::with_vehicle(&af, &af, VehicleParams::default(), 7, SimOptions::default())
+}
+
+fn run_until(sim: &mut Sim, limit_s: f64, mut done: impl FnMut(&mut Sim) -> bool) -> Option<f64> {
+    let end = sim.time_s() + limit_s;
+    while sim.time_s() < end {
+        sim.step();
+        if done(sim) {
+            return Some(sim.time_s());
+        }
+    }
+    None
+}
+
+/// True height above where the vehicle stood at start, m.
+fn height(sim: &Sim, ground_d_m: f64) -> f64 {
+    ground_d_m - sim.truth().state.pos_ned_m.z
+}
+
+fn command(sim: &mut Sim, cmd: Command) -> CommandResult {
+    let t = (sim.time_s() * 1e6) as u64;
+    sim.vehicle_mut().expect("vehicle").command(cmd, t)
+}
+
+#[test]
+fn ready_to_arm_within_five_seconds_then_take_off_hold_land_and_disarm() {
+    let mut sim = sim();
+    let ground = sim.truth().state.pos_ned_m.z;
+    let ready = run_until(&mut sim, 5.0, |s| {
+        s.vehicle_mut().expect("vehicle").status().health.prearm
+    });
+    println!("ready to arm at {ready:?} s");
+    assert!(ready.is_some(), "not ready to arm within 5 s");
+    assert_eq!(
+        command(&mut sim, Command::Arm { force: false }),
+        CommandResult::Accepted
+    );
+    assert_eq!(
+        command(&mut sim, Command::Takeoff { alt_amsl_m: None }),
+        CommandResult::Accepted
+    );
+    let up = run_until(&mut sim, 20.0, |s| {
+        s.vehicle_mut().expect("vehicle").mode() == Mode::Loiter
+    });
+    println!(
+        "takeoff complete at {up:?} s, truth height {:.2} m",
+        height(&sim, ground)
+    );
+    assert!(up.is_some());
+    // Takeoff is complete within NAV_MC_ALT_RAD (0.8 m) of MIS_TAKEOFF_ALT (2.5 m)...
+    assert!((height(&sim, ground) - 2.5).abs() < 0.8);
+    // ...and the hold that follows sits at it.
+    sim.run_for(5.0);
+    let held = height(&sim, ground);
+    println!("holding at {held:.2} m");
+    assert!((held - 2.5).abs() < 0.3, "{held}");
+    assert_eq!(command(&mut sim, Command::Land), CommandResult::Accepted);
+    let disarmed = run_until(&mut sim, 30.0, |s| {
+        !s.vehicle_mut().expect("vehicle").armed()
+    });
+    println!(
+        "disarmed at {disarmed:?} s, truth height {:.3} m",
+        height(&sim, ground)
+    );
+    assert!(disarmed.is_some());
+    assert!(height(&sim, ground) < 0.2);
+    assert_eq!(
+        sim.vehicle_mut().expect("vehicle").status().landed,
+        LandedState::OnGround
+    );
+}
+
+/// Armed and hovering at the takeoff altitude, in AUTO.LOITER.
+fn airborne(params: VehicleParams) -> Sim {
+    let af = airframe::resolve("quad-x").expect("built-in").airframe;
+    let mut sim = Sim::with_vehicle(&af, &af, params, 11, SimOptions::default());
+    run_until(&mut sim, 5.0, |s| {
+        s.vehicle_mut().expect("vehicle").status().health.prearm
+    })
+    .expect("ready to arm");
+    assert_eq!(
+        command(&mut sim, Command::Arm { force: false }),
+        CommandResult::Accepted
+    );
+    assert_eq!(
+        command(&mut sim, Command::Takeoff { alt_amsl_m: None }),
+        CommandResult::Accepted
+    );
+    run_until(&mut sim, 20.0, |s| {
+        s.vehicle_mut().expect("vehicle").mode() == Mode::Loiter
+    })
+    .expect("takeoff completes");
+    sim
+}
+
+fn notices_contain(sim: &mut Sim, text: &str) -> bool {
+    sim.vehicle_mut()
+        .expect("vehicle")
+        .take_notices()
+        .iter()
+        .any(|n| n.text.contains(text))
+}
+
+#[test]
+fn data_link_loss_returns_after_com_dl_loss_t() {
+    let mut params = VehicleParams::default();
+    params.commander.nav_dll_act = 2;
+    params.commander.com_dl_loss_t = 5.0;
+    params.navigator.rtl_return_alt = 5.0;
+    let mut sim = airborne(params);
+    let t0 = (sim.time_s() * 1e6) as u64;
+    sim.vehicle_mut().expect("vehicle").on_gcs_heartbeat(t0);
+    // In-process the client clock is simulated time: 5 s without a heartbeat is the loss.
+    let lost = run_until(&mut sim, 10.0, |s| {
+        s.vehicle_mut().expect("vehicle").mode() == Mode::Rtl
+    })
+    .expect("RTL on link loss");
+    let after = lost - t0 as f64 * 1e-6;
+    println!("link loss acted {after:.2} s after the last heartbeat");
+    assert!((5.0..5.1).contains(&after), "{after}");
+    assert!(notices_contain(&mut sim, "data link lost"));
+    let disarmed = run_until(&mut sim, 60.0, |s| {
+        !s.vehicle_mut().expect("vehicle").armed()
+    });
+    assert!(disarmed.is_some(), "RTL ends landed and disarmed");
+}
+
+#[test]
+fn offboard_needs_a_stream_first_and_holds_when_it_stops() {
+    use autopilot::control::TrajectorySetpoint;
+    use autopilot::flight::Setpoint;
+    use nalgebra::Vector3;
+    let mut sim = airborne(VehicleParams::default());
+    let refused = command(&mut sim, Command::SetMode(Mode::Offboard));
+    assert!(
+        matches!(refused, CommandResult::TemporarilyRejected(_)),
+        "{refused:?}"
+    );
+    let north = Setpoint::Trajectory(TrajectorySetpoint {
+        vel_ned_mps: Vector3::new(2.0, 0.0, 0.0),
+        pos_ned_m: Vector3::new(f64::NAN, f64::NAN, -2.5),
+        ..TrajectorySetpoint::default()
+    });
+    let stream = |sim: &mut Sim| {
+        let t = (sim.time_s() * 1e6) as u64;
+        sim.vehicle_mut().expect("vehicle").on_offboard(north, t);
+    };
+    stream(&mut sim);
+    assert_eq!(
+        command(&mut sim, Command::SetMode(Mode::Offboard)),
+        CommandResult::Accepted
+    );
+    for _ in 0..(3.0 / 0.02) as usize {
+        stream(&mut sim);
+        for _ in 0..5 {
+            sim.step();
+        }
+    }
+    let vn = sim.truth().vel_ned_mps.x;
+    println!("offboard north speed after 3 s: {vn:.2} m/s");
+    assert!((vn - 2.0).abs() < 0.3, "{vn}");
+    // The stream stops: after COM_OF_LOSS_T (1 s) the vehicle holds.
+    let held = run_until(&mut sim, 2.0, |s| {
+        s.vehicle_mut().expect("vehicle").mode() == Mode::Loiter
+    });
+    assert!(held.is_some(), "offboard loss holds");
+    sim.run_for(5.0);
+    let v = sim.truth().vel_ned_mps.norm();
+    println!("speed 5 s into the hold: {v:.3} m/s");
+    assert!(v < 0.3, "{v}");
+}
+
+#[test]
+fn armed_without_takeoff_disarms_after_com_disarm_prflt() {
+    let af = airframe::resolve("quad-x").expect("built-in").airframe;
+    let mut sim = Sim::with_vehicle(&af, &af, VehicleParams::default(), 3, SimOptions::default());
+    run_until(&mut sim, 5.0, |s| {
+        s.vehicle_mut().expect("vehicle").status().health.prearm
+    })
+    .expect("ready to arm");
+    assert_eq!(
+        command(&mut sim, Command::Arm { force: false }),
+        CommandResult::Accepted
+    );
+    let armed_at = sim.time_s();
+    let off = run_until(&mut sim, 15.0, |s| {
+        !s.vehicle_mut().expect("vehicle").armed()
+    })
+    .expect("auto-disarm");
+    println!("disarmed {:.2} s after arming", off - armed_at);
+    assert!((10.0..10.1).contains(&(off - armed_at)));
+}
+
+#[test]
+fn arming_is_refused_without_gps_and_says_why() {
+    use sim_plant::faults::{Fault, SensorKind};
+    use sim_plant::sensors::SensorFault;
+    let af = airframe::resolve("quad-x").expect("built-in").airframe;
+    let mut sim = Sim::with_vehicle(&af, &af, VehicleParams::default(), 5, SimOptions::default());
+    run_until(&mut sim, 5.0, |s| {
+        s.vehicle_mut().expect("vehicle").status().health.prearm
+    })
+    .expect("ready to arm");
+    sim.plant_mut()
+        .apply_fault(Fault::Sensor {
+            kind: SensorKind::Gps,
+            fault: SensorFault::Off,
+        })
+        .expect("gps off");
+    sim.run_for(1.5);
+    let r = command(&mut sim, Command::Arm { force: false });
+    println!("{r:?}");
+    assert!(
+        matches!(&r, CommandResult::TemporarilyRejected(why) if why.contains("GPS")),
+        "{r:?}"
+    );
+    assert!(notices_contain(&mut sim, "GPS"));
+    // Force-arm as PX4's 21196 goes through.
+    assert_eq!(
+        command(&mut sim, Command::Arm { force: true }),
+        CommandResult::Accepted
+    );
+}
+
+#[test]
+fn critical_battery_returns_home() {
+    let mut params = VehicleParams::default();
+    // A full pack is "critical" under these thresholds: the failsafe acts at once.
+    params.commander.bat_low_thr = 1.0;
+    params.commander.bat_crit_thr = 1.0;
+    params.commander.bat_emergen_thr = 0.01;
+    params.navigator.rtl_return_alt = 5.0;
+    let af = airframe::resolve("quad-x").expect("built-in").airframe;
+    let mut sim = Sim::with_vehicle(&af, &af, params, 9, SimOptions::default());
+    run_until(&mut sim, 5.0, |s| {
+        s.vehicle_mut().expect("vehicle").status().health.prearm
+    });
+    // Low battery refuses arming; force it to see the in-flight reaction.
+    let r = command(&mut sim, Command::Arm { force: false });
+    assert!(
+        matches!(r, CommandResult::Denied(ref why) if why.contains("battery")),
+        "{r:?}"
+    );
+    assert_eq!(
+        command(&mut sim, Command::Arm { force: true }),
+        CommandResult::Accepted
+    );
+    assert_eq!(
+        command(&mut sim, Command::Takeoff { alt_amsl_m: None }),
+        CommandResult::Accepted
+    );
+    let rtl = run_until(&mut sim, 30.0, |s| {
+        s.vehicle_mut().expect("vehicle").mode() == Mode::Rtl
+    });
+    assert!(rtl.is_some(), "critical battery returns");
+    assert!(notices_contain(&mut sim, "battery critical"));
+}
