@@ -266,8 +266,9 @@ impl Server {
     fn after_frame(&mut self) {
         let status = self.vehicle.status();
         let unix_us = unix_time_us();
+        let wall_us = self.wall_us();
         for l in &mut self.links {
-            l.stream(&status, unix_us);
+            l.stream(&status, unix_us, wall_us);
         }
         for event in self.vehicle.take_nav_events() {
             for l in &mut self.links {

@@ -10,6 +10,7 @@ use autopilot::navigator::NavEvent;
 use autopilot::status::VehicleStatus;
 use mavlink_io::{Message, Received, Sequencer, Signing, UdpLink};
 
+use crate::gcs::budget::StreamBudget;
 use crate::gcs::mission_transfer::{self, MissionTransfer};
 use crate::gcs::service::StatusTexts;
 use crate::gcs::telemetry::{self, Streams};
@@ -26,6 +27,7 @@ pub struct GcsLink {
     pub streams: Streams,
     pub missions: MissionTransfer,
     texts: StatusTexts,
+    budget: StreamBudget,
     due: Vec<u32>,
     received: Vec<Received>,
     last_home: Option<autopilot::status::Home>,
@@ -53,6 +55,7 @@ impl GcsLink {
             streams: Streams::new(),
             missions: MissionTransfer::new(sys, comp),
             texts: StatusTexts::new(),
+            budget: StreamBudget::default(),
             due: Vec::with_capacity(32),
             received: Vec::with_capacity(64),
             last_home: None,
@@ -95,8 +98,9 @@ impl GcsLink {
         self.received = buf;
     }
 
-    /// The telemetry due at the latest frame's simulated time.
-    pub fn stream(&mut self, status: &VehicleStatus, unix_us: u64) {
+    /// The telemetry due at the latest frame's simulated time, within the link's wall-clock
+    /// budget (`wall_us`: the client clock).
+    pub fn stream(&mut self, status: &VehicleStatus, unix_us: u64, wall_us: u64) {
         if self.last_home != status.home {
             self.last_home = status.home;
             self.streams.mark_changed(HOME_POSITION_ID);
@@ -108,6 +112,9 @@ impl GcsLink {
         let mut due = std::mem::take(&mut self.due);
         self.streams.due(status.time_us, &mut |id| due.push(id));
         for &id in &due {
+            if !self.budget.take(wall_us) {
+                continue;
+            }
             if let Some(msg) = self.build(id, status, unix_us) {
                 self.send(&msg);
             }
