@@ -265,3 +265,39 @@ fn critical_battery_returns_home() {
     assert!(rtl.is_some(), "critical battery returns");
     assert!(notices_contain(&mut sim, "battery critical"));
 }
+
+#[test]
+fn sticks_fly_posctl_and_centre_sticks_hold() {
+    use autopilot::vehicle::Sticks;
+    let mut sim = airborne(VehicleParams::default());
+    assert_eq!(
+        command(&mut sim, Command::SetMode(Mode::PosCtl)),
+        CommandResult::Accepted
+    );
+    let forward = Sticks {
+        pitch: 0.5,
+        ..Sticks::CENTRE
+    };
+    for _ in 0..(4.0 / 0.02) as usize {
+        let t = (sim.time_s() * 1e6) as u64;
+        sim.vehicle_mut().expect("vehicle").on_sticks(forward, t);
+        for _ in 0..5 {
+            sim.step();
+        }
+    }
+    // Facing north at takeoff: half stick forward is about half of MPC_VEL_MANUAL north.
+    let v = sim.truth().vel_ned_mps;
+    println!("POSCTL half stick: {:.2} m/s north, {:.2} east", v.x, v.y);
+    assert!(v.x > 3.5 && v.y.abs() < 0.5, "{v:?}");
+    let t = (sim.time_s() * 1e6) as u64;
+    sim.vehicle_mut()
+        .expect("vehicle")
+        .on_sticks(Sticks::CENTRE, t);
+    sim.run_for(6.0);
+    let stopped_at = sim.truth().state.pos_ned_m;
+    sim.run_for(5.0);
+    let drift = (sim.truth().state.pos_ned_m - stopped_at).norm();
+    println!("centre sticks: drift {drift:.3} m over 5 s");
+    assert!(drift < 0.3, "{drift}");
+    assert!(sim.truth().vel_ned_mps.norm() < 0.2);
+}
