@@ -301,3 +301,42 @@ fn sticks_fly_posctl_and_centre_sticks_hold() {
     assert!(drift < 0.3, "{drift}");
     assert!(sim.truth().vel_ned_mps.norm() < 0.2);
 }
+
+#[test]
+fn hexa_x_takes_off_holds_and_lands_too() {
+    let af = airframe::resolve("hexa-x").expect("built-in").airframe;
+    let mut sim = Sim::with_vehicle(
+        &af,
+        &af,
+        VehicleParams::default(),
+        13,
+        SimOptions::default(),
+    );
+    let ground = sim.truth().state.pos_ned_m.z;
+    run_until(&mut sim, 5.0, |s| {
+        s.vehicle_mut().expect("vehicle").status().health.prearm
+    })
+    .expect("ready to arm");
+    assert_eq!(
+        command(&mut sim, Command::Arm { force: false }),
+        CommandResult::Accepted
+    );
+    assert_eq!(
+        command(&mut sim, Command::Takeoff { alt_amsl_m: None }),
+        CommandResult::Accepted
+    );
+    run_until(&mut sim, 20.0, |s| {
+        s.vehicle_mut().expect("vehicle").mode() == Mode::Loiter
+    })
+    .expect("takeoff completes");
+    sim.run_for(5.0);
+    let held = height(&sim, ground);
+    println!("hexa-x holding at {held:.2} m");
+    assert!((held - 2.5).abs() < 0.3, "{held}");
+    assert_eq!(command(&mut sim, Command::Land), CommandResult::Accepted);
+    run_until(&mut sim, 30.0, |s| {
+        !s.vehicle_mut().expect("vehicle").armed()
+    })
+    .expect("lands and disarms");
+    assert!(height(&sim, ground).abs() < 0.1);
+}
