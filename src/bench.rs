@@ -1,5 +1,5 @@
 //! `quadsitl bench`: how fast and how cheaply the SITL flies a whole flight (takeoff → hold
-//! → land → disarm). First the two-process SITL at `--speed max`, flown over MAVLink by a
+//! → land, until the vehicle disarms itself). First the two-process SITL at `--speed max`, flown over MAVLink by a
 //! client inside the bench with the default telemetry on both links (the client's CPU is not
 //! counted); then the same flight in process for comparison. Each `--runs` times; the
 //! figures reported are the medians.
@@ -26,7 +26,7 @@ pub fn run(args: &BenchArgs) -> i32 {
     };
     let runs = args.runs;
     println!(
-        "quadsitl bench: takeoff → hold {} s → land → disarm, {runs} runs each",
+        "quadsitl bench: takeoff → hold {} s → land → auto-disarm, {runs} runs each",
         args.hold_s
     );
     println!();

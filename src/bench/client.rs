@@ -5,6 +5,14 @@
 //! The client only listens and answers; the plant runs at `--speed max` and never waits for
 //! it (the autopilot's telemetry sends never block). Simulated time is what the telemetry's
 //! `time_boot_ms` says.
+//!
+//! At `--speed max` the autopilot thins each link's streams to a wall-clock budget, and the
+//! streams that fall due on the same frames as ATTITUDE but come after it in the schedule
+//! (GLOBAL_POSITION_INT and EXTENDED_SYS_STATE among them) then get through only now and
+//! then, tens of simulated seconds apart; HEARTBEAT comes at 1 Hz of wall-clock time, over a
+//! hundred simulated seconds here. So where the flight waits on the landed state, the height
+//! or the armed state, the client asks for those messages with REQUEST_MESSAGE every few
+//! milliseconds, as a script that cannot wait would; replies are outside the budget.
 
 use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4, UdpSocket};
 use std::time::{Duration, Instant};
@@ -33,12 +41,14 @@ const HEARTBEAT_PERIOD: Duration = Duration::from_secs(1);
 const ACK_WAIT: Duration = Duration::from_millis(500);
 /// A TEMPORARILY_REJECTED command is sent again after this long.
 const RETRY_AFTER: Duration = Duration::from_millis(20);
-/// Height above home that counts as airborne, m. Below MIS_TAKEOFF_ALT − NAV_MC_ALT_RAD
-/// (2.5 − 0.8 m by default), where the takeoff counts as complete: a navigator may hold
-/// there (the placeholder one does, at 1.7 m).
-pub const AIRBORNE_M: f64 = 1.5;
-/// How long after the disarm's ACK a HEARTBEAT must have shown the vehicle disarmed.
-const CONFIRM_WAIT: Duration = Duration::from_secs(3);
+/// Height above home that counts as airborne, m (MIS_TAKEOFF_ALT is 2.5 m).
+pub const AIRBORNE_M: f64 = 2.0;
+/// While the flight waits on a message the streams starve, it is requested this often.
+const REQUEST_PERIOD: Duration = Duration::from_millis(5);
+/// Message ids asked for with REQUEST_MESSAGE.
+const HEARTBEAT_ID: f32 = 0.0;
+const GLOBAL_POSITION_INT_ID: f32 = 33.0;
+const EXTENDED_SYS_STATE_ID: f32 = 245.0;
 
 /// The client's two sockets.
 pub struct Endpoints {
@@ -101,7 +111,8 @@ pub struct Mark {
     pub messages: [u64; 2],
 }
 
-/// The measured window of a flight: from the first telemetry to the disarm.
+/// The measured window of a flight: from the first telemetry to the HEARTBEAT that shows
+/// the vehicle disarmed after landing.
 #[derive(Debug, Clone, Copy)]
 pub struct Flown {
     pub start: Mark,
@@ -119,8 +130,6 @@ enum Phase {
     Hold { until_ms: u32 },
     Land,
     Descend,
-    Disarm,
-    Confirm { since: Instant },
     Done,
 }
 
@@ -132,12 +141,10 @@ impl Phase {
             Phase::Prearm => "SYS_STATUS with the PREARM_CHECK health bit",
             Phase::Arm => "COMMAND_ACK ACCEPTED to the arm command",
             Phase::Takeoff => "COMMAND_ACK ACCEPTED to NAV_TAKEOFF",
-            Phase::Climb => "landed state IN_AIR at 1.5 m above home",
+            Phase::Climb => "landed state IN_AIR at 2 m above home",
             Phase::Hold { .. } => "the end of the hold (simulated time)",
             Phase::Land => "COMMAND_ACK ACCEPTED to NAV_LAND",
-            Phase::Descend => "landed state ON_GROUND",
-            Phase::Disarm => "COMMAND_ACK ACCEPTED to the disarm command",
-            Phase::Confirm { .. } => "a HEARTBEAT showing the vehicle disarmed",
+            Phase::Descend => "a HEARTBEAT showing the vehicle disarmed after landing",
             Phase::Done => "nothing",
         }
     }
@@ -152,7 +159,7 @@ struct Seen {
     landed: Option<MavLandedState>,
     relative_alt_m: Option<f64>,
     sim_ms: Option<u32>,
-    /// COMMAND_ACKs addressed to the client since the last look.
+    /// COMMAND_ACKs addressed to the client since the last look (REQUEST_MESSAGE's aside).
     acks: Vec<(MavCmd, MavResult)>,
     api_messages: u64,
     gcs_messages: u64,
@@ -195,7 +202,10 @@ impl Seen {
                 self.landed = Some(s.landed_state);
                 None
             }
-            Message::COMMAND_ACK(a) if a.target_system == SYSTEM_ID || a.target_system == 0 => {
+            Message::COMMAND_ACK(a)
+                if (a.target_system == SYSTEM_ID || a.target_system == 0)
+                    && a.command != MavCmd::MAV_CMD_REQUEST_MESSAGE =>
+            {
                 self.acks.push((a.command, a.result));
                 None
             }
@@ -222,12 +232,14 @@ struct Client<'a> {
     hold_ms: u32,
     /// When the command of the current phase is (re)sent next; `None`: not sent yet.
     resend_at: Option<Instant>,
+    /// When the message the current phase waits on is requested next.
+    next_request: Instant,
     start: Option<Mark>,
     end: Option<Mark>,
 }
 
-/// Flies takeoff → hold `hold_s` simulated seconds → land → disarm against the autopilot
-/// behind `ends`, by `deadline` (wall clock).
+/// Flies takeoff → hold `hold_s` simulated seconds → land, until the vehicle disarms itself
+/// (COM_DISARM_LAND), against the autopilot behind `ends`, by `deadline` (wall clock).
 pub fn fly(
     ends: &mut Endpoints,
     procs: &mut dyn Processes,
@@ -240,6 +252,7 @@ pub fn fly(
         phase: Phase::Heartbeat,
         hold_ms: (hold_s * 1000.0).round() as u32,
         resend_at: None,
+        next_request: Instant::now(),
         start: None,
         end: None,
     };
@@ -267,6 +280,7 @@ pub fn fly(
             c.start = Some(c.mark(procs)?);
         }
         c.advance(procs)?;
+        c.request_starved()?;
     }
     match (c.start, c.end) {
         (Some(start), Some(end)) => Ok(Flown { start, end }),
@@ -310,12 +324,8 @@ impl Client<'_> {
             Phase::Heartbeat => seen.armed.is_some().then_some(Phase::Prearm),
             Phase::Prearm => seen.prearm.then_some(Phase::Arm),
             Phase::Arm => self
-                .command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, arm_params(1.0))?
-                .then(|| {
-                    // Only heartbeats sent after the arm count from here on.
-                    self.seen.armed = None;
-                    Phase::Takeoff
-                }),
+                .command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ARM_PARAMS)?
+                .then_some(Phase::Takeoff),
             // All NaN: MIS_TAKEOFF_ALT above the present position, as MAVSDK sends it.
             Phase::Takeoff => self
                 .command(MavCmd::MAV_CMD_NAV_TAKEOFF, [f32::NAN; 7])?
@@ -337,52 +347,50 @@ impl Client<'_> {
             Phase::Land => {
                 let params = [0.0, 0.0, 0.0, f32::NAN, f32::NAN, f32::NAN, f32::NAN];
                 self.command(MavCmd::MAV_CMD_NAV_LAND, params)?.then(|| {
-                    // The landed state from before the landing does not count.
-                    self.seen.landed = None;
+                    // Only heartbeats sent after the landing began count from here on.
+                    self.seen.armed = None;
                     Phase::Descend
                 })
             }
             Phase::Descend => {
                 if seen.armed == Some(false) {
-                    // COM_DISARM_LAND disarmed it before the client asked.
                     self.end = Some(self.mark(procs)?);
                     Some(Phase::Done)
-                } else {
-                    (seen.landed == Some(MavLandedState::MAV_LANDED_STATE_ON_GROUND))
-                        .then_some(Phase::Disarm)
-                }
-            }
-            // The window closes at the disarm's ACK: waiting for the 1 Hz wall-clock
-            // HEARTBEAT inside it would count up to a second of idle simulation on the
-            // ground at --speed max.
-            Phase::Disarm => {
-                if self.command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, arm_params(0.0))? {
-                    self.end = Some(self.mark(procs)?);
-                    self.seen.armed = None;
-                    Some(Phase::Confirm {
-                        since: Instant::now(),
-                    })
                 } else {
                     None
                 }
             }
-            Phase::Confirm { since } => match seen.armed {
-                Some(false) => Some(Phase::Done),
-                _ if since.elapsed() > CONFIRM_WAIT => {
-                    return Err(format!(
-                        "the disarm was accepted but no HEARTBEAT showed the vehicle disarmed \
-                         within {} s",
-                        CONFIRM_WAIT.as_secs()
-                    ));
-                }
-                _ => None,
-            },
             Phase::Done => None,
         };
         if let Some(p) = next {
             self.phase = p;
             self.resend_at = None;
         }
+        Ok(())
+    }
+
+    /// Asks for the messages the current phase waits on, when they are due again.
+    fn request_starved(&mut self) -> Result<(), String> {
+        let ids: &[f32] = match self.phase {
+            Phase::Climb => &[EXTENDED_SYS_STATE_ID, GLOBAL_POSITION_INT_ID],
+            Phase::Descend => &[HEARTBEAT_ID],
+            _ => return Ok(()),
+        };
+        let now = Instant::now();
+        if now < self.next_request {
+            return Ok(());
+        }
+        for &id in ids {
+            let mut params = [0.0; 7];
+            params[0] = id;
+            let system = self.ends.autopilot_system;
+            self.send(&command_long(
+                system,
+                MavCmd::MAV_CMD_REQUEST_MESSAGE,
+                params,
+            ))?;
+        }
+        self.next_request = now + REQUEST_PERIOD;
         Ok(())
     }
 
@@ -412,10 +420,8 @@ impl Client<'_> {
     }
 }
 
-/// COMPONENT_ARM_DISARM's parameters: `arm` 1 or 0, without force.
-fn arm_params(arm: f32) -> [f32; 7] {
-    [arm, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
-}
+/// COMPONENT_ARM_DISARM's parameters: arm (1) without force.
+const ARM_PARAMS: [f32; 7] = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
 
 fn command_long(target_system: u8, command: MavCmd, p: [f32; 7]) -> Message {
     Message::COMMAND_LONG(COMMAND_LONG_DATA {

@@ -1,6 +1,6 @@
 //! The same flight in process: [`Sim::with_vehicle`] with default sensors, on the ground at
-//! home, the vehicle commanded directly (arm once pre-arm passes, take off, hold, land,
-//! disarm once landed), timed and its CPU counted by this process.
+//! home, the vehicle commanded directly (arm once pre-arm passes, take off, hold, land, until
+//! it disarms itself after landing), timed and its CPU counted by this process.
 
 use std::time::{Duration, Instant};
 
@@ -40,11 +40,10 @@ enum Phase {
     Hold { until_us: u64 },
     Land,
     Descend,
-    Disarm,
     Done,
 }
 
-/// Flies takeoff → hold `hold_s` → land → disarm from simulated time zero.
+/// Flies takeoff → hold `hold_s` → land → auto-disarm from simulated time zero.
 pub fn fly_once(hold_s: f64) -> Result<Run, String> {
     let airframe = airframe::quad_x();
     let params = VehicleParams::default();
@@ -100,8 +99,6 @@ fn advance(phase: Phase, v: &mut Vehicle, hold_us: u64) -> Result<Phase, String>
         Phase::Hold { until_us } if now_us >= until_us => Phase::Land,
         Phase::Land => command(Command::Land, Phase::Descend)?,
         Phase::Descend if !s.armed => Phase::Done,
-        Phase::Descend if s.landed == LandedState::OnGround => Phase::Disarm,
-        Phase::Disarm => command(Command::Disarm { force: false }, Phase::Done)?,
         other => other,
     })
 }
