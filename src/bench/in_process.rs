@@ -96,6 +96,17 @@ fn advance(phase: Phase, v: &mut Vehicle, hold_us: u64) -> Result<Phase, String>
                 until_us: now_us + hold_us,
             }
         }
+        Phase::Hold { .. } if !s.armed => {
+            // The in-process plant has no battery floor (`quadsitl plant --battery-min`), so
+            // a long hold empties the pack and a battery failsafe lands the vehicle.
+            let remaining = s.battery.map_or(String::new(), |b| {
+                format!(" with {:.0} % battery left", b.remaining * 100.0)
+            });
+            return Err(format!(
+                "the vehicle landed by itself during the hold{remaining}; a shorter --hold-s \
+                 keeps it flying"
+            ));
+        }
         Phase::Hold { until_us } if now_us >= until_us => Phase::Land,
         Phase::Land => command(Command::Land, Phase::Descend)?,
         Phase::Descend if !s.armed => Phase::Done,
