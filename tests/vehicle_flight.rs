@@ -340,3 +340,80 @@ fn hexa_x_takes_off_holds_and_lands_too() {
     .expect("lands and disarms");
     assert!(height(&sim, ground).abs() < 0.1);
 }
+
+#[test]
+fn a_mission_from_the_ground_takes_off_flies_its_items_lands_and_reports_each() {
+    use autopilot::navigator::NavEvent;
+    use autopilot::status::MissionState;
+    use missions::{Altitude, GlobalPosition, Mission, MissionItem, Waypoint};
+    let af = airframe::resolve("quad-x").expect("built-in").airframe;
+    let mut sim = Sim::with_vehicle(
+        &af,
+        &af,
+        VehicleParams::default(),
+        17,
+        SimOptions::default(),
+    );
+    run_until(&mut sim, 5.0, |s| {
+        s.vehicle_mut().expect("vehicle").status().health.prearm
+    })
+    .expect("ready to arm");
+    let home = sim
+        .vehicle_mut()
+        .expect("vehicle")
+        .home()
+        .expect("home")
+        .position;
+    let wp = |north_m: f64, east_m: f64| {
+        let p = home.offset_ned(&nalgebra::Vector3::new(north_m, east_m, 0.0));
+        MissionItem::Waypoint(Waypoint {
+            position: GlobalPosition {
+                lat_deg: p.lat_deg,
+                lon_deg: p.lon_deg,
+                alt: Altitude::AboveHome(5.0),
+            },
+            hold_s: 0.0,
+            acceptance_radius_m: None,
+            yaw_deg: None,
+        })
+    };
+    let mission = Mission {
+        items: vec![
+            wp(10.0, 0.0),
+            wp(10.0, 10.0),
+            MissionItem::Land {
+                lat_lon_deg: None,
+                yaw_deg: None,
+            },
+        ],
+    };
+    let v = sim.vehicle_mut().expect("vehicle");
+    v.set_mission(mission);
+    assert_eq!(
+        v.command(Command::Arm { force: false }, 0),
+        CommandResult::Accepted
+    );
+    assert_eq!(
+        v.command(Command::MissionStart { first: None }, 0),
+        CommandResult::Accepted
+    );
+    let mut reached = Vec::new();
+    let mut done = false;
+    let off = run_until(&mut sim, 90.0, |s| {
+        let v = s.vehicle_mut().expect("vehicle");
+        for e in v.take_nav_events() {
+            match e {
+                NavEvent::ItemReached(i) => reached.push(i),
+                NavEvent::MissionDone => done = true,
+                _ => {}
+            }
+        }
+        !v.armed()
+    });
+    println!("mission items reached {reached:?}, done {done}, disarmed at {off:?} s");
+    assert!(off.is_some(), "lands and disarms");
+    assert_eq!(reached, vec![0, 1, 2]);
+    assert!(done);
+    let status = sim.vehicle_mut().expect("vehicle").mission_status();
+    assert_eq!(status.state, MissionState::Complete);
+}

@@ -3,6 +3,10 @@
 //! — low thrust, no vertical or horizontal motion — to hold for a while before it says
 //! landed, and a clear climb (or height) to say airborne.
 
+/// While landing, moving down slower than this fraction of the commanded descent counts as
+/// blocked by the ground.
+const BLOCKED_DESCENT_RATIO: f64 = 0.25;
+
 /// Thresholds of the land detector.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LandDetectorParams {
@@ -43,6 +47,10 @@ pub struct LandInput {
     pub thrust_norm: f64,
     /// MPC_THR_HOVER.
     pub hover_thrust: f64,
+    /// The descent speed commanded while landing, m/s down (`None` when not landing). A
+    /// vehicle told to descend that does not move down is standing on something, however
+    /// much thrust the velocity loop still gives while its integrator unwinds.
+    pub landing_descent_mps: Option<f64>,
 }
 
 /// The detector's state.
@@ -101,10 +109,14 @@ impl LandDetector {
             }
             return self.landed;
         }
+        let low_thrust = x.thrust_norm < p.low_thrust_ratio * x.hover_thrust;
+        let blocked = x
+            .landing_descent_mps
+            .is_some_and(|sp| sp > 0.1 && vd.abs() < BLOCKED_DESCENT_RATIO * sp);
         let still = finite
             && vd.abs() < p.z_vel_max_mps
             && vn.hypot(ve) < p.xy_vel_max_mps
-            && x.thrust_norm < p.low_thrust_ratio * x.hover_thrust;
+            && (low_thrust || blocked);
         if !still {
             self.maybe_since_us = None;
             return false;
@@ -131,6 +143,7 @@ mod tests {
             pos_d_m: pd,
             thrust_norm: thrust,
             hover_thrust: 0.22,
+            landing_descent_mps: None,
         }
     }
 
@@ -150,6 +163,23 @@ mod tests {
         assert!(!d.update(&input(3.0, true, 0.0, 0.0, 0.05)));
         assert!(!d.update(&input(3.9, true, 0.0, 0.0, 0.05)));
         assert!(d.update(&input(4.0, true, 0.0, 0.0, 0.05)));
+    }
+
+    #[test]
+    fn a_landing_that_stops_descending_is_landed_despite_hover_thrust() {
+        let mut d = LandDetector::new(LandDetectorParams::default());
+        d.update(&input(0.0, true, -1.0, -3.0, 0.3));
+        assert!(!d.landed());
+        let landing = |t, vd| LandInput {
+            landing_descent_mps: Some(0.7),
+            ..input(t, true, vd, 0.0, 0.22)
+        };
+        // Descending at the commanded speed: flying.
+        assert!(!d.update(&landing(1.0, 0.7)));
+        assert!(!d.update(&landing(2.0, 0.7)));
+        // Stopped with hover thrust still on: landed a second later.
+        assert!(!d.update(&landing(2.1, 0.02)));
+        assert!(d.update(&landing(3.1, 0.02)));
     }
 
     #[test]

@@ -428,21 +428,23 @@ impl Vehicle {
         if !self.armed {
             return Setpoint::Idle;
         }
+        if self.mode == Mode::Offboard
+            && let Some(sp) = self.offboard_sp
+        {
+            return sp.value;
+        }
+        // The navigator runs on the ground too: it sees the landing it flew end (a mission's
+        // land item is reached there).
+        if self.time_us >= self.next_nav_us || self.nav_setpoint.is_none() {
+            self.nav_setpoint = self.nav_tick();
+            self.next_nav_us = self.time_us + NAV_PERIOD_US;
+        }
         if self.land.landed() && !self.wants_to_leave_ground() {
             // Armed on the ground: spin at idle, as PX4 does, until something lifts off.
             return Setpoint::Rates {
                 rate_radps: Vector3::zeros(),
                 thrust_norm: 0.0,
             };
-        }
-        if self.mode == Mode::Offboard
-            && let Some(sp) = self.offboard_sp
-        {
-            return sp.value;
-        }
-        if self.time_us >= self.next_nav_us || self.nav_setpoint.is_none() {
-            self.nav_setpoint = self.nav_tick();
-            self.next_nav_us = self.time_us + NAV_PERIOD_US;
         }
         match self.nav_setpoint {
             Some(sp) => Setpoint::Trajectory(sp),

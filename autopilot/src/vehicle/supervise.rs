@@ -43,6 +43,7 @@ impl Vehicle {
             pos_d_m: est.pos_ned_m.z,
             thrust_norm: self.core.thrust_norm(),
             hover_thrust: self.core.hover_thrust(),
+            landing_descent_mps: self.landing_descent_mps(),
         });
         if self.home.is_none() && est.origin.is_some() && set_home_here(self) {
             self.notice(Severity::Info, "Home position set");
@@ -58,6 +59,16 @@ impl Vehicle {
         self.watch_battery();
         self.watch_data_link();
         self.apply_failsafes();
+    }
+
+    /// The descent the navigator commands while it lands (auto modes only).
+    fn landing_descent_mps(&self) -> Option<f64> {
+        if !(self.mode.is_auto() && self.navigator.is_landing()) {
+            return None;
+        }
+        self.nav_setpoint
+            .map(|sp| sp.vel_ned_mps.z)
+            .filter(|vz| vz.is_finite())
     }
 
     fn watch_disarm_timers(&mut self, landed: bool) {
