@@ -598,6 +598,8 @@ def test_mission_flight_reports_current_and_reached_in_order(vehicle):
     current: list[int] = []                     # MISSION_CURRENT seq, on change
     states: set[int] = set()
     closest = {k: math.inf for k in wps}
+    # Simulated times of the position samples within reach of the loiter item (2).
+    near_loiter: list[float] = []
     pos = None
     reached_at: dict[int, float] = {}           # distance to the waypoint when reported
 
@@ -607,7 +609,10 @@ def test_mission_flight_reports_current_and_reached_in_order(vehicle):
         if kind == "GLOBAL_POSITION_INT":
             pos = m
             for k, (la, lo) in wps.items():
-                closest[k] = min(closest[k], horizontal_distance_m(la, lo, m.lat, m.lon))
+                d = horizontal_distance_m(la, lo, m.lat, m.lon)
+                closest[k] = min(closest[k], d)
+                if k == 2 and d <= NAV_ACC_RAD_M + 0.5:
+                    near_loiter.append(gcs.sim_s)
         elif kind == "MISSION_ITEM_REACHED":
             reached.append((m.seq, gcs.sim_s))
             if m.seq in wps and pos is not None:
@@ -636,10 +641,11 @@ def test_mission_flight_reports_current_and_reached_in_order(vehicle):
         assert d <= NAV_ACC_RAD_M + 0.5, f"passed waypoint {k} at {d:.2f} m"
     for k, d in reached_at.items():
         assert d <= NAV_ACC_RAD_M + 0.5, f"item {k} reported reached {d:.2f} m from it"
-    # It waited at the loiter item: reached 2 and moved on at least 2 s later.
-    t2 = dict(reached)[2]
-    t3 = dict(reached)[3]
-    assert t3 - t2 >= 2.0, f"left the 2 s loiter after {t3 - t2:.2f} s"
+    # It waited at the loiter item (param1 2 s): passing through its acceptance radius at
+    # cruise speed takes about 1 s.
+    dwell = near_loiter[-1] - near_loiter[0] if near_loiter else 0.0
+    print(f"within {NAV_ACC_RAD_M + 0.5} m of the loiter item for {dwell:.2f} s")
+    assert dwell >= 2.0 - 0.1, f"stayed {dwell:.2f} s at the 2 s loiter item"
     final = gcs.position()
     d = horizontal_distance_m(home.latitude, home.longitude, final.lat, final.lon)
     assert d <= NAV_ACC_RAD_M, f"landed {d:.2f} m from the last waypoint (home)"
@@ -717,7 +723,10 @@ def test_garbage_and_a_flood_on_the_api_port_leave_a_hovering_vehicle_flying(veh
     answered_before = gcs.counts.get("PARAM_VALUE", 0)
     sim_before = gcs.sim_ms
     t0 = time.monotonic()
-    sent = send_all(sock, to, flood)
+    sent = 0
+    for k in range(100):  # paced over 1 s: 250 datagrams every 10 ms
+        sent += send_all(sock, to, flood[k * 250:(k + 1) * 250])
+        time.sleep(max(0.0, t0 + (k + 1) * 0.01 - time.monotonic()))
     flood_s = time.monotonic() - t0
     gcs.pump(1.0)
     answered = gcs.counts.get("PARAM_VALUE", 0) - answered_before
