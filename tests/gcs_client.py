@@ -115,9 +115,11 @@ class Gcs:
             source_component=GCS_COMPONENT_ID, dialect="common")
         # At --speed max the streams arrive at thousands of messages per wall second.
         self.m.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 4 << 20)
+        self.foreign_datagrams = 0
         if peer is not None:
             port = self.m.port
             self.m.write = lambda buf: port.sendto(buf, peer)
+            self.m.recv = self._recv_from_peer_only(peer)
         self.m.target_system = target_system
         self.m.target_component = AUTOPILOT_COMPONENT_ID
         self.target_system = target_system
@@ -133,6 +135,23 @@ class Gcs:
         # The latest messages, for waits that must see what arrived since a mark (an answer
         # may come before the ACK of the command that asked for it).
         self.log: deque[Seen] = deque(maxlen=20_000)
+
+    def _recv_from_peer_only(self, peer):
+        """A `mavudp.recv` that drops datagrams from anyone but `peer` before pymavlink
+        parses them: other vehicles stream to a shared GCS port at ~100 x their rates, more
+        than pymavlink decodes beside our own vehicle's stream."""
+        port = self.m.port
+
+        def recv(n=None):
+            while True:
+                try:
+                    data, addr = port.recvfrom(65535)
+                except (BlockingIOError, InterruptedError):
+                    return ""
+                if addr == peer:
+                    return data
+                self.foreign_datagrams += 1
+        return recv
 
     def close(self):
         self.m.close()

@@ -631,8 +631,9 @@ def test_mission_flight_reports_current_and_reached_in_order(vehicle):
         print(f"MISSION_ITEM_REACHED {reached}; MISSION_CURRENT seqs {current}; states "
               f"{sorted(states)}; closest approach {closest}; distance when reported "
               f"{reached_at}; STATUSTEXT {gcs.texts_since(since)}")
+    # Every item is reported once, in order, the landing too (PX4 reports it on touchdown).
     seqs = [s for s, _ in reached]
-    assert seqs[:4] == [0, 1, 2, 3] and seqs[4:] in ([], [4]), f"reached {seqs}"
+    assert seqs == [0, 1, 2, 3, 4], f"MISSION_ITEM_REACHED {seqs}"
     assert current == sorted(current) and current[0] == 0 and current[-1] == 4, \
         f"MISSION_CURRENT went {current}"
     assert set(range(5)) <= set(current), f"MISSION_CURRENT skipped items: {current}"
@@ -901,7 +902,7 @@ def test_gcs_port_gets_heartbeats_and_command_acks(start_sitl):
         gcs.pump(3.0)
         beats = len(gcs.heartbeats) - n0
         print(f"GCS port: {beats} heartbeats in {time.monotonic() - t0:.2f} s wall; "
-              f"{gcs.foreign} messages from other vehicles")
+              f"{gcs.foreign_datagrams} datagrams from other vehicles dropped unread")
         assert 2 <= beats <= 4, f"{beats} HEARTBEATs in 3 s on the GCS port"
         mark = gcs.mark()
         expect(gcs.command_long(mavlink.MAV_CMD_REQUEST_MESSAGE,
