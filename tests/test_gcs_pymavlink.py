@@ -679,6 +679,28 @@ def garbage(rng: random.Random, valid: bytes) -> bytes:
     return bytes([0xFD]) * rng.randint(1, 64)  # magic bytes only
 
 
+def udp_queue(port: int) -> tuple[int, int]:
+    """(bytes waiting, datagrams dropped so far) of the 127.0.0.1 UDP socket bound to `port`,
+    from /proc/net/udp."""
+    with open("/proc/net/udp") as f:
+        for line in f.read().splitlines()[1:]:
+            fields = line.split()
+            if fields[1] == f"0100007F:{port:04X}":
+                return int(fields[4].split(":")[1], 16), int(fields[-1])
+    raise AssertionError(f"no UDP socket on 127.0.0.1:{port}")
+
+
+def wait_read(port: int, wall_s: float = 10.0) -> int:
+    """Until the autopilot has read everything queued on its socket (a datagram sent while
+    the queue is full is dropped by the kernel, before the autopilot could see it); returns
+    the datagrams the kernel dropped so far."""
+    end = time.monotonic() + wall_s
+    while (queue := udp_queue(port))[0] > 0:
+        assert time.monotonic() < end, f"the autopilot left {queue[0]} bytes unread for {wall_s} s"
+        time.sleep(0.005)
+    return queue[1]
+
+
 def send_all(sock: socket.socket, to, datagrams) -> int:
     """Sends each datagram, waiting out a full send buffer; returns how many were sent."""
     sent = 0
@@ -712,6 +734,9 @@ def test_garbage_and_a_flood_on_the_api_port_leave_a_hovering_vehicle_flying(veh
     bad += [rng.randbytes(8192), bytes([0xFD]) * 65507, rng.randbytes(65507),
             (valid[:-3]) * (65507 // (len(valid) - 3))]
     send_all(sock, to, bad)
+    dropped = wait_read(to[1])
+    print(f"assorted bad input: {len(bad)} datagrams, {dropped} dropped by the kernel "
+          f"(the autopilot's socket full)")
     gcs.drain()
     expect(gcs.command_long(mavlink.MAV_CMD_REQUEST_MESSAGE,
                             mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION), ACCEPTED,
@@ -730,9 +755,10 @@ def test_garbage_and_a_flood_on_the_api_port_leave_a_hovering_vehicle_flying(veh
         time.sleep(max(0.0, t0 + (k + 1) * 0.01 - time.monotonic()))
     flood_s = time.monotonic() - t0
     gcs.pump(1.0)
+    dropped = wait_read(to[1]) - dropped
     answered = gcs.counts.get("PARAM_VALUE", 0) - answered_before
-    print(f"flood: {sent} datagrams in {flood_s:.2f} s wall; {answered} of 5000 PARAM_REQUEST_READ "
-          f"answered (that the client read)")
+    print(f"flood: {sent} datagrams in {flood_s:.2f} s wall, {dropped} dropped by the kernel; "
+          f"{answered} of 5000 PARAM_REQUEST_READ answered (that the client read)")
     assert flood_s <= 1.5, f"the flood took {flood_s:.2f} s to send"
     assert answered > 0, "no PARAM_REQUEST_READ of the flood was answered"
 
