@@ -350,9 +350,11 @@ def test_takeoff_holds_refuses_air_disarm_lands_and_disarms(vehicle):
     t_ground = gcs.sim_s
     disarmed = gcs.wait_text("disarmed", since=since, sim_s=COM_DISARM_LAND_S + 5.0)
     t_disarm = disarmed.sim_ms / 1e3
+    # Where it was when it disarmed (the next HEARTBEAT is a wall second, ~100 s simulated,
+    # later).
+    final = gcs.last["GLOBAL_POSITION_INT"].msg.relative_alt * 1e-3
     hb = gcs.wait_heartbeat()
     assert not hb.base_mode & ARMED_FLAG, f"STATUSTEXT {disarmed.msg.text!r} but HEARTBEAT armed"
-    final = gcs.position().relative_alt * 1e-3
     print(f"land: commanded {t_land:.2f} s, below 0.2 m at {low[0] if low else None}, "
           f"ON_GROUND {t_ground:.2f} s, disarmed {t_disarm:.2f} s "
           f"({t_disarm - t_ground:.2f} s after ON_GROUND), final {final:.2f} m")
@@ -416,12 +418,14 @@ def test_rtl_climbs_to_return_alt_flies_home_lands_and_disarms(vehicle):
         return m.get_type() == "EXTENDED_SYS_STATE" and m.landed_state == ON_GROUND
 
     gcs.wait(landed, "RTL landing (ON_GROUND)", sim_s=90.0)
+    # Where it touched down (judged before the wall-clock waits below let the simulation
+    # run on for minutes with the vehicle on the ground).
+    final = gcs.last["GLOBAL_POSITION_INT"].msg
+    final_d = horizontal_distance_m(home.latitude, home.longitude, final.lat, final.lon)
     gcs.wait_text("disarmed", since=since, sim_s=COM_DISARM_LAND_S + 5.0)
     assert not gcs.wait_heartbeat().base_mode & ARMED_FLAG
     peak = max(a for _, _, a in track)
     near = next(((t, d, a) for t, d, a in track if d <= 2.0), None)
-    final = gcs.position()
-    final_d = horizontal_distance_m(home.latitude, home.longitude, final.lat, final.lon)
     print(f"RTL: peak {peak:.2f} m, first within 2 m of home at {near}, landed "
           f"{final_d:.2f} m from home, took {track[-1][0] - track[0][0]:.1f} s sim")
     assert 9.5 <= peak <= 10.5, f"return altitude {peak:.2f} m, RTL_RETURN_ALT 10"
@@ -632,6 +636,9 @@ def test_mission_flight_reports_current_and_reached_in_order(vehicle):
               f"{sorted(states)}; closest approach {closest}; distance when reported "
               f"{reached_at}; STATUSTEXT {gcs.texts_since(since)}")
     # Every item is reported once, in order, the landing too (PX4 reports it on touchdown).
+    after = gcs.wait_msg("MISSION_CURRENT", wall_s=5.0)
+    print(f"MISSION_CURRENT after the landing: seq {after.seq}, mission_state "
+          f"{after.mission_state}, total {after.total}")
     seqs = [s for s, _ in reached]
     assert seqs == [0, 1, 2, 3, 4], f"MISSION_ITEM_REACHED {seqs}"
     assert current == sorted(current) and current[0] == 0 and current[-1] == 4, \
@@ -647,12 +654,13 @@ def test_mission_flight_reports_current_and_reached_in_order(vehicle):
     dwell = near_loiter[-1] - near_loiter[0] if near_loiter else 0.0
     print(f"within {NAV_ACC_RAD_M + 0.5} m of the loiter item for {dwell:.2f} s")
     assert dwell >= 2.0 - 0.1, f"stayed {dwell:.2f} s at the 2 s loiter item"
-    final = gcs.position()
+    final = pos  # where it was when it disarmed
     d = horizontal_distance_m(home.latitude, home.longitude, final.lat, final.lon)
     assert d <= NAV_ACC_RAD_M, f"landed {d:.2f} m from the last waypoint (home)"
     assert not gcs.wait_heartbeat().base_mode & ARMED_FLAG
-    last = gcs.wait_msg("MISSION_CURRENT", wall_s=5.0)
-    assert last.mission_state == mavlink.MISSION_STATE_COMPLETE, last
+    assert after.mission_state == mavlink.MISSION_STATE_COMPLETE, \
+        f"mission_state {after.mission_state} after the last item (COMPLETE is " \
+        f"{mavlink.MISSION_STATE_COMPLETE})"
 
 
 # --- 7. Bad input ----------------------------------------------------------------------------
