@@ -2,44 +2,66 @@
 //! seconds (SPEC §4), so at `--speed max` a link would carry 100 × its real-time load —
 //! more than pymavlink or MAVSDK-Python can read, and a client that falls behind loses the
 //! replies it waits for in the overflowing socket buffer. Like PX4's per-link data-rate
-//! limit (MAV_x_RATE), the streams are thinned once the budget is spent; replies, heartbeats,
-//! parameters, missions and STATUSTEXT never count against it.
+//! limit (MAV_x_RATE), every stream is thinned by the same factor once the offered load
+//! passes the budget, so each keeps its share; replies, heartbeats, parameters, missions and
+//! STATUSTEXT never count against it.
 
 /// Stream messages per wall-clock second a link may carry: ten times the default streams'
 /// real-time load (≈ 260 per second), so up to about 10 × real time every stream keeps its
 /// rate per simulated second.
 pub const STREAM_MSGS_PER_WALL_S: f64 = 2600.0;
-/// The burst a link may send at once after a pause, messages.
-const BURST_MSGS: f64 = 260.0;
+/// The offered load is measured over this much wall time, µs.
+const WINDOW_US: u64 = 200_000;
 
-/// A token bucket refilled by the wall clock.
+/// One stream's share of what may go out.
+#[derive(Debug, Clone, Copy)]
+struct Share {
+    msg_id: u32,
+    credit: f64,
+}
+
+/// The thinning factor, from the load offered in the last window.
 #[derive(Debug, Clone)]
 pub struct StreamBudget {
-    tokens: f64,
-    last_wall_us: Option<u64>,
+    /// Fraction of due stream messages that go out, 0..1.
+    ratio: f64,
+    window_start_us: Option<u64>,
+    window_offered: u64,
+    shares: Vec<Share>,
     skipped: u64,
 }
 
 impl Default for StreamBudget {
     fn default() -> Self {
         Self {
-            tokens: BURST_MSGS,
-            last_wall_us: None,
+            ratio: 1.0,
+            window_start_us: None,
+            window_offered: 0,
+            shares: Vec::with_capacity(24),
             skipped: 0,
         }
     }
 }
 
 impl StreamBudget {
-    /// Whether one more stream message may go out at `wall_us`; a refusal is counted.
-    pub fn take(&mut self, wall_us: u64) -> bool {
-        if let Some(last) = self.last_wall_us {
-            let dt_s = wall_us.saturating_sub(last) as f64 * 1e-6;
-            self.tokens = (self.tokens + dt_s * STREAM_MSGS_PER_WALL_S).min(BURST_MSGS);
-        }
-        self.last_wall_us = Some(wall_us);
-        if self.tokens >= 1.0 {
-            self.tokens -= 1.0;
+    /// Whether stream `msg_id`, due now (`wall_us`), goes out; a thinned one is counted.
+    pub fn take(&mut self, msg_id: u32, wall_us: u64) -> bool {
+        self.measure(wall_us);
+        let i = match self.shares.iter().position(|s| s.msg_id == msg_id) {
+            Some(i) => i,
+            None => {
+                // A stream's first message always goes out.
+                self.shares.push(Share {
+                    msg_id,
+                    credit: 1.0,
+                });
+                self.shares.len() - 1
+            }
+        };
+        let share = &mut self.shares[i];
+        share.credit = (share.credit + self.ratio).min(2.0);
+        if share.credit >= 1.0 {
+            share.credit -= 1.0;
             true
         } else {
             self.skipped += 1;
@@ -51,30 +73,88 @@ impl StreamBudget {
     pub fn skipped(&self) -> u64 {
         self.skipped
     }
+
+    /// The fraction of due stream messages going out now.
+    pub fn ratio(&self) -> f64 {
+        self.ratio
+    }
+
+    fn measure(&mut self, wall_us: u64) {
+        self.window_offered += 1;
+        let start = *self.window_start_us.get_or_insert(wall_us);
+        let elapsed = wall_us.saturating_sub(start);
+        if elapsed >= WINDOW_US {
+            let offered_per_s = self.window_offered as f64 / (elapsed as f64 * 1e-6);
+            self.ratio = (STREAM_MSGS_PER_WALL_S / offered_per_s).min(1.0);
+            self.window_start_us = Some(wall_us);
+            self.window_offered = 0;
+        }
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    /// Offers `rates` (messages per wall second per stream id) for `seconds`; returns what
+    /// went out per stream.
+    fn offer(b: &mut StreamBudget, rates: &[(u32, u64)], seconds: u64) -> Vec<u64> {
+        let mut events: Vec<(u64, usize)> = Vec::new();
+        for (k, &(_, rate)) in rates.iter().enumerate() {
+            for n in 0..rate * seconds {
+                events.push((n * 1_000_000 / rate, k));
+            }
+        }
+        events.sort();
+        let mut sent = vec![0; rates.len()];
+        for (t, k) in events {
+            if b.take(rates[k].0, t) {
+                sent[k] += 1;
+            }
+        }
+        sent
+    }
+
     #[test]
-    fn passes_the_budget_per_wall_second_and_thins_the_rest() {
+    fn at_a_hundred_times_real_time_every_stream_keeps_its_share() {
         let mut b = StreamBudget::default();
-        // 26,000 messages offered evenly over one wall second (100 × real time).
-        let sent = (0..26_000u64)
-            .filter(|i| b.take(i * 1_000_000 / 26_000))
-            .count();
-        // The burst plus one second's refill.
-        let expected = BURST_MSGS + STREAM_MSGS_PER_WALL_S;
-        assert!((sent as f64 - expected).abs() < 2.0, "{sent}");
-        assert_eq!(b.skipped(), 26_000 - sent as u64);
+        // Default streams at 100 × real time: 50 Hz attitude → 5000/s, 2 Hz → 200/s, ...
+        let rates = [
+            (30, 5000),
+            (31, 5000),
+            (32, 3000),
+            (33, 3000),
+            (1, 200),
+            (245, 200),
+            (2, 100),
+        ];
+        let offered: u64 = rates.iter().map(|r| r.1).sum();
+        let sent = offer(&mut b, &rates, 5);
+        let total: u64 = sent.iter().sum();
+        // Everything goes out in the first window, before the load is measured.
+        let first = WINDOW_US as f64 * 1e-6;
+        let expected = offered as f64 * first + STREAM_MSGS_PER_WALL_S * (5.0 - first);
+        assert!(
+            (total as f64 - expected).abs() < 0.05 * expected,
+            "{total} vs {expected}"
+        );
+        // Each stream is thinned by the same factor (the slow ones are not starved).
+        let ratio = expected / (offered * 5) as f64;
+        for (k, &(_, rate)) in rates.iter().enumerate() {
+            let share = sent[k] as f64 / (rate * 5) as f64;
+            assert!(
+                (share - ratio).abs() < 0.25 * ratio,
+                "stream {k}: {share} vs {ratio}"
+            );
+        }
     }
 
     #[test]
     fn at_real_time_nothing_is_thinned() {
         let mut b = StreamBudget::default();
-        // 260 messages per second for 10 s.
-        let sent = (0..2600u64).filter(|i| b.take(i * 1_000_000 / 260)).count();
-        assert_eq!(sent, 2600);
+        let rates = [(30, 50), (31, 50), (32, 30), (1, 2), (242, 1)];
+        let sent = offer(&mut b, &rates, 10);
+        assert_eq!(sent, vec![500, 500, 300, 20, 10]);
+        assert_eq!(b.skipped(), 0);
     }
 }

@@ -112,7 +112,7 @@ impl GcsLink {
         let mut due = std::mem::take(&mut self.due);
         self.streams.due(status.time_us, &mut |id| due.push(id));
         for &id in &due {
-            if !self.budget.take(wall_us) {
+            if !self.budget.take(id, wall_us) {
                 continue;
             }
             if let Some(msg) = self.build(id, status, unix_us) {
