@@ -9,8 +9,7 @@
 //! To hold the launcher in a known state without any switch in the product, some tests give
 //! it a FIFO as the airframe file: the plant then blocks opening it, alive but without its
 //! HIL port, and the launcher waits for that port before it starts the autopilot. Tests that
-//! need both children running check that the autopilot stays up for a second; while the
-//! autopilot process still exits at once, they check the launcher's handling of that instead.
+//! need both children running check that the autopilot stays up for a second first.
 
 use std::ffi::CString;
 use std::io::Read;
