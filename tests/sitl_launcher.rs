@@ -118,8 +118,8 @@ impl Launcher {
         plant
     }
 
-    /// Whether both children come up and the autopilot stays up for a second (a real
-    /// autopilot), or the launcher exits first (an autopilot that dies at once).
+    /// Whether both children come up and stay up for a second (`false`: the launcher
+    /// exited first).
     fn both_children_stay_up(&mut self) -> bool {
         let deadline = Instant::now() + Duration::from_secs(10);
         let mut up_since: Option<Instant> = None;
@@ -137,22 +137,6 @@ impl Launcher {
             std::thread::sleep(Duration::from_millis(20));
         }
         panic!("within 10 s neither did both children stay up nor did the launcher exit");
-    }
-
-    /// What the launcher does today, with an autopilot process that exits at once: stops
-    /// the plant, reports the autopilot's last words, exits 1.
-    fn assert_reports_the_dead_autopilot(&mut self) {
-        let status = self
-            .wait_exit(Duration::from_secs(5))
-            .expect("the launcher exits once the autopilot has died");
-        let stderr = self.stderr();
-        assert_eq!(status.code(), Some(1), "{stderr}");
-        assert!(
-            stderr.contains("quadsitl: the autopilot exited (exit status: 2); its last words:"),
-            "{stderr}"
-        );
-        assert!(stderr.contains("not built yet"), "{stderr}");
-        assert!(self.plants().is_empty(), "the plant outlived the launcher");
     }
 }
 
@@ -243,13 +227,27 @@ impl Drop for Fifo {
 #[test]
 fn an_autopilot_that_dies_stops_the_plant_and_is_reported() {
     let mut l = Launcher::start(150, &[]);
-    if l.wait_exit(Duration::from_secs(5)).is_none() {
-        // A real autopilot: nothing dies by itself. The plant failing to start is tested
-        // below; here it is enough that both children run.
-        assert!(!l.plants().is_empty() && !l.autopilots().is_empty());
-        return;
+    assert!(l.both_children_stay_up(), "{}", l.stderr());
+    let plant = l.plants();
+    for pid in l.autopilots() {
+        // SAFETY: kill(2) by PID on this test's own autopilot child.
+        unsafe { libc::kill(pid, libc::SIGKILL) };
     }
-    l.assert_reports_the_dead_autopilot();
+    let status = l
+        .wait_exit(Duration::from_secs(5))
+        .expect("the launcher exits once the autopilot has died");
+    let stderr = l.stderr();
+    assert_eq!(status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("quadsitl: the autopilot exited") && stderr.contains("its last words:"),
+        "{stderr}"
+    );
+    // Its last words: what it said before dying (its start-up line at least).
+    assert!(stderr.contains("autopilot: vehicle 151"), "{stderr}");
+    assert!(
+        !plant.iter().any(|p| alive(*p)),
+        "the plant outlived the autopilot"
+    );
 }
 
 #[test]
@@ -288,10 +286,7 @@ fn the_plant_dies_with_a_sigkilled_launcher() {
 #[test]
 fn both_children_die_with_a_sigkilled_launcher() {
     let mut l = Launcher::start(153, &[]);
-    if !l.both_children_stay_up() {
-        l.assert_reports_the_dead_autopilot();
-        return;
-    }
+    assert!(l.both_children_stay_up(), "{}", l.stderr());
     let pids: Vec<_> = l.plants().into_iter().chain(l.autopilots()).collect();
     l.signal(libc::SIGKILL);
     assert!(
@@ -315,10 +310,7 @@ fn sigterm_stops_the_plant_and_exits_0() {
 #[test]
 fn sigterm_stops_both_children_and_exits_0() {
     let mut l = Launcher::start(155, &[]);
-    if !l.both_children_stay_up() {
-        l.assert_reports_the_dead_autopilot();
-        return;
-    }
+    assert!(l.both_children_stay_up(), "{}", l.stderr());
     let pids: Vec<_> = l.plants().into_iter().chain(l.autopilots()).collect();
     l.signal(libc::SIGTERM);
     let status = l.wait_exit(GONE_WITHIN + Duration::from_secs(1));
