@@ -1,0 +1,503 @@
+"""MAVSDK-Python's own flows against `quadsitl sitl` (SPEC §4): connect, health, action,
+mission, offboard, param, telemetry — written as MAVSDK-Python's examples are
+(takeoff_and_land.py, mission.py, offboard_velocity_ned.py, offboard_position_ned.py), with
+the figures asserted.
+
+Each test starts its own `quadsitl sitl` instance (--speed max, but for the rate count) and
+its own mavsdk_server (gRPC port 50200 + instance) through the `launch` fixture, so both are
+stopped by PID at teardown, and drives asyncio itself. Simulated durations are measured on the ATTITUDE
+stream's time_boot_ms; every await is bounded in wall-clock time. Run with -s for the
+figures.
+"""
+
+import asyncio
+import math
+import statistics
+import time
+
+import pytest
+
+from mavsdk.mission import MissionItem, MissionPlan
+from mavsdk.offboard import OffboardError, OffboardResult, PositionNedYaw, VelocityNedYaw
+from mavsdk.param import ParamError
+from mavsdk.telemetry import FlightMode
+
+from mavsdk_support import (Recorder, angle_diff_deg, bounded, connect, first, horizontal_m,
+                            offset_deg, start_mavsdk_server)
+
+HOME_LAT, HOME_LON, HOME_ALT_M = 47.397742, 8.545594, 488.0
+# Wall-clock budget for one MAVSDK request (a command, a parameter, a transfer).
+REQUEST_S = 10.0
+
+
+def healthy(h) -> bool:
+    return h.is_global_position_ok and h.is_home_position_ok
+
+
+async def wait_healthy(drone, timeout_s: float = 10.0):
+    """The examples' wait: `async for health in drone.telemetry.health(): if
+    health.is_global_position_ok and health.is_home_position_ok: break`."""
+    return await first(drone.telemetry.health(), healthy, timeout_s,
+                       "health: global position ok and home position ok")
+
+
+async def takeoff_to(drone, rec, alt_m: float):
+    """set_takeoff_altitude, arm, takeoff, in_air, then the climb until it settles (2
+    simulated seconds with the vertical speed below 0.2 m/s); returns (highest relative
+    altitude seen, settled relative altitude, simulated seconds from takeoff to settled)."""
+    await bounded(drone.action.set_takeoff_altitude(alt_m), REQUEST_S, "set_takeoff_altitude")
+    got = await bounded(drone.action.get_takeoff_altitude(), REQUEST_S, "get_takeoff_altitude")
+    assert got == pytest.approx(alt_m, abs=1e-3), f"takeoff altitude reads back {got}"
+    await bounded(drone.action.arm(), REQUEST_S, "arm")
+    t_takeoff = rec.t_us
+    await bounded(drone.action.takeoff(), REQUEST_S, "takeoff")
+    await first(drone.telemetry.in_air(), lambda a: a, 20, "in_air after takeoff")
+
+    def settled():
+        recent = [s for s in rec.pos_vel if s.t_us >= rec.t_us - 2_000_000]
+        return (rec.t_us - t_takeoff > 3_000_000 and len(recent) >= 15
+                and -recent[-1].value.position.down_m > 1.0
+                and max(abs(s.value.velocity.down_m_s) for s in recent) < 0.2)
+    await rec.until(settled, 20, "the takeoff climb settling", sim_s=30)
+    highest = max(s.value.relative_altitude_m for s in rec.since(rec.position, t_takeoff))
+    return (highest, rec.latest(rec.position).relative_altitude_m,
+            (rec.t_us - t_takeoff) / 1e6 - 2.0)
+
+
+async def land_and_disarm(drone, rec, timeout_s: float = 30.0):
+    await bounded(drone.action.land(), REQUEST_S, "land")
+    await first(drone.telemetry.in_air(), lambda a: not a, timeout_s, "not in_air after land")
+    await first(drone.telemetry.armed(), lambda a: not a, timeout_s, "auto-disarm after landing")
+
+
+def test_connect_and_health_ok_within_10_s(start_sitl, launch):
+    sitl = start_sitl()
+    t0 = time.monotonic()
+    server = start_mavsdk_server(launch, sitl)
+
+    async def run():
+        drone = await connect(server)
+        t_connected = time.monotonic() - t0
+        h = await first(drone.telemetry.health(), lambda h: healthy(h) and h.is_armable,
+                        10.0 - (time.monotonic() - t0),
+                        "health: global position ok, home position ok and armable")
+        t_healthy = time.monotonic() - t0
+        home = await first(drone.telemetry.home(), lambda p: True, 5, "home position")
+        info = await bounded(drone.info.get_version(), REQUEST_S, "info.get_version")
+        return t_connected, t_healthy, h, home, info
+
+    t_connected, t_healthy, h, home, info = asyncio.run(run())
+    print(f"\nconnected after {t_connected:.2f} s wall, health ok after {t_healthy:.2f} s: {h}; "
+          f"home {home.latitude_deg:.7f} {home.longitude_deg:.7f} "
+          f"{home.absolute_altitude_m:.2f} m AMSL; flight sw "
+          f"{info.flight_sw_major}.{info.flight_sw_minor}.{info.flight_sw_patch}")
+    assert t_healthy < 10.0
+    assert h.is_gyrometer_calibration_ok and h.is_accelerometer_calibration_ok
+    assert h.is_magnetometer_calibration_ok and h.is_local_position_ok
+    # Home is where the estimate puts the vehicle; the default GPS wanders with σ 1 m per
+    # horizontal axis and 2 m vertically (sim-plant's sensor figures): 3.5 σ and 3 σ.
+    assert horizontal_m(home.latitude_deg, home.longitude_deg, HOME_LAT, HOME_LON) < 5.0
+    assert abs(home.absolute_altitude_m - HOME_ALT_M) < 6.0
+    assert abs(home.relative_altitude_m) < 0.5
+    assert (info.flight_sw_major, info.flight_sw_minor) >= (1, 14)
+
+
+def test_action_takeoff_hold_land(start_sitl, launch):
+    sitl = start_sitl()
+    server = start_mavsdk_server(launch, sitl)
+
+    async def run():
+        drone = await connect(server)
+        rec = await Recorder(drone).start()
+        try:
+            await wait_healthy(drone)
+            highest, settled, climb_s = await takeoff_to(drone, rec, 5.0)
+            modes_after_takeoff = [s.value for s in rec.flight_mode]
+
+            await bounded(drone.action.hold(), REQUEST_S, "hold")
+            await rec.until(lambda: rec.latest(rec.flight_mode) == FlightMode.HOLD, 10,
+                            "flight mode HOLD")
+            t_hold = rec.t_us
+            p0 = rec.latest(rec.position)
+            await rec.sim_sleep(5.0)
+            held = rec.since(rec.position, t_hold)
+            drift_h = max(horizontal_m(p0.latitude_deg, p0.longitude_deg,
+                                       s.value.latitude_deg, s.value.longitude_deg)
+                          for s in held)
+            drift_v = max(abs(s.value.relative_altitude_m - p0.relative_altitude_m)
+                          for s in held)
+            hold_s = (held[-1].t_us - held[0].t_us) / 1e6
+
+            await land_and_disarm(drone, rec)
+            landed_alt = rec.latest(rec.position).relative_altitude_m
+            modes = [s.value for s in rec.flight_mode]
+            return (highest, settled, climb_s, modes_after_takeoff, drift_h, drift_v, hold_s, len(held),
+                    landed_alt, modes, rec.texts())
+        finally:
+            await rec.stop()
+
+    (highest, settled, climb_s, modes_after_takeoff, drift_h, drift_v, hold_s, n_held,
+     landed_alt, modes, texts) = asyncio.run(run())
+    print(f"\ntakeoff to 5 m: highest {highest:.2f} m, settled {settled:.2f} m after "
+          f"{climb_s:.1f} s sim; modes "
+          f"{[m.name for m in modes_after_takeoff]}; hold {hold_s:.2f} s sim ({n_held} "
+          f"positions): drift {drift_h:.3f} m horizontal, {drift_v:.3f} m vertical; landed at "
+          f"{landed_alt:.2f} m; modes {[m.name for m in modes]}; STATUSTEXT {texts}")
+    # (MAVSDK's flight_mode comes from HEARTBEAT, 1 Hz of wall-clock time: at --speed max
+    # the few simulated seconds of AUTO.TAKEOFF and AUTO.LAND fall between two heartbeats,
+    # so only the modes that last are asserted.)
+    assert abs(settled - 5.0) <= 0.5
+    assert highest <= 5.5, "takeoff overshot 5 m by more than 0.5 m"
+    assert hold_s >= 4.9 and n_held >= 40, "hold not observed for 5 simulated seconds"
+    assert drift_h <= 0.5 and drift_v <= 0.5
+    assert abs(landed_alt) < 0.5
+
+
+def assert_download_is_upload(plan, downloaded):
+    """The download is the upload as MAVSDK reads it back (a NaN acceptance radius travels
+    as MAVSDK's fly-through default, 3 m)."""
+    assert len(downloaded.mission_items) == len(plan.mission_items)
+    for up, down in zip(plan.mission_items, downloaded.mission_items):
+        assert down.latitude_deg == pytest.approx(up.latitude_deg, abs=2e-7)
+        assert down.longitude_deg == pytest.approx(up.longitude_deg, abs=2e-7)
+        assert down.relative_altitude_m == pytest.approx(up.relative_altitude_m, abs=1e-3)
+        assert down.speed_m_s == pytest.approx(up.speed_m_s, abs=1e-3)
+        assert down.is_fly_through == up.is_fly_through
+        assert down.acceptance_radius_m == pytest.approx(3.0)
+        assert math.isnan(down.yaw_deg)
+        assert down.vehicle_action == up.vehicle_action
+        assert down.camera_action == up.camera_action
+
+
+def test_mission_square_then_rtl(start_sitl, launch):
+    sitl = start_sitl()
+    server = start_mavsdk_server(launch, sitl)
+    offsets = [(20.0, 0.0), (20.0, 20.0), (0.0, 20.0), (-20.0, 20.0)]  # north, east m
+    alt_m, speed = 10.0, 5.0
+
+    async def run():
+        drone = await connect(server)
+        rec = await Recorder(drone).start()
+        progress = []
+
+        async def watch_progress():
+            async for p in drone.mission.mission_progress():
+                progress.append((rec.t_us, p.current, p.total))
+
+        progress_task = asyncio.ensure_future(watch_progress())
+        try:
+            await wait_healthy(drone)
+            home = await first(drone.telemetry.home(), lambda p: True, 5, "home position")
+            points = []
+            items = []
+            for north, east in offsets:
+                dlat, dlon = offset_deg(home.latitude_deg, north, east)
+                points.append((home.latitude_deg + dlat, home.longitude_deg + dlon))
+                items.append(MissionItem(points[-1][0], points[-1][1], alt_m, speed, True,
+                                         float("nan"), float("nan"),
+                                         MissionItem.CameraAction.NONE, float("nan"),
+                                         float("nan"), float("nan"), float("nan"),
+                                         float("nan"), MissionItem.VehicleAction.NONE))
+            plan = MissionPlan(items)
+            await bounded(drone.mission.set_return_to_launch_after_mission(True), REQUEST_S,
+                          "set_return_to_launch_after_mission")
+            await bounded(drone.mission.upload_mission(plan), REQUEST_S, "upload_mission")
+            downloaded = await bounded(drone.mission.download_mission(), REQUEST_S,
+                                       "download_mission")
+            rtl_after = await bounded(drone.mission.get_return_to_launch_after_mission(),
+                                      REQUEST_S, "get_return_to_launch_after_mission")
+            # Downloading re-reads the RTL item MAVSDK appended for
+            # set_return_to_launch_after_mission(True).
+            assert rtl_after is True
+            assert_download_is_upload(plan, downloaded)
+
+            await bounded(drone.action.arm(), REQUEST_S, "arm")
+            t_start = rec.t_us
+            await bounded(drone.mission.start_mission(), REQUEST_S, "start_mission")
+            await rec.until(lambda: progress and progress[-1][1] == progress[-1][2] == 4, 60,
+                            f"mission progress 4/4 (progress so far {progress})", sim_s=90)
+            finished = await bounded(drone.mission.is_mission_finished(), REQUEST_S,
+                                     "is_mission_finished")
+            t_finished = rec.t_us
+            await first(drone.telemetry.in_air(), lambda a: not a, 60, "landed after RTL")
+            await first(drone.telemetry.armed(), lambda a: not a, 30, "disarmed after RTL")
+            landed = rec.latest(rec.position)
+            flown = rec.since(rec.position, t_start)
+            flown_pv = rec.since(rec.pos_vel, t_start)
+            return (home, points, list(progress), finished,
+                    t_start, t_finished, landed, flown, flown_pv,
+                    [s.value for s in rec.flight_mode], rec.texts())
+        finally:
+            progress_task.cancel()
+            await asyncio.gather(progress_task, return_exceptions=True)
+            await rec.stop()
+
+    (home, points, progress, finished, t_start, t_finished,
+     landed, flown, flown_pv, modes, texts) = asyncio.run(run())
+
+    currents = [c for _, c, _ in progress]
+    closest = [min(horizontal_m(lat, lon, s.value.latitude_deg, s.value.longitude_deg)
+                   for s in flown) for lat, lon in points]
+    mission_pv = [s for s in flown_pv if s.t_us <= t_finished]
+    speeds = [math.hypot(s.value.velocity.north_m_s, s.value.velocity.east_m_s)
+              for s in mission_pv]
+    cruise_alts = [-s.value.position.down_m for s in mission_pv
+                   if s.t_us >= t_start + 8_000_000]
+    home_dist = horizontal_m(home.latitude_deg, home.longitude_deg, landed.latitude_deg,
+                             landed.longitude_deg)
+    print(f"\nmission: progress {progress}; finished {finished}; closest approach to each "
+          f"waypoint {[round(c, 2) for c in closest]} m; max ground speed {max(speeds):.2f} "
+          f"m/s; mission duration {(t_finished - t_start) / 1e6:.1f} s sim; landed "
+          f"{home_dist:.2f} m from home at {landed.relative_altitude_m:.2f} m; modes "
+          f"{[m.name for m in modes]}; STATUSTEXT {texts}")
+    assert all(total == 4 for _, _, total in progress)
+    assert currents == sorted(currents) and currents[-1] == 4
+    assert set(range(1, 5)) <= set(currents), f"progress skipped items: {currents}"
+    assert finished is True
+    assert all(c <= 3.0 + 0.5 for c in closest), "a fly-through waypoint was not reached"
+    assert max(speeds) <= speed + 0.5, "mission speed above the 5 m/s set"
+    assert max(speeds) >= speed - 1.0, "never reached the 5 m/s cruise"
+    assert all(abs(a - alt_m) < 1.5 for a in cruise_alts)
+    # The return is judged by where the vehicle came down: AUTO.RTL may fall between two
+    # wall-clock heartbeats at --speed max (see the action test).
+    assert home_dist < 2.0 and abs(landed.relative_altitude_m) < 0.5
+
+
+def test_offboard_velocity_position_and_setpoint_loss(start_sitl, launch):
+    # The longest flight here in wall-clock time (four mode changes MAVSDK sees only on the
+    # 1 Hz wall-clock heartbeat, and a mavsdk_server restart): at --speed max that is many
+    # simulated minutes, enough to run the pack down to its failsafe. The battery is not
+    # what this test is about, so the plant's pack stays full.
+    sitl = start_sitl("--disable", "battery")
+    server = start_mavsdk_server(launch, sitl)
+    target = PositionNedYaw(20.0, 10.0, -5.0, 90.0)
+
+    async def run():
+        drone = await connect(server)
+        rec = await Recorder(drone).start()
+        figures = {}
+        try:
+            await wait_healthy(drone)
+            loss_t = await bounded(drone.param.get_param_float("COM_OF_LOSS_T"), REQUEST_S,
+                                   "get COM_OF_LOSS_T")
+            figures["loss_t"] = loss_t
+            with pytest.raises(OffboardError) as refused:
+                await bounded(drone.offboard.start(), REQUEST_S, "offboard.start (no setpoint)")
+            figures["refusal"] = refused.value._result.result
+            await takeoff_to(drone, rec, 5.0)
+
+            # offboard_velocity_ned.py: an initial setpoint, start, then fly north at 2 m/s.
+            await bounded(drone.offboard.set_velocity_ned(VelocityNedYaw(0.0, 0.0, 0.0, 0.0)),
+                          REQUEST_S, "initial setpoint")
+            await bounded(drone.offboard.start(), REQUEST_S, "offboard.start")
+            await rec.until(lambda: rec.latest(rec.flight_mode) == FlightMode.OFFBOARD, 10,
+                            "flight mode OFFBOARD")
+            await bounded(drone.offboard.set_velocity_ned(VelocityNedYaw(2.0, 0.0, 0.0, 0.0)),
+                          REQUEST_S, "set_velocity_ned north 2 m/s")
+            t_vel = rec.t_us
+            await rec.sim_sleep(5.0)
+            late = [s.value.velocity for s in rec.since(rec.pos_vel, t_vel + 3_000_000)]
+            figures["vel"] = ([v.north_m_s for v in late], [v.east_m_s for v in late],
+                              [v.down_m_s for v in late])
+
+            # offboard_position_ned.py: a position and a heading.
+            await bounded(drone.offboard.set_position_ned(target), REQUEST_S,
+                          "set_position_ned")
+            t_pos = rec.t_us
+
+            def at_target():
+                pv, att = rec.latest(rec.pos_vel), rec.latest(rec.attitude)
+                p = pv.position
+                return (math.dist((p.north_m, p.east_m, p.down_m),
+                                  (target.north_m, target.east_m, target.down_m)) <= 0.5
+                        and abs(angle_diff_deg(att.yaw_deg, target.yaw_deg)) <= 5.0)
+            await rec.until(at_target, 20, f"offboard position {target}", sim_s=30)
+            figures["reach_s"] = (rec.t_us - t_pos) / 1e6
+            t_at = rec.t_us
+            await rec.sim_sleep(3.0)
+            figures["at_target"] = [
+                math.dist((s.value.position.north_m, s.value.position.east_m,
+                           s.value.position.down_m),
+                          (target.north_m, target.east_m, target.down_m))
+                for s in rec.since(rec.pos_vel, t_at)]
+            figures["yaw_err"] = [abs(angle_diff_deg(s.value.yaw_deg, target.yaw_deg))
+                                  for s in rec.since(rec.attitude, t_at)]
+
+            # offboard.stop(): MAVSDK stops its setpoints and asks for HOLD.
+            await bounded(drone.offboard.stop(), REQUEST_S, "offboard.stop")
+            await rec.until(lambda: rec.latest(rec.flight_mode) == FlightMode.HOLD, 10,
+                            "HOLD after offboard.stop")
+            t_stop = rec.t_us
+            p_stop = rec.latest(rec.pos_vel).position
+            await rec.sim_sleep(3.0)
+            figures["after_stop"] = [
+                math.dist((s.value.position.north_m, s.value.position.east_m,
+                           s.value.position.down_m),
+                          (p_stop.north_m, p_stop.east_m, p_stop.down_m))
+                for s in rec.since(rec.pos_vel, t_stop)]
+
+            # Back to OFFBOARD, then the setpoints stop while in it: mavsdk_server goes away.
+            await bounded(drone.offboard.set_position_ned(target), REQUEST_S,
+                          "set_position_ned again")
+            await bounded(drone.offboard.start(), REQUEST_S, "offboard.start again")
+            await rec.until(lambda: rec.latest(rec.flight_mode) == FlightMode.OFFBOARD, 10,
+                            "OFFBOARD again")
+            await rec.sim_sleep(1.0)
+        finally:
+            await rec.stop()
+        return drone, figures
+
+    async def after_loss(server2, t_kill):
+        drone = await connect(server2)
+        rec = await Recorder(drone).start()
+        try:
+            await rec.until(lambda: rec.latest(rec.flight_mode) == FlightMode.HOLD,
+                            5, "HOLD after the offboard setpoints stopped")
+            t_hold_wall = time.monotonic() - t_kill
+            modes = [s.value for s in rec.flight_mode]
+            t0 = rec.t_us
+            await rec.sim_sleep(3.0)
+            held = [s.value.position for s in rec.since(rec.pos_vel, t0)]
+            armed = rec.latest(rec.armed)
+            in_air = rec.latest(rec.in_air)
+            await land_and_disarm(drone, rec)
+            return t_hold_wall, modes, held, armed, in_air, rec.texts()
+        finally:
+            await rec.stop()
+
+    drone, f = asyncio.run(run())
+    t_kill = time.monotonic()
+    server.proc.stop()
+    del drone
+    server2 = start_mavsdk_server(launch, sitl, second=True)
+    t_hold_wall, modes2, held, armed, in_air, texts2 = asyncio.run(after_loss(server2, t_kill))
+
+    vn, ve, vd = f["vel"]
+    spread = [math.dist((p.north_m, p.east_m, p.down_m),
+                        (target.north_m, target.east_m, target.down_m)) for p in held]
+    print(f"\noffboard: start without setpoint -> {f['refusal']}; north 2 m/s: vn "
+          f"{min(vn):.2f}..{max(vn):.2f} (mean {statistics.fmean(vn):.3f}), |ve| <= "
+          f"{max(map(abs, ve)):.2f}, |vd| <= {max(map(abs, vd)):.2f} over {len(vn)} samples; "
+          f"position {target} reached in {f['reach_s']:.2f} s sim, then within "
+          f"{max(f['at_target']):.3f} m and {max(f['yaw_err']):.2f} deg; after stop (HOLD) "
+          f"drift {max(f['after_stop']):.3f} m; setpoints stopped: HOLD seen "
+          f"{t_hold_wall:.2f} s wall later (COM_OF_LOSS_T {f['loss_t']:.1f} s), modes seen by "
+          f"the new server {[m.name for m in modes2]}, then within {max(spread):.3f} m of the "
+          f"target; STATUSTEXT {texts2}")
+    assert f["refusal"] == OffboardResult.Result.NO_SETPOINT_SET
+    assert len(vn) >= 15
+    assert all(abs(v - 2.0) <= 0.3 for v in vn)
+    assert all(abs(v) <= 0.3 for v in ve) and all(abs(v) <= 0.3 for v in vd)
+    assert f["reach_s"] < 15.0
+    assert max(f["at_target"]) <= 0.5 and max(f["yaw_err"]) <= 5.0
+    assert max(f["after_stop"]) <= 0.5
+    assert armed is True and in_air is True
+    assert t_hold_wall <= f["loss_t"] + 3.0
+    assert len(held) >= 25 and max(spread) <= 0.5
+
+
+def test_param_get_set_and_range(start_sitl, launch):
+    sitl = start_sitl()
+    server = start_mavsdk_server(launch, sitl)
+
+    async def run():
+        drone = await connect(server)
+        p = drone.param
+        v0 = await bounded(p.get_param_float("MPC_XY_VEL_MAX"), REQUEST_S, "get MPC_XY_VEL_MAX")
+        await bounded(p.set_param_float("MPC_XY_VEL_MAX", 7.5), REQUEST_S, "set MPC_XY_VEL_MAX")
+        v1 = await bounded(p.get_param_float("MPC_XY_VEL_MAX"), REQUEST_S, "get MPC_XY_VEL_MAX")
+        i0 = await bounded(p.get_param_int("NAV_DLL_ACT"), REQUEST_S, "get NAV_DLL_ACT")
+        await bounded(p.set_param_int("NAV_DLL_ACT", 2), REQUEST_S, "set NAV_DLL_ACT")
+        i1 = await bounded(p.get_param_int("NAV_DLL_ACT"), REQUEST_S, "get NAV_DLL_ACT")
+        errors = {}
+        for name, call in (("float 25 m/s", p.set_param_float("MPC_XY_VEL_MAX", 25.0)),
+                           ("int 7", p.set_param_int("NAV_DLL_ACT", 7)),
+                           ("unknown", p.set_param_float("NO_SUCH_PARAM", 1.0))):
+            try:
+                await bounded(call, REQUEST_S, f"set {name}")
+                errors[name] = None
+            except ParamError as e:
+                errors[name] = str(e._result.result)
+        v2 = await bounded(p.get_param_float("MPC_XY_VEL_MAX"), REQUEST_S, "get MPC_XY_VEL_MAX")
+        i2 = await bounded(p.get_param_int("NAV_DLL_ACT"), REQUEST_S, "get NAV_DLL_ACT")
+        try:
+            await bounded(p.get_param_int("MPC_XY_VEL_MAX"), REQUEST_S, "get float as int")
+            wrong_type = None
+        except ParamError as e:
+            wrong_type = str(e._result.result)
+        return v0, v1, v2, i0, i1, i2, errors, wrong_type
+
+    v0, v1, v2, i0, i1, i2, errors, wrong_type = asyncio.run(run())
+    saved = sitl.params_path.read_text() if sitl.params_path.exists() else ""
+    print(f"\nMPC_XY_VEL_MAX {v0} -> {v1} (after out-of-range set: {v2}); NAV_DLL_ACT {i0} -> "
+          f"{i1} (after out-of-range set: {i2}); refusals {errors}; float read as int: "
+          f"{wrong_type}; parameter file:\n{saved}")
+    assert v0 == pytest.approx(12.0)  # PX4's default
+    assert v1 == pytest.approx(7.5, abs=1e-6)
+    assert i0 == 0
+    assert i1 == 2
+    assert all(e is not None for e in errors.values()), f"an invalid set succeeded: {errors}"
+    assert v2 == pytest.approx(7.5, abs=1e-6) and i2 == 2, "a refused set changed the value"
+    assert wrong_type is not None
+    assert "MPC_XY_VEL_MAX" in saved and "NAV_DLL_ACT" in saved
+
+
+def test_telemetry_rates_and_battery(start_sitl, launch):
+    # Rates per simulated second do not depend on --speed; at 10 × the two streams reach
+    # MAVSDK-Python as they leave the autopilot. (At max, mavsdk_server's socket overflows
+    # now and then on a busy machine and one gRPC stream lags another by tenths of a
+    # wall-clock second, i.e. tens of simulated seconds: that measures the client.)
+    WINDOW_S = 20.0
+    sitl = start_sitl(speed="10")
+    server = start_mavsdk_server(launch, sitl)
+
+    async def run():
+        drone = await connect(server)
+        await wait_healthy(drone)
+        battery = await first(drone.telemetry.battery(), lambda b: True, 5, "battery")
+        # Only the two streams counted, at their default rates: ATTITUDE carries simulated
+        # time (time_boot_ms), GLOBAL_POSITION_INT (MAVSDK's position) is counted against it.
+        stamps, positions = [], []
+
+        async def attitude():
+            async for e in drone.telemetry.attitude_euler():
+                stamps.append(e.timestamp_us)
+
+        async def position():
+            async for p in drone.telemetry.position():
+                positions.append(stamps[-1] if stamps else -1)
+
+        tasks = [asyncio.ensure_future(attitude()), asyncio.ensure_future(position())]
+        try:
+            await bounded(_until(lambda: len(stamps) > 0), 10, "first ATTITUDE")
+            # A wall-clock second past the subscriptions (mavsdk_server's start-up and any
+            # backlog behind), then WINDOW_S simulated seconds (position updates are stamped
+            # with the latest ATTITUDE's time).
+            await asyncio.sleep(1.0)
+            t0 = stamps[-1]
+            t1 = t0 + int(WINDOW_S * 1e6)
+            await bounded(_until(lambda: stamps[-1] >= t1 + 1_000_000), 30,
+                          f"{WINDOW_S + 1} s of simulated time")
+        finally:
+            for t in tasks:
+                t.cancel()
+            await asyncio.gather(*tasks, return_exceptions=True)
+        att = sorted({t for t in stamps if t0 <= t < t1})
+        pos = [t for t in positions if t0 <= t < t1]
+        return (battery, len(att) / WINDOW_S, len(pos) / WINDOW_S,
+                len(stamps) - len(set(stamps)))
+
+    battery, att_hz, pos_hz, dup = asyncio.run(run())
+    print(f"\nover {WINDOW_S} s sim: attitude {att_hz:.1f} Hz ({dup} repeated stamps), position "
+          f"{pos_hz:.1f} Hz; battery {battery}")
+    # SPEC §4: ATTITUDE 50 Hz, GLOBAL_POSITION_INT 30 Hz per simulated second.
+    assert 48.0 <= att_hz <= 52.0
+    assert 27.0 <= pos_hz <= 33.0
+    # MAVSDK's remaining_percent is 0..100: a fresh pack, on the ground.
+    assert 90.0 <= battery.remaining_percent <= 100.0
+    assert 12.0 < battery.voltage_v < 17.5, "a 4S pack"
+
+
+async def _until(pred, poll_s: float = 0.005):
+    while not pred():
+        await asyncio.sleep(poll_s)
