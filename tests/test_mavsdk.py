@@ -402,6 +402,20 @@ def test_param_get_set_and_range(start_sitl, launch):
 
     async def run():
         drone = await connect(server)
+        texts = []
+
+        async def status_texts():
+            async for t in drone.telemetry.status_text():
+                texts.append(t.text)
+
+        texts_task = asyncio.ensure_future(status_texts())
+        try:
+            return await params(drone), texts
+        finally:
+            texts_task.cancel()
+            await asyncio.gather(texts_task, return_exceptions=True)
+
+    async def params(drone):
         p = drone.param
         v0 = await bounded(p.get_param_float("MPC_XY_VEL_MAX"), REQUEST_S, "get MPC_XY_VEL_MAX")
         await bounded(p.set_param_float("MPC_XY_VEL_MAX", 7.5), REQUEST_S, "set MPC_XY_VEL_MAX")
@@ -427,17 +441,21 @@ def test_param_get_set_and_range(start_sitl, launch):
             wrong_type = str(e._result.result)
         return v0, v1, v2, i0, i1, i2, errors, wrong_type
 
-    v0, v1, v2, i0, i1, i2, errors, wrong_type = asyncio.run(run())
+    (v0, v1, v2, i0, i1, i2, errors, wrong_type), texts = asyncio.run(run())
     saved = sitl.params_path.read_text() if sitl.params_path.exists() else ""
     print(f"\nMPC_XY_VEL_MAX {v0} -> {v1} (after out-of-range set: {v2}); NAV_DLL_ACT {i0} -> "
           f"{i1} (after out-of-range set: {i2}); refusals {errors}; float read as int: "
-          f"{wrong_type}; parameter file:\n{saved}")
+          f"{wrong_type}; STATUSTEXT {texts}; parameter file:\n{saved}")
     assert v0 == pytest.approx(12.0)  # PX4's default
     assert v1 == pytest.approx(7.5, abs=1e-6)
     assert i0 == 0
     assert i1 == 2
     assert all(e is not None for e in errors.values()), f"an invalid set succeeded: {errors}"
     assert v2 == pytest.approx(7.5, abs=1e-6) and i2 == 2, "a refused set changed the value"
+    # MAVSDK reports a PARAM_SET answered with the unchanged value as TIMEOUT (after its
+    # retries); the vehicle says why in STATUSTEXT.
+    for name in ("MPC_XY_VEL_MAX", "NAV_DLL_ACT", "NO_SUCH_PARAM"):
+        assert any(name in t for t in texts), f"no STATUSTEXT names the refused {name}"
     assert wrong_type is not None
     assert "MPC_XY_VEL_MAX" in saved and "NAV_DLL_ACT" in saved
 
