@@ -26,8 +26,9 @@ import mavsdk  # noqa: E402
 from mavsdk import System  # noqa: E402
 
 MAVSDK_SERVER = Path(os.path.dirname(mavsdk.__file__)) / "bin" / "mavsdk_server"
-# gRPC ports for the tests' mavsdk_servers: this base + instance (+ 200 for a second server
-# on the same instance), clear of mavsdk_server's default 50051.
+# gRPC ports for the tests' mavsdk_servers: this base + instance (+ 400 for a second server
+# on the same instance), clear of mavsdk_server's default 50051 and of test_examples.py's
+# 50400 + instance.
 GRPC_BASE_PORT = 50200
 # Earth radius for small offsets (metres per degree of latitude = R·π/180).
 EARTH_RADIUS_M = 6_371_000.0
@@ -81,7 +82,7 @@ class MavsdkServer:
 
 def start_mavsdk_server(launch, sitl, second: bool = False) -> MavsdkServer:
     """Starts mavsdk_server for `sitl` through `launch` (so teardown stops it by PID)."""
-    port = GRPC_BASE_PORT + sitl.instance + (200 if second else 0)
+    port = GRPC_BASE_PORT + sitl.instance + (400 if second else 0)
     if not tcp_port_free(port):
         raise RuntimeError(f"gRPC port {port} for instance {sitl.instance} is in use")
     # Command debugging: every command sent, acknowledged or retried is in its log.
