@@ -6,9 +6,8 @@ the figures asserted.
 Each test starts its own `quadsitl sitl` instance (--speed max, but for the rate count) and
 its own mavsdk_server (gRPC port 50200 + instance; 50600 + instance for a second one)
 through the `launch` fixture, so both are stopped by PID at teardown, and drives asyncio
-itself. Simulated durations are measured on the ATTITUDE
-stream's time_boot_ms; every await is bounded in wall-clock time. Run with -s for the
-figures.
+itself. Simulated durations are measured on the ATTITUDE stream's time_boot_ms; every await
+is bounded in wall-clock time. Run with -s for the figures.
 """
 
 import asyncio
