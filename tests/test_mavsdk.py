@@ -55,7 +55,7 @@ async def takeoff_to(drone, rec, alt_m: float):
 
     def settled():
         recent = [s for s in rec.pos_vel if s.t_us >= rec.t_us - 2_000_000]
-        return (rec.t_us - t_takeoff > 3_000_000 and len(recent) >= 15
+        return (rec.t_us - t_takeoff > 3_000_000 and len(recent) >= 5
                 and -recent[-1].value.position.down_m > 1.0
                 and max(abs(s.value.velocity.down_m_s) for s in recent) < 0.2)
     await rec.until(settled, 20, "the takeoff climb settling", sim_s=30)
@@ -120,7 +120,7 @@ def test_action_takeoff_hold_land(start_sitl, launch):
             t_hold = rec.t_us
             p0 = rec.latest(rec.position)
             await rec.sim_sleep(5.0)
-            held = rec.since(rec.position, t_hold)
+            held = [x for x in rec.since(rec.position, t_hold) if x.t_us <= t_hold + 5_000_000]
             drift_h = max(horizontal_m(p0.latitude_deg, p0.longitude_deg,
                                        s.value.latitude_deg, s.value.longitude_deg)
                           for s in held)
@@ -131,8 +131,8 @@ def test_action_takeoff_hold_land(start_sitl, launch):
             await land_and_disarm(drone, rec)
             landed_alt = rec.latest(rec.position).relative_altitude_m
             modes = [s.value for s in rec.flight_mode]
-            return (highest, settled, climb_s, modes_after_takeoff, drift_h, drift_v, hold_s, len(held),
-                    landed_alt, modes, rec.texts())
+            return (highest, settled, climb_s, modes_after_takeoff, drift_h, drift_v, hold_s,
+                    len(held), landed_alt, modes, rec.texts())
         finally:
             await rec.stop()
 
@@ -148,7 +148,9 @@ def test_action_takeoff_hold_land(start_sitl, launch):
     # so only the modes that last are asserted.)
     assert abs(settled - 5.0) <= 0.5
     assert highest <= 5.5, "takeoff overshot 5 m by more than 0.5 m"
-    assert hold_s >= 4.9 and n_held >= 40, "hold not observed for 5 simulated seconds"
+    # The positions seen span the 5 s (at --speed max the autopilot thins its streams to a
+    # wall-clock budget, so fewer than the 10 Hz asked for may arrive).
+    assert hold_s >= 4.5 and n_held >= 10, "hold not observed for 5 simulated seconds"
     assert drift_h <= 0.5 and drift_v <= 0.5
     assert abs(landed_alt) < 0.5
 
@@ -187,7 +189,8 @@ def test_mission_square_then_rtl(start_sitl, launch):
         progress_task = asyncio.ensure_future(watch_progress())
         try:
             await wait_healthy(drone)
-            home = await first(drone.telemetry.home(), lambda p: True, 5, "home position")
+            # Where the vehicle stands (home is set where it arms): the mission's reference.
+            home = await first(drone.telemetry.position(), lambda p: True, 5, "position")
             points = []
             items = []
             for north, east in offsets:
@@ -241,13 +244,15 @@ def test_mission_square_then_rtl(start_sitl, launch):
     mission_pv = [s for s in flown_pv if s.t_us <= t_finished]
     speeds = [math.hypot(s.value.velocity.north_m_s, s.value.velocity.east_m_s)
               for s in mission_pv]
-    cruise_alts = [-s.value.position.down_m for s in mission_pv
-                   if s.t_us >= t_start + 8_000_000]
+    # Between the first waypoint and the last: at the items' 10 m above home.
+    t_first = next(t for t, c, _ in progress if c >= 1)
+    cruise_alts = [s.value.relative_altitude_m for s in flown if t_first <= s.t_us <= t_finished]
     home_dist = horizontal_m(home.latitude_deg, home.longitude_deg, landed.latitude_deg,
                              landed.longitude_deg)
     print(f"\nmission: progress {progress}; finished {finished}; closest approach to each "
           f"waypoint {[round(c, 2) for c in closest]} m; max ground speed {max(speeds):.2f} "
-          f"m/s; mission duration {(t_finished - t_start) / 1e6:.1f} s sim; landed "
+          f"m/s; altitude {min(cruise_alts):.2f}..{max(cruise_alts):.2f} m from the first "
+          f"waypoint on; mission duration {(t_finished - t_start) / 1e6:.1f} s sim; landed "
           f"{home_dist:.2f} m from home at {landed.relative_altitude_m:.2f} m; modes "
           f"{[m.name for m in modes]}; STATUSTEXT {texts}")
     assert all(total == 4 for _, _, total in progress)
@@ -257,18 +262,14 @@ def test_mission_square_then_rtl(start_sitl, launch):
     assert all(c <= 3.0 + 0.5 for c in closest), "a fly-through waypoint was not reached"
     assert max(speeds) <= speed + 0.5, "mission speed above the 5 m/s set"
     assert max(speeds) >= speed - 1.0, "never reached the 5 m/s cruise"
-    assert all(abs(a - alt_m) < 1.5 for a in cruise_alts)
+    assert len(cruise_alts) >= 10 and all(abs(a - alt_m) < 1.0 for a in cruise_alts)
     # The return is judged by where the vehicle came down: AUTO.RTL may fall between two
     # wall-clock heartbeats at --speed max (see the action test).
     assert home_dist < 2.0 and abs(landed.relative_altitude_m) < 0.5
 
 
 def test_offboard_velocity_position_and_setpoint_loss(start_sitl, launch):
-    # The longest flight here in wall-clock time (four mode changes MAVSDK sees only on the
-    # 1 Hz wall-clock heartbeat, and a mavsdk_server restart): at --speed max that is many
-    # simulated minutes, enough to run the pack down to its failsafe. The battery is not
-    # what this test is about, so the plant's pack stays full.
-    sitl = start_sitl("--disable", "battery")
+    sitl = start_sitl()
     server = start_mavsdk_server(launch, sitl)
     target = PositionNedYaw(20.0, 10.0, -5.0, 90.0)
 
@@ -313,6 +314,8 @@ def test_offboard_velocity_position_and_setpoint_loss(start_sitl, launch):
                         and abs(angle_diff_deg(att.yaw_deg, target.yaw_deg)) <= 5.0)
             await rec.until(at_target, 20, f"offboard position {target}", sim_s=30)
             figures["reach_s"] = (rec.t_us - t_pos) / 1e6
+            # Then holds it: 3 simulated seconds after 2 to settle.
+            await rec.sim_sleep(2.0)
             t_at = rec.t_us
             await rec.sim_sleep(3.0)
             figures["at_target"] = [
@@ -356,7 +359,7 @@ def test_offboard_velocity_position_and_setpoint_loss(start_sitl, launch):
             t_hold_wall = time.monotonic() - t_kill
             modes = [s.value for s in rec.flight_mode]
             t0 = rec.t_us
-            await rec.sim_sleep(3.0)
+            await rec.sim_sleep(10.0)
             held = [s.value.position for s in rec.since(rec.pos_vel, t0)]
             armed = rec.latest(rec.armed)
             in_air = rec.latest(rec.in_air)
@@ -378,22 +381,26 @@ def test_offboard_velocity_position_and_setpoint_loss(start_sitl, launch):
     print(f"\noffboard: start without setpoint -> {f['refusal']}; north 2 m/s: vn "
           f"{min(vn):.2f}..{max(vn):.2f} (mean {statistics.fmean(vn):.3f}), |ve| <= "
           f"{max(map(abs, ve)):.2f}, |vd| <= {max(map(abs, vd)):.2f} over {len(vn)} samples; "
-          f"position {target} reached in {f['reach_s']:.2f} s sim, then within "
+          f"position {target} reached in {f['reach_s']:.2f} s sim, then (2 s on) within "
           f"{max(f['at_target']):.3f} m and {max(f['yaw_err']):.2f} deg; after stop (HOLD) "
           f"drift {max(f['after_stop']):.3f} m; setpoints stopped: HOLD seen "
           f"{t_hold_wall:.2f} s wall later (COM_OF_LOSS_T {f['loss_t']:.1f} s), modes seen by "
-          f"the new server {[m.name for m in modes2]}, then within {max(spread):.3f} m of the "
-          f"target; STATUSTEXT {texts2}")
+          f"the new server {[m.name for m in modes2]}, then over 10 s sim ({len(held)} "
+          f"positions) within {max(spread):.3f} m of the target; STATUSTEXT {texts2}")
     assert f["refusal"] == OffboardResult.Result.NO_SETPOINT_SET
-    assert len(vn) >= 15
+    assert len(vn) >= 5
     assert all(abs(v - 2.0) <= 0.3 for v in vn)
     assert all(abs(v) <= 0.3 for v in ve) and all(abs(v) <= 0.3 for v in vd)
     assert f["reach_s"] < 15.0
     assert max(f["at_target"]) <= 0.5 and max(f["yaw_err"]) <= 5.0
     assert max(f["after_stop"]) <= 0.5
     assert armed is True and in_air is True
+    # MAVSDK sees the mode on the 1 Hz heartbeat of a mavsdk_server that first has to
+    # discover the vehicle again, hence the slack; the vehicle's own log names the cause.
     assert t_hold_wall <= f["loss_t"] + 3.0
-    assert len(held) >= 25 and max(spread) <= 0.5
+    assert any("offboard" in line.lower() and "lost" in line.lower() and "fail" in line.lower()
+               for line in sitl.proc.stderr().splitlines()), "no offboard-loss failsafe notice"
+    assert len(held) >= 5 and max(spread) <= 0.5
 
 
 def test_param_get_set_and_range(start_sitl, launch):
@@ -519,3 +526,46 @@ def test_telemetry_rates_and_battery(start_sitl, launch):
 async def _until(pred, poll_s: float = 0.005):
     while not pred():
         await asyncio.sleep(poll_s)
+
+
+def test_streams_mavsdk_reads_keep_their_real_time_rate_at_speed_max(start_sitl, launch):
+    """At --speed max the autopilot thins its streams to a wall-clock budget (ten times the
+    real-time load); a client still gets every stream MAVSDK reads at least as often per
+    wall-clock second as at real time (GLOBAL_POSITION_INT 30 Hz, EXTENDED_SYS_STATE 2 Hz,
+    BATTERY_STATUS 1 Hz, HOME_POSITION 0.5 Hz), or a script waiting on
+    position(), landed_state(), battery() or home() stalls."""
+    sitl = start_sitl()
+    server = start_mavsdk_server(launch, sitl)
+    window_s = 4.0
+    # 80 % of the real-time rates, for the counting window's edges (at --speed 1 this
+    # counts 30.2, 2.2, 1.2 and 0.5 per second).
+    floors = {"position": 24.0, "landed_state": 1.6, "battery": 0.8, "home": 0.4}
+
+    async def run():
+        drone = await connect(server)
+        await wait_healthy(drone)
+        t = drone.telemetry
+        counts = dict.fromkeys(floors, 0)
+
+        async def count(name, stream):
+            async for _ in stream:
+                counts[name] += 1
+
+        tasks = [asyncio.ensure_future(count(name, getattr(t, name)())) for name in floors]
+        try:
+            await asyncio.sleep(1.0)  # subscriptions in place
+            start = dict(counts)
+            w0 = time.monotonic()
+            await asyncio.sleep(window_s)
+            wall = time.monotonic() - w0
+        finally:
+            for task in tasks:
+                task.cancel()
+            await asyncio.gather(*tasks, return_exceptions=True)
+        return {name: (counts[name] - start[name]) / wall for name in floors}
+
+    rates = asyncio.run(run())
+    print(f"\nper wall-clock second at --speed max: "
+          f"{ {name: round(r, 1) for name, r in rates.items()} }")
+    slow = {name: round(r, 2) for name, r in rates.items() if r < floors[name]}
+    assert not slow, f"below their real-time rate (per wall second): {slow}; floors {floors}"
