@@ -161,7 +161,7 @@ class Recorder:
     status_text: list = field(default_factory=list)
     tasks: list = field(default_factory=list)
 
-    async def start(self, rate_hz: float | None = 10.0):
+    async def start(self, rate_hz: float | None = 5.0):
         """Subscribes. With `rate_hz`, first asks for ATTITUDE, ATTITUDE_QUATERNION,
         GLOBAL_POSITION_INT and LOCAL_POSITION_NED at that rate per simulated second
         (MAVSDK's set_rate_*, i.e. SET_MESSAGE_INTERVAL): at --speed max their default
@@ -236,6 +236,13 @@ class Recorder:
             if time.monotonic() > end:
                 raise AssertionError(f"{what}: not within {timeout_s} s wall; {self.describe()}")
             await asyncio.sleep(poll_s)
+
+    async def fresh(self, samples, n: int = 3, timeout_s: float = 10.0, what: str = "samples"):
+        """The latest value of `samples` once `n` more have arrived (what the vehicle does now,
+        not what a thinned stream last said)."""
+        n0 = len(samples)
+        await self.until(lambda: len(samples) >= n0 + n, timeout_s, f"{n} fresh {what}")
+        return samples[-1].value
 
     async def sim_sleep(self, seconds: float, timeout_s: float = 30.0):
         """Waits for `seconds` of simulated time (as MAVSDK sees it)."""

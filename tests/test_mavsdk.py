@@ -30,6 +30,11 @@ HOME_LAT, HOME_LON, HOME_ALT_M = 47.397742, 8.545594, 488.0
 REQUEST_S = 10.0
 
 
+def worst(values) -> float:
+    """The largest of `values`; infinite when there are none (nothing observed fails)."""
+    return max(values, default=math.inf)
+
+
 def healthy(h) -> bool:
     return h.is_global_position_ok and h.is_home_position_ok
 
@@ -121,6 +126,7 @@ def test_action_takeoff_hold_land(start_sitl, launch):
             p0 = rec.latest(rec.position)
             await rec.sim_sleep(5.0)
             held = [x for x in rec.since(rec.position, t_hold) if x.t_us <= t_hold + 5_000_000]
+            assert held, f"no position update during the 5 s hold; {rec.describe()}"
             drift_h = max(horizontal_m(p0.latitude_deg, p0.longitude_deg,
                                        s.value.latitude_deg, s.value.longitude_deg)
                           for s in held)
@@ -129,7 +135,7 @@ def test_action_takeoff_hold_land(start_sitl, launch):
             hold_s = (held[-1].t_us - held[0].t_us) / 1e6
 
             await land_and_disarm(drone, rec)
-            landed_alt = rec.latest(rec.position).relative_altitude_m
+            landed_alt = (await rec.fresh(rec.position, what="positions")).relative_altitude_m
             modes = [s.value for s in rec.flight_mode]
             return (highest, settled, climb_s, modes_after_takeoff, drift_h, drift_v, hold_s,
                     len(held), landed_alt, modes, rec.texts())
@@ -149,7 +155,7 @@ def test_action_takeoff_hold_land(start_sitl, launch):
     assert abs(settled - 5.0) <= 0.5
     assert highest <= 5.5, "takeoff overshot 5 m by more than 0.5 m"
     # The positions seen span the 5 s (at --speed max the autopilot thins its streams to a
-    # wall-clock budget, so fewer than the 10 Hz asked for may arrive).
+    # wall-clock budget, so fewer than the 5 Hz asked for may arrive).
     assert hold_s >= 4.5 and n_held >= 10, "hold not observed for 5 simulated seconds"
     assert drift_h <= 0.5 and drift_v <= 0.5
     assert abs(landed_alt) < 0.5
@@ -224,7 +230,7 @@ def test_mission_square_then_rtl(start_sitl, launch):
             t_finished = rec.t_us
             await first(drone.telemetry.in_air(), lambda a: not a, 60, "landed after RTL")
             await first(drone.telemetry.armed(), lambda a: not a, 30, "disarmed after RTL")
-            landed = rec.latest(rec.position)
+            landed = await rec.fresh(rec.position, what="positions")
             flown = rec.since(rec.position, t_start)
             flown_pv = rec.since(rec.pos_vel, t_start)
             return (home, points, list(progress), finished,
@@ -239,20 +245,29 @@ def test_mission_square_then_rtl(start_sitl, launch):
      landed, flown, flown_pv, modes, texts) = asyncio.run(run())
 
     currents = [c for _, c, _ in progress]
-    closest = [min(horizontal_m(lat, lon, s.value.latitude_deg, s.value.longitude_deg)
-                   for s in flown) for lat, lon in points]
-    mission_pv = [s for s in flown_pv if s.t_us <= t_finished]
+    assert len(flown) >= 10, f"only {len(flown)} positions arrived during the flight"
+    dist = [[horizontal_m(lat, lon, s.value.latitude_deg, s.value.longitude_deg) for s in flown]
+            for lat, lon in points]
+    closest = [min(d) for d in dist]
+    # The legs from the second waypoint to the last, located in the position stream itself
+    # (at --speed max one gRPC stream may trail another by simulated seconds, so the
+    # progress stream's times do not cut this one): at the items' 10 m above home (the
+    # climb ends at the first waypoint, RTL climbs right after the last), at most the
+    # 5 m/s set.
+    i2 = next((i for i, d in enumerate(dist[1]) if d <= 3.5), 0)
+    i4 = next((i for i, d in enumerate(dist[-1]) if i >= i2 and d <= 3.5), i2)
+    legs = flown[i2:i4 + 1]
+    cruise_alts = [s.value.relative_altitude_m for s in legs]
+    leg_pv = [s for s in flown_pv if legs[0].t_us <= s.t_us <= legs[-1].t_us]
     speeds = [math.hypot(s.value.velocity.north_m_s, s.value.velocity.east_m_s)
-              for s in mission_pv]
-    # Between the first waypoint and the last: at the items' 10 m above home.
-    t_first = next(t for t, c, _ in progress if c >= 1)
-    cruise_alts = [s.value.relative_altitude_m for s in flown if t_first <= s.t_us <= t_finished]
+              for s in leg_pv] or [math.nan]
     home_dist = horizontal_m(home.latitude_deg, home.longitude_deg, landed.latitude_deg,
                              landed.longitude_deg)
     print(f"\nmission: progress {progress}; finished {finished}; closest approach to each "
           f"waypoint {[round(c, 2) for c in closest]} m; max ground speed {max(speeds):.2f} "
-          f"m/s; altitude {min(cruise_alts):.2f}..{max(cruise_alts):.2f} m from the first "
-          f"waypoint on; mission duration {(t_finished - t_start) / 1e6:.1f} s sim; landed "
+          f"m/s; altitude {min(cruise_alts):.2f}..{max(cruise_alts):.2f} m from the second "
+          f"waypoint to the last ({len(legs)} positions); mission duration "
+          f"{(t_finished - t_start) / 1e6:.1f} s sim; landed "
           f"{home_dist:.2f} m from home at {landed.relative_altitude_m:.2f} m; modes "
           f"{[m.name for m in modes]}; STATUSTEXT {texts}")
     assert all(total == 4 for _, _, total in progress)
@@ -260,9 +275,10 @@ def test_mission_square_then_rtl(start_sitl, launch):
     assert set(range(1, 5)) <= set(currents), f"progress skipped items: {currents}"
     assert finished is True
     assert all(c <= 3.0 + 0.5 for c in closest), "a fly-through waypoint was not reached"
+    assert len(legs) >= 5 and len(leg_pv) >= 5, "the legs were hardly observed"
     assert max(speeds) <= speed + 0.5, "mission speed above the 5 m/s set"
     assert max(speeds) >= speed - 1.0, "never reached the 5 m/s cruise"
-    assert len(cruise_alts) >= 10 and all(abs(a - alt_m) < 1.0 for a in cruise_alts)
+    assert all(abs(a - alt_m) < 1.0 for a in cruise_alts)
     # The return is judged by where the vehicle came down: AUTO.RTL may fall between two
     # wall-clock heartbeats at --speed max (see the action test).
     assert home_dist < 2.0 and abs(landed.relative_altitude_m) < 0.5
@@ -378,29 +394,32 @@ def test_offboard_velocity_position_and_setpoint_loss(start_sitl, launch):
     vn, ve, vd = f["vel"]
     spread = [math.dist((p.north_m, p.east_m, p.down_m),
                         (target.north_m, target.east_m, target.down_m)) for p in held]
+    at_target, yaw_err = worst(f["at_target"]), worst(f["yaw_err"])
+    after_stop, after_loss_spread = worst(f["after_stop"]), worst(spread)
     print(f"\noffboard: start without setpoint -> {f['refusal']}; north 2 m/s: vn "
-          f"{min(vn):.2f}..{max(vn):.2f} (mean {statistics.fmean(vn):.3f}), |ve| <= "
-          f"{max(map(abs, ve)):.2f}, |vd| <= {max(map(abs, vd)):.2f} over {len(vn)} samples; "
-          f"position {target} reached in {f['reach_s']:.2f} s sim, then (2 s on) within "
-          f"{max(f['at_target']):.3f} m and {max(f['yaw_err']):.2f} deg; after stop (HOLD) "
-          f"drift {max(f['after_stop']):.3f} m; setpoints stopped: HOLD seen "
-          f"{t_hold_wall:.2f} s wall later (COM_OF_LOSS_T {f['loss_t']:.1f} s), modes seen by "
-          f"the new server {[m.name for m in modes2]}, then over 10 s sim ({len(held)} "
-          f"positions) within {max(spread):.3f} m of the target; STATUSTEXT {texts2}")
+          f"{min(vn, default=math.nan):.2f}..{worst(vn):.2f} (mean "
+          f"{statistics.fmean(vn) if vn else math.nan:.3f}), |ve| <= {worst(map(abs, ve)):.2f}, "
+          f"|vd| <= {worst(map(abs, vd)):.2f} over {len(vn)} samples; position {target} "
+          f"reached in {f['reach_s']:.2f} s sim, then (2 s on) within {at_target:.3f} m and "
+          f"{yaw_err:.2f} deg; after stop (HOLD) drift {after_stop:.3f} m; setpoints stopped: "
+          f"HOLD seen {t_hold_wall:.2f} s wall later (COM_OF_LOSS_T {f['loss_t']:.1f} s), "
+          f"modes seen by the new server {[m.name for m in modes2]}, then over 10 s sim "
+          f"({len(held)} positions) within {after_loss_spread:.3f} m of the target; "
+          f"STATUSTEXT {texts2}")
     assert f["refusal"] == OffboardResult.Result.NO_SETPOINT_SET
     assert len(vn) >= 5
     assert all(abs(v - 2.0) <= 0.3 for v in vn)
     assert all(abs(v) <= 0.3 for v in ve) and all(abs(v) <= 0.3 for v in vd)
     assert f["reach_s"] < 15.0
-    assert max(f["at_target"]) <= 0.5 and max(f["yaw_err"]) <= 5.0
-    assert max(f["after_stop"]) <= 0.5
+    assert at_target <= 0.5 and yaw_err <= 5.0
+    assert after_stop <= 0.5
     assert armed is True and in_air is True
     # MAVSDK sees the mode on the 1 Hz heartbeat of a mavsdk_server that first has to
     # discover the vehicle again, hence the slack; the vehicle's own log names the cause.
     assert t_hold_wall <= f["loss_t"] + 3.0
     assert any("offboard" in line.lower() and "lost" in line.lower() and "fail" in line.lower()
                for line in sitl.proc.stderr().splitlines()), "no offboard-loss failsafe notice"
-    assert len(held) >= 5 and max(spread) <= 0.5
+    assert len(held) >= 5 and after_loss_spread <= 0.5
 
 
 def test_param_get_set_and_range(start_sitl, launch):
