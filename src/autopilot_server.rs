@@ -41,6 +41,12 @@ pub struct Server {
     /// Wall-clock zero of the client clock.
     wall_origin: Instant,
     next_heartbeat: Instant,
+    /// Mode, arming and system state the last heartbeat told.
+    last_heartbeat_state: Option<(
+        autopilot::commander::Mode,
+        bool,
+        autopilot::status::SystemState,
+    )>,
     next_gcs_poll: Instant,
     /// INJECT_FAILURE forwarded to the plant, waiting for its COMMAND_ACK: (link, sender
     /// address, sender system and component).
@@ -145,6 +151,7 @@ impl Server {
             links,
             wall_origin: now,
             next_heartbeat: now,
+            last_heartbeat_state: None,
             next_gcs_poll: now,
             failure_forwards: Vec::new(),
             hil_frames: Vec::with_capacity(16),
@@ -265,6 +272,13 @@ impl Server {
     /// After every stepped frame: streams due, events, notices.
     fn after_frame(&mut self) {
         let status = self.vehicle.status();
+        // A mode or arming change is heard at once, not at the next 1 Hz heartbeat (MAVSDK
+        // reads the mode from HEARTBEAT only).
+        let state = (status.mode, status.armed, status.system_state);
+        if self.last_heartbeat_state != Some(state) {
+            self.last_heartbeat_state = Some(state);
+            self.send_heartbeats();
+        }
         let unix_us = unix_time_us();
         let wall_us = self.wall_us();
         for l in &mut self.links {

@@ -101,18 +101,22 @@ impl GcsLink {
     /// The telemetry due at the latest frame's simulated time, within the link's wall-clock
     /// budget (`wall_us`: the client clock).
     pub fn stream(&mut self, status: &VehicleStatus, unix_us: u64, wall_us: u64) {
+        // A change is news: it goes out at once, outside the budget.
+        let mut changed = [None; 2];
         if self.last_home != status.home {
             self.last_home = status.home;
             self.streams.mark_changed(HOME_POSITION_ID);
+            changed[0] = Some(HOME_POSITION_ID);
         }
         if self.last_mission != Some(status.mission) {
             self.last_mission = Some(status.mission);
             self.streams.mark_changed(MISSION_CURRENT_ID);
+            changed[1] = Some(MISSION_CURRENT_ID);
         }
         let mut due = std::mem::take(&mut self.due);
         self.streams.due(status.time_us, &mut |id| due.push(id));
         for &id in &due {
-            if !self.budget.take(id, wall_us) {
+            if !changed.contains(&Some(id)) && !self.budget.take(id, wall_us) {
                 continue;
             }
             if let Some(msg) = self.build(id, status, unix_us) {
