@@ -2,9 +2,10 @@
 //! seconds (SPEC §4), so at `--speed max` a link would carry 100 × its real-time load —
 //! more than pymavlink or MAVSDK-Python can read, and a client that falls behind loses the
 //! replies it waits for in the overflowing socket buffer. Like PX4's per-link data-rate
-//! limit (MAV_x_RATE), every stream is thinned by the same factor once the offered load
-//! passes the budget, so each keeps its share; replies, heartbeats, parameters, missions and
-//! STATUSTEXT never count against it.
+//! limit (MAV_x_RATE), every default stream is thinned by the same factor once the offered
+//! load passes the budget, so each keeps its share; a rate a client set by
+//! SET_MESSAGE_INTERVAL, replies, heartbeats, parameters, missions and STATUSTEXT never
+//! count against it.
 
 /// Stream messages per wall-clock second a link may carry: ten times the default streams'
 /// real-time load (≈ 260 per second), so up to about 10 × real time every stream keeps its

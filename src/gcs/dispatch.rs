@@ -225,7 +225,7 @@ fn on_command(
         Request::SetMessageInterval {
             msg_id,
             interval_us,
-        } => match server.links[link].streams.set_interval(msg_id, interval_us) {
+        } => match server.links[link].set_interval(msg_id, interval_us) {
             Ok(()) => MavResult::MAV_RESULT_ACCEPTED,
             Err(_) => MavResult::MAV_RESULT_DENIED,
         },

@@ -28,6 +28,8 @@ pub struct GcsLink {
     pub missions: MissionTransfer,
     texts: StatusTexts,
     budget: StreamBudget,
+    /// Streams a client set by SET_MESSAGE_INTERVAL: they keep the rate asked for.
+    requested: Vec<u32>,
     due: Vec<u32>,
     received: Vec<Received>,
     last_home: Option<autopilot::status::Home>,
@@ -56,6 +58,7 @@ impl GcsLink {
             missions: MissionTransfer::new(sys, comp),
             texts: StatusTexts::new(),
             budget: StreamBudget::default(),
+            requested: Vec::new(),
             due: Vec::with_capacity(32),
             received: Vec::with_capacity(64),
             last_home: None,
@@ -116,7 +119,8 @@ impl GcsLink {
         let mut due = std::mem::take(&mut self.due);
         self.streams.due(status.time_us, &mut |id| due.push(id));
         for &id in &due {
-            if !changed.contains(&Some(id)) && !self.budget.take(id, wall_us) {
+            let exempt = changed.contains(&Some(id)) || self.requested.contains(&id);
+            if !exempt && !self.budget.take(id, wall_us) {
                 continue;
             }
             if let Some(msg) = self.build(id, status, unix_us) {
@@ -125,6 +129,22 @@ impl GcsLink {
         }
         due.clear();
         self.due = due;
+    }
+
+    /// SET_MESSAGE_INTERVAL on this link: −1 off, 0 back to the default, else the interval
+    /// in µs. A rate a client asks for is kept whatever the speed; the default streams share
+    /// the link's budget.
+    pub fn set_interval(
+        &mut self,
+        msg_id: u32,
+        interval_us: i32,
+    ) -> Result<(), telemetry::StreamError> {
+        self.streams.set_interval(msg_id, interval_us)?;
+        self.requested.retain(|&id| id != msg_id);
+        if interval_us > 0 {
+            self.requested.push(msg_id);
+        }
+        Ok(())
     }
 
     /// A message by id, as streams and REQUEST_MESSAGE send it.
