@@ -17,11 +17,19 @@ from pymavlink import mavutil  # noqa: E402
 PREARM_CHECK = 0x10000000  # SYS_STATUS sensor bit: healthy = ready to arm
 
 
+def drain(m):
+    """Reads what queued up while the script was busy: a full socket buffer would drop the
+    reply to the next command."""
+    while m.recv_msg() is not None:
+        pass
+
+
 def command(m, cmd, *params, timeout=5.0):
     """COMMAND_LONG, retried while the vehicle answers TEMPORARILY_REJECTED; returns the ack."""
     params = list(params) + [0.0] * (7 - len(params))
     end = time.monotonic() + timeout
     while time.monotonic() < end:
+        drain(m)
         m.mav.command_long_send(m.target_system, m.target_component, cmd, 0, *params)
         ack = m.recv_match(type="COMMAND_ACK", blocking=True, timeout=1.0,
                            condition=f"COMMAND_ACK.command=={cmd}")
@@ -58,6 +66,7 @@ def main():
     print(f"airborne at {pos.relative_alt / 1000:.1f} m, mode {m.flightmode}")
 
     time.sleep(args.hold)
+    drain(m)
     pos = m.recv_match(type="GLOBAL_POSITION_INT", blocking=True, timeout=5)
     print(f"held at {pos.relative_alt / 1000:.1f} m")
 
