@@ -32,6 +32,11 @@ impl Sticks {
     }
 }
 
+/// Sticks older than this count as centred, s of the client clock (PX4's COM_RC_LOSS_T
+/// default): a ground station that stops sending leaves the vehicle holding, not flying
+/// its last stick.
+pub const STICKS_STALE_S: f64 = 0.5;
+
 /// Stick travel ignored around centre.
 const DEADZONE: f64 = 0.05;
 /// MPC_VEL_MANUAL: full-stick horizontal speed in POSCTL, m/s.

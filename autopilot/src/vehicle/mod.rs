@@ -474,7 +474,13 @@ impl Vehicle {
             });
         self.last_nav_us = Some(self.time_us);
         if self.mode.is_manual() {
-            let sticks = self.sticks.map_or(Sticks::CENTRE, |s| s.value);
+            let fresh = |s: &Stamped<Sticks>| {
+                self.client_us.saturating_sub(s.client_us) as f64 * 1e-6 <= manual::STICKS_STALE_S
+            };
+            let sticks = self
+                .sticks
+                .filter(fresh)
+                .map_or(Sticks::CENTRE, |s| s.value);
             return Some(self.manual.update(
                 &sticks,
                 self.mode == Mode::PosCtl,
