@@ -28,6 +28,8 @@ pub struct GcsLink {
     pub missions: MissionTransfer,
     texts: StatusTexts,
     budget: StreamBudget,
+    /// Streams a client set by SET_MESSAGE_INTERVAL: they keep the rate asked for.
+    requested: Vec<u32>,
     due: Vec<u32>,
     received: Vec<Received>,
     last_home: Option<autopilot::status::Home>,
@@ -56,6 +58,7 @@ impl GcsLink {
             missions: MissionTransfer::new(sys, comp),
             texts: StatusTexts::new(),
             budget: StreamBudget::default(),
+            requested: Vec::new(),
             due: Vec::with_capacity(32),
             received: Vec::with_capacity(64),
             last_home: None,
@@ -101,18 +104,23 @@ impl GcsLink {
     /// The telemetry due at the latest frame's simulated time, within the link's wall-clock
     /// budget (`wall_us`: the client clock).
     pub fn stream(&mut self, status: &VehicleStatus, unix_us: u64, wall_us: u64) {
+        // A change is news: it goes out at once, outside the budget.
+        let mut changed = [None; 2];
         if self.last_home != status.home {
             self.last_home = status.home;
             self.streams.mark_changed(HOME_POSITION_ID);
+            changed[0] = Some(HOME_POSITION_ID);
         }
         if self.last_mission != Some(status.mission) {
             self.last_mission = Some(status.mission);
             self.streams.mark_changed(MISSION_CURRENT_ID);
+            changed[1] = Some(MISSION_CURRENT_ID);
         }
         let mut due = std::mem::take(&mut self.due);
         self.streams.due(status.time_us, &mut |id| due.push(id));
         for &id in &due {
-            if !self.budget.take(wall_us) {
+            let exempt = changed.contains(&Some(id)) || self.requested.contains(&id);
+            if !exempt && !self.budget.take(id, wall_us) {
                 continue;
             }
             if let Some(msg) = self.build(id, status, unix_us) {
@@ -121,6 +129,22 @@ impl GcsLink {
         }
         due.clear();
         self.due = due;
+    }
+
+    /// SET_MESSAGE_INTERVAL on this link: −1 off, 0 back to the default, else the interval
+    /// in µs. A rate a client asks for is kept whatever the speed; the default streams share
+    /// the link's budget.
+    pub fn set_interval(
+        &mut self,
+        msg_id: u32,
+        interval_us: i32,
+    ) -> Result<(), telemetry::StreamError> {
+        self.streams.set_interval(msg_id, interval_us)?;
+        self.requested.retain(|&id| id != msg_id);
+        if interval_us > 0 {
+            self.requested.push(msg_id);
+        }
+        Ok(())
     }
 
     /// A message by id, as streams and REQUEST_MESSAGE send it.
