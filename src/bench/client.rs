@@ -6,13 +6,12 @@
 //! it (the autopilot's telemetry sends never block). Simulated time is what the telemetry's
 //! `time_boot_ms` says.
 //!
-//! At `--speed max` the autopilot thins each link's streams to a wall-clock budget, and the
-//! streams that fall due on the same frames as ATTITUDE but come after it in the schedule
-//! (GLOBAL_POSITION_INT and EXTENDED_SYS_STATE among them) then get through only now and
-//! then, tens of simulated seconds apart; HEARTBEAT comes at 1 Hz of wall-clock time, over a
-//! hundred simulated seconds here. So where the flight waits on the landed state, the height
-//! or the armed state, the client asks for those messages with REQUEST_MESSAGE every few
-//! milliseconds, as a script that cannot wait would; replies are outside the budget.
+//! At `--speed max` the autopilot thins each link's default streams to a wall-clock budget
+//! (at 120 × real time EXTENDED_SYS_STATE comes about every five simulated seconds), so
+//! while the flight waits on the landed state and the height after takeoff the client asks
+//! for EXTENDED_SYS_STATE and GLOBAL_POSITION_INT with REQUEST_MESSAGE every few
+//! milliseconds, as a script that cannot wait would (replies are outside the budget). The disarm needs no asking: a
+//! HEARTBEAT goes out on every arming change.
 
 use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4, UdpSocket};
 use std::time::{Duration, Instant};
@@ -43,10 +42,9 @@ const ACK_WAIT: Duration = Duration::from_millis(500);
 const RETRY_AFTER: Duration = Duration::from_millis(20);
 /// Height above home that counts as airborne, m (MIS_TAKEOFF_ALT is 2.5 m).
 pub const AIRBORNE_M: f64 = 2.0;
-/// While the flight waits on a message the streams starve, it is requested this often.
+/// While the flight waits on a thinned stream's message, it is requested this often.
 const REQUEST_PERIOD: Duration = Duration::from_millis(5);
 /// Message ids asked for with REQUEST_MESSAGE.
-const HEARTBEAT_ID: f32 = 0.0;
 const GLOBAL_POSITION_INT_ID: f32 = 33.0;
 const EXTENDED_SYS_STATE_ID: f32 = 245.0;
 
@@ -280,7 +278,7 @@ pub fn fly(
             c.start = Some(c.mark(procs)?);
         }
         c.advance(procs)?;
-        c.request_starved()?;
+        c.request_thinned()?;
     }
     match (c.start, c.end) {
         (Some(start), Some(end)) => Ok(Flown { start, end }),
@@ -370,10 +368,9 @@ impl Client<'_> {
     }
 
     /// Asks for the messages the current phase waits on, when they are due again.
-    fn request_starved(&mut self) -> Result<(), String> {
+    fn request_thinned(&mut self) -> Result<(), String> {
         let ids: &[f32] = match self.phase {
             Phase::Climb => &[EXTENDED_SYS_STATE_ID, GLOBAL_POSITION_INT_ID],
-            Phase::Descend => &[HEARTBEAT_ID],
             _ => return Ok(()),
         };
         let now = Instant::now();
