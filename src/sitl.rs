@@ -56,7 +56,11 @@ pub fn run(args: &SitlArgs) -> i32 {
     } else {
         Transport::Udp
     };
-    let mut plant = match Child::spawn("plant", &exe, &command_lines::plant(args)) {
+    let cpu = match args.plant.speed {
+        crate::cli::Speed::Max => child::lockstep_cpu(instance),
+        crate::cli::Speed::Factor(_) => None,
+    };
+    let mut plant = match Child::spawn("plant", &exe, &command_lines::plant(args), cpu) {
         Ok(c) => c,
         Err(e) => return refuse(format!("cannot start the plant ({}): {e}", exe.display())),
     };
@@ -83,7 +87,7 @@ pub fn run(args: &SitlArgs) -> i32 {
                     std::thread::sleep(POLL);
                     continue;
                 }
-                match Child::spawn("autopilot", &exe, &command_lines::autopilot(args)) {
+                match Child::spawn("autopilot", &exe, &command_lines::autopilot(args), cpu) {
                     Ok(c) => autopilot = Some(c),
                     Err(e) => {
                         child::stop_all(&mut [&mut plant]);

@@ -119,7 +119,9 @@ fn fly_with_params(exe: &Path, instance: u16, hold_s: f64, params: &Path) -> Res
     // Bound before the autopilot starts, so its first telemetry already arrives.
     let (mut ends, gcs_sink) = Endpoints::bind(instance)?;
     let args = sitl_args(instance, gcs_sink, params)?;
-    let plant = Child::spawn("plant", exe, &command_lines::plant(&args))
+    // As `quadsitl sitl --speed max` runs them: both children on one CPU.
+    let cpu = crate::sitl::child::lockstep_cpu(instance);
+    let plant = Child::spawn("plant", exe, &command_lines::plant(&args), cpu)
         .map_err(|e| format!("cannot start the plant ({}): {e}", exe.display()))?;
     let mut children = Children {
         plant,
@@ -128,7 +130,7 @@ fn fly_with_params(exe: &Path, instance: u16, hold_s: f64, params: &Path) -> Res
     // `children` kills both on every way out of here (Child's Drop kills too).
     let result = (|| {
         wait_for_plant(&mut children, instance)?;
-        let autopilot = Child::spawn("autopilot", exe, &command_lines::autopilot(&args))
+        let autopilot = Child::spawn("autopilot", exe, &command_lines::autopilot(&args), cpu)
             .map_err(|e| format!("cannot start the autopilot ({}): {e}", exe.display()))?;
         children.autopilot = Some(autopilot);
         let deadline = Instant::now() + FLIGHT_CAP + Duration::from_secs_f64(hold_s / 10.0);

@@ -38,8 +38,21 @@ impl Child {
     /// does not outlive a launcher that is SIGKILLed. Linux sends that signal when the
     /// *thread* that forked the child ends, so children must be spawned from the launcher's
     /// main thread, which lives as long as the process.
-    pub fn spawn(name: &'static str, exe: &Path, args: &[OsString]) -> std::io::Result<Child> {
+    ///
+    /// With `cpu`, the child runs on that CPU only (see [`lockstep_cpu`]).
+    pub fn spawn(
+        name: &'static str,
+        exe: &Path,
+        args: &[OsString],
+        cpu: Option<usize>,
+    ) -> std::io::Result<Child> {
         let launcher = std::process::id() as libc::pid_t;
+        // SAFETY: a zeroed cpu_set_t is the empty set; CPU_SET writes within it.
+        let cpu_set = cpu.map(|c| unsafe {
+            let mut set: libc::cpu_set_t = std::mem::zeroed();
+            libc::CPU_SET(c, &mut set);
+            set
+        });
         let mut command = std::process::Command::new(exe);
         command
             .args(args)
@@ -47,7 +60,7 @@ impl Child {
             .stdout(Stdio::inherit())
             .stderr(Stdio::piped());
         // SAFETY: the closure runs between fork and exec and calls only async-signal-safe
-        // functions (prctl, getppid); it allocates nothing.
+        // functions (prctl, getppid, sched_setaffinity); it allocates nothing.
         unsafe {
             command.pre_exec(move || {
                 if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM as libc::c_ulong) != 0 {
@@ -56,6 +69,12 @@ impl Child {
                 // The launcher may have died between fork and prctl; then no signal will come.
                 if libc::getppid() != launcher {
                     return Err(std::io::Error::from_raw_os_error(libc::ESRCH));
+                }
+                if let Some(set) = &cpu_set {
+                    let size = std::mem::size_of::<libc::cpu_set_t>();
+                    if libc::sched_setaffinity(0, size, set) != 0 {
+                        return Err(std::io::Error::last_os_error());
+                    }
                 }
                 Ok(())
             });
@@ -164,4 +183,22 @@ fn relay(name: &str, stderr: std::process::ChildStderr, kept: &Mutex<VecDeque<St
         }
         kept.push_back(line.to_owned());
     }
+}
+
+/// The CPU both children of instance `instance` share at `--speed max`, if this process may
+/// run on more than one. In lockstep the plant and the autopilot never compute at the same
+/// time: on one CPU each hands over to the other without a cross-CPU wake-up, which is most of
+/// what a frame costs (measured with `quadsitl bench`). Instances spread over the CPUs.
+pub fn lockstep_cpu(instance: u16) -> Option<usize> {
+    // SAFETY: sched_getaffinity writes a cpu_set_t of the size given; CPU_ISSET reads it.
+    let allowed: Vec<usize> = unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
+            return None;
+        }
+        (0..libc::CPU_SETSIZE as usize)
+            .filter(|&c| libc::CPU_ISSET(c, &set))
+            .collect()
+    };
+    (allowed.len() > 1).then(|| allowed[instance as usize % allowed.len()])
 }
