@@ -117,3 +117,11 @@ pub struct VehicleStatus {
     pub mission: MissionStatus,
     pub health: Health,
 }
+
+impl VehicleStatus {
+    /// Estimated height above home, m (above the local origin before home is set).
+    pub fn height_above_home_m(&self) -> f64 {
+        let home_z = self.home.map_or(0.0, |h| h.local_ned_m.z);
+        home_z - self.estimate.pos_ned_m.z
+    }
+}

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use autopilot::commander::{Command, CommandResult};
 use autopilot::params::VehicleParams;
-use autopilot::status::{LandedState, VehicleStatus};
+use autopilot::status::LandedState;
 use autopilot::vehicle::Vehicle;
 
 use super::cpu;
@@ -91,7 +91,7 @@ fn advance(phase: Phase, v: &mut Vehicle, hold_us: u64) -> Result<Phase, String>
         Phase::Prearm if s.health.prearm => Phase::Arm,
         Phase::Arm => command(Command::Arm { force: false }, Phase::Takeoff)?,
         Phase::Takeoff => command(Command::Takeoff { alt_amsl_m: None }, Phase::Climb)?,
-        Phase::Climb if s.landed == LandedState::InAir && height_m(&s) >= AIRBORNE_M => {
+        Phase::Climb if s.landed == LandedState::InAir && s.height_above_home_m() >= AIRBORNE_M => {
             Phase::Hold {
                 until_us: now_us + hold_us,
             }
@@ -112,10 +112,4 @@ fn advance(phase: Phase, v: &mut Vehicle, hold_us: u64) -> Result<Phase, String>
         Phase::Descend if !s.armed => Phase::Done,
         other => other,
     })
-}
-
-/// Height above home as GLOBAL_POSITION_INT's relative_alt reports it, m.
-fn height_m(s: &VehicleStatus) -> f64 {
-    let home_z = s.home.map_or(0.0, |h| h.local_ned_m.z);
-    home_z - s.estimate.pos_ned_m.z
 }

@@ -79,13 +79,6 @@ fn alt_amsl_m(s: &VehicleStatus) -> Option<f64> {
         .or(s.baro_alt_amsl_m)
 }
 
-/// Height above home (above the local origin while there is no home), m: from the local
-/// frame, where both positions live.
-fn alt_relative_m(s: &VehicleStatus) -> f64 {
-    let home_z = s.home.map_or(0.0, |h| h.local_ned_m.z);
-    home_z - s.estimate.pos_ned_m.z
-}
-
 /// HEARTBEAT: a PX4 multicopter in PX4's mode encoding, with an honest system status
 /// (MAV_STATE_BOOT until the estimator aligns).
 pub fn heartbeat(s: &VehicleStatus) -> Message {
@@ -225,7 +218,7 @@ pub fn global_position_int(s: &VehicleStatus) -> Option<Message> {
         lat: deg_e7(g.lat_deg),
         lon: deg_e7(g.lon_deg),
         alt: mm(g.alt_amsl_m),
-        relative_alt: mm(alt_relative_m(s)),
+        relative_alt: mm(s.height_above_home_m()),
         vx: cm_i16(v.x),
         vy: cm_i16(v.y),
         vz: cm_i16(v.z),
@@ -323,7 +316,7 @@ pub fn altitude(s: &VehicleStatus) -> Message {
         altitude_monotonic: s.baro_alt_amsl_m.or(amsl).map_or(f32::NAN, |a| a as f32),
         altitude_amsl: amsl.map_or(f32::NAN, |a| a as f32),
         altitude_local: -s.estimate.pos_ned_m.z as f32,
-        altitude_relative: alt_relative_m(s) as f32,
+        altitude_relative: s.height_above_home_m() as f32,
         altitude_terrain: f32::NAN,
         bottom_clearance: f32::NAN,
     })
