@@ -2,6 +2,12 @@
 //!
 //! Not the crate's `udpin:` connection: that one replies only to the last sender, which
 //! breaks as soon as QGroundControl and MAVSDK share a port (SPEC §4).
+//!
+//! The socket stays blocking: a wait uses its `SO_RCVTIMEO` (set only when the wait
+//! changes), a zero-time read and every send pass `MSG_DONTWAIT`, so a frame costs one
+//! `sendto` and the `recvfrom`s, no mode switches.
+
+mod raw;
 
 use std::io;
 use std::net::{SocketAddr, UdpSocket};
@@ -11,7 +17,7 @@ use mavlink::MavHeader;
 
 use crate::codec::{Message, Sequencer};
 use crate::error::LinkError;
-use crate::wait::{WaitState, is_idle};
+use crate::wait::is_idle;
 use crate::wire::{self, Poll, Received, Wire};
 
 /// The largest UDP payload over IPv4; one receive buffer of this size is allocated per link.
@@ -23,7 +29,8 @@ const MAX_DATAGRAMS_PER_POLL: usize = 256;
 #[derive(Debug)]
 pub struct UdpLink {
     socket: UdpSocket,
-    wait: WaitState,
+    /// The socket's `SO_RCVTIMEO` as last set (`None`: never set, blocks forever).
+    read_timeout: Option<Duration>,
     rx: Box<[u8]>,
     wire: Wire,
     partner: Option<SocketAddr>,
@@ -38,7 +45,7 @@ impl UdpLink {
         let socket = UdpSocket::bind(addr).map_err(|source| LinkError::Bind { addr, source })?;
         Ok(Self {
             socket,
-            wait: WaitState::default(),
+            read_timeout: None,
             rx: vec![0; MAX_DATAGRAM].into_boxed_slice(),
             wire: Wire::new(seq),
             partner: None,
@@ -119,9 +126,13 @@ impl UdpLink {
         wait: Duration,
         out: &mut impl FnMut(SocketAddr, MavHeader, Message),
     ) -> Result<Option<usize>, LinkError> {
-        self.wait.arm(&self.socket, wait)?;
+        let dontwait = wait.is_zero();
+        if !dontwait && self.read_timeout != Some(wait) {
+            self.socket.set_read_timeout(Some(wait))?;
+            self.read_timeout = Some(wait);
+        }
         for _ in 0..MAX_DATAGRAMS_PER_POLL {
-            match self.socket.recv_from(&mut self.rx) {
+            match raw::recv_from(&self.socket, &mut self.rx, dontwait) {
                 Ok((len, from)) => {
                     let accepted = self.wire.decode_datagram(from, &self.rx[..len], out);
                     if accepted > 0 && self.partner.is_none() {
@@ -146,9 +157,10 @@ impl UdpLink {
     }
 }
 
-/// Sends one datagram; `Ok(false)` when it was dropped the way UDP may drop it.
+/// Sends one datagram without blocking; `Ok(false)` when it was dropped the way UDP may
+/// drop it (a full send buffer, an unreachable peer).
 fn send_datagram(socket: &UdpSocket, to: SocketAddr, bytes: &[u8]) -> Result<bool, LinkError> {
-    match socket.send_to(bytes, to) {
+    match raw::send_to(socket, bytes, to) {
         Ok(_) => Ok(true),
         Err(err) if err.kind() == io::ErrorKind::WouldBlock || is_unreachable(&err) => Ok(false),
         Err(err) => Err(err.into()),

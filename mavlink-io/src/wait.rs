@@ -1,24 +1,16 @@
 //! How long a socket read may block, changed only when the caller asks for something new.
 
 use std::io;
-use std::net::{TcpStream, UdpSocket};
+use std::net::TcpStream;
 use std::time::Duration;
 
-/// The two std sockets we poll share these calls but no trait.
+/// The blocking calls of a std socket (only TCP streams switch modes; UDP links pass
+/// `MSG_DONTWAIT` per call instead).
 pub(crate) trait Blocking {
     /// `set_nonblocking` of the socket.
     fn nonblocking(&self, on: bool) -> io::Result<()>;
     /// `set_read_timeout` of the socket.
     fn read_timeout(&self, timeout: Option<Duration>) -> io::Result<()>;
-}
-
-impl Blocking for UdpSocket {
-    fn nonblocking(&self, on: bool) -> io::Result<()> {
-        self.set_nonblocking(on)
-    }
-    fn read_timeout(&self, timeout: Option<Duration>) -> io::Result<()> {
-        self.set_read_timeout(timeout)
-    }
 }
 
 impl Blocking for TcpStream {

@@ -1,0 +1,200 @@
+//! `recvfrom` and `sendto` with per-call flags, which std's `UdpSocket` does not offer: a
+//! zero-time read or a send that must not block takes `MSG_DONTWAIT` instead of switching
+//! the whole socket to non-blocking and back (two `ioctl`s a frame).
+
+use std::io;
+use std::mem;
+use std::net::{Ipv4Addr, Ipv6Addr, SocketAddr, SocketAddrV4, SocketAddrV6, UdpSocket};
+use std::os::fd::AsRawFd;
+
+/// Receives one datagram into `buf`; with `dontwait`, fails with `WouldBlock` at once when
+/// none is waiting, else blocks up to the socket's `SO_RCVTIMEO`.
+pub(super) fn recv_from(
+    socket: &UdpSocket,
+    buf: &mut [u8],
+    dontwait: bool,
+) -> io::Result<(usize, SocketAddr)> {
+    let flags = if dontwait { libc::MSG_DONTWAIT } else { 0 };
+    // SAFETY: all-zero bytes are a valid `sockaddr_storage` (plain integers and arrays).
+    let mut storage: libc::sockaddr_storage = unsafe { mem::zeroed() };
+    let mut len = socklen_of::<libc::sockaddr_storage>();
+    // SAFETY: `buf` is valid for writes of `buf.len()` bytes and `storage` for `len` bytes,
+    // both borrowed mutably for the whole call; the fd stays open while `socket` is borrowed.
+    let ret = unsafe {
+        libc::recvfrom(
+            socket.as_raw_fd(),
+            buf.as_mut_ptr().cast(),
+            buf.len(),
+            flags,
+            (&raw mut storage).cast(),
+            &mut len,
+        )
+    };
+    // A negative count (only ever -1) is the error; any other fits in a usize.
+    let Ok(n) = usize::try_from(ret) else {
+        return Err(io::Error::last_os_error());
+    };
+    // Without MSG_TRUNC the count never exceeds the buffer; clamp anyway, it is cheap.
+    Ok((n.min(buf.len()), socket_addr_from(&storage, len)?))
+}
+
+/// Sends one datagram to `to` without ever blocking: a full send buffer is `WouldBlock`.
+pub(super) fn send_to(socket: &UdpSocket, buf: &[u8], to: SocketAddr) -> io::Result<usize> {
+    let (storage, len) = sockaddr_from(to);
+    // SAFETY: `buf` is valid for reads of `buf.len()` bytes and `storage` holds an
+    // initialised address of `len` bytes (`len` ≤ its size); the kernel only reads them.
+    let ret = unsafe {
+        libc::sendto(
+            socket.as_raw_fd(),
+            buf.as_ptr().cast(),
+            buf.len(),
+            libc::MSG_DONTWAIT,
+            (&raw const storage).cast(),
+            len,
+        )
+    };
+    usize::try_from(ret).map_err(|_| io::Error::last_os_error())
+}
+
+/// The C address for `addr`, in a `sockaddr_storage` with the length of its actual type.
+fn sockaddr_from(addr: SocketAddr) -> (libc::sockaddr_storage, libc::socklen_t) {
+    // SAFETY: all-zero bytes are a valid `sockaddr_storage`; zero is also what the padding
+    // (`sin_zero`) and, on the BSDs, the unused length byte should be.
+    let mut storage: libc::sockaddr_storage = unsafe { mem::zeroed() };
+    match addr {
+        SocketAddr::V4(v4) => {
+            // SAFETY: as above, for the smaller `sockaddr_in`.
+            let mut sin: libc::sockaddr_in = unsafe { mem::zeroed() };
+            sin.sin_family = libc::AF_INET as libc::sa_family_t;
+            sin.sin_port = v4.port().to_be();
+            // The octets are already in network order; keep them as they lie in memory.
+            sin.sin_addr = libc::in_addr {
+                s_addr: u32::from_ne_bytes(v4.ip().octets()),
+            };
+            // SAFETY: `sockaddr_storage` is larger than and aligned for every socket
+            // address type, so a `sockaddr_in` fits at its start.
+            unsafe { (&raw mut storage).cast::<libc::sockaddr_in>().write(sin) };
+            (storage, socklen_of::<libc::sockaddr_in>())
+        }
+        SocketAddr::V6(v6) => {
+            // SAFETY: as above, for `sockaddr_in6`.
+            let mut sin6: libc::sockaddr_in6 = unsafe { mem::zeroed() };
+            sin6.sin6_family = libc::AF_INET6 as libc::sa_family_t;
+            sin6.sin6_port = v6.port().to_be();
+            sin6.sin6_addr = libc::in6_addr {
+                s6_addr: v6.ip().octets(),
+            };
+            // Passed through as they are, the way std converts them.
+            sin6.sin6_flowinfo = v6.flowinfo();
+            sin6.sin6_scope_id = v6.scope_id();
+            // SAFETY: as for `sockaddr_in` above.
+            unsafe { (&raw mut storage).cast::<libc::sockaddr_in6>().write(sin6) };
+            (storage, socklen_of::<libc::sockaddr_in6>())
+        }
+    }
+}
+
+/// The Rust address the kernel wrote into `storage` (`len` bytes of it).
+fn socket_addr_from(
+    storage: &libc::sockaddr_storage,
+    len: libc::socklen_t,
+) -> io::Result<SocketAddr> {
+    let len = len as usize;
+    match libc::c_int::from(storage.ss_family) {
+        libc::AF_INET if len >= mem::size_of::<libc::sockaddr_in>() => {
+            // SAFETY: the family says the kernel wrote a `sockaddr_in`, `len` says all of it;
+            // `sockaddr_storage` is aligned for it, and every bit pattern is a valid one.
+            let sin =
+                unsafe { &*(storage as *const libc::sockaddr_storage).cast::<libc::sockaddr_in>() };
+            let ip = Ipv4Addr::from(sin.sin_addr.s_addr.to_ne_bytes());
+            Ok(SocketAddrV4::new(ip, u16::from_be(sin.sin_port)).into())
+        }
+        libc::AF_INET6 if len >= mem::size_of::<libc::sockaddr_in6>() => {
+            // SAFETY: as for `sockaddr_in` above, for a `sockaddr_in6`.
+            let sin6 = unsafe {
+                &*(storage as *const libc::sockaddr_storage).cast::<libc::sockaddr_in6>()
+            };
+            let ip = Ipv6Addr::from(sin6.sin6_addr.s6_addr);
+            Ok(SocketAddrV6::new(
+                ip,
+                u16::from_be(sin6.sin6_port),
+                sin6.sin6_flowinfo,
+                sin6.sin6_scope_id,
+            )
+            .into())
+        }
+        family => Err(io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!("datagram source of address family {family} ({len} bytes)"),
+        )),
+    }
+}
+
+/// The size of a socket address type as the kernel takes it (all are well under 2³²).
+fn socklen_of<T>() -> libc::socklen_t {
+    mem::size_of::<T>() as libc::socklen_t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn round_trip(addr: SocketAddr) -> SocketAddr {
+        let (storage, len) = sockaddr_from(addr);
+        socket_addr_from(&storage, len).expect("a known family")
+    }
+
+    #[test]
+    fn addresses_survive_the_c_form() {
+        for addr in [
+            "127.0.0.1:14550",
+            "0.0.0.0:0",
+            "255.255.255.255:65535",
+            "192.168.1.20:1",
+            "[::1]:14540",
+            "[::]:0",
+            "[fe80::1%3]:4560",
+            "[2001:db8::ff00:42:8329]:65535",
+        ] {
+            let addr: SocketAddr = addr.parse().unwrap();
+            assert_eq!(round_trip(addr), addr);
+        }
+        let v6 = SocketAddrV6::new("2001:db8::1".parse().unwrap(), 5760, 0x000a_bcde, 7);
+        assert_eq!(round_trip(v6.into()), SocketAddr::V6(v6));
+    }
+
+    #[test]
+    fn the_c_form_is_in_network_order() {
+        let (storage, len) = sockaddr_from("10.1.2.3:258".parse().unwrap());
+        assert_eq!(len as usize, mem::size_of::<libc::sockaddr_in>());
+        // SAFETY: `sockaddr_from` wrote a `sockaddr_in` for an IPv4 address.
+        let sin = unsafe { &*(&raw const storage).cast::<libc::sockaddr_in>() };
+        assert_eq!(sin.sin_port.to_ne_bytes(), [1, 2]);
+        assert_eq!(sin.sin_addr.s_addr.to_ne_bytes(), [10, 1, 2, 3]);
+    }
+
+    #[test]
+    fn short_or_unknown_addresses_are_errors_not_panics() {
+        let (storage, len) = sockaddr_from("127.0.0.1:1".parse().unwrap());
+        assert!(socket_addr_from(&storage, len - 1).is_err());
+        let (storage, len) = sockaddr_from("[::1]:1".parse().unwrap());
+        assert!(socket_addr_from(&storage, len - 1).is_err());
+        // SAFETY: all-zero bytes are a valid `sockaddr_storage` (family AF_UNSPEC).
+        let unspec: libc::sockaddr_storage = unsafe { mem::zeroed() };
+        assert!(socket_addr_from(&unspec, socklen_of::<libc::sockaddr_storage>()).is_err());
+    }
+
+    #[test]
+    fn dontwait_reads_and_sends_on_a_blocking_socket() {
+        let a = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let b = UdpSocket::bind("127.0.0.1:0").unwrap();
+        let mut buf = [0u8; 16];
+        let err = recv_from(&b, &mut buf, true).unwrap_err();
+        assert_eq!(err.kind(), io::ErrorKind::WouldBlock);
+        assert_eq!(send_to(&a, b"ping", b.local_addr().unwrap()).unwrap(), 4);
+        b.set_read_timeout(Some(std::time::Duration::from_secs(2)))
+            .unwrap();
+        let (n, from) = recv_from(&b, &mut buf, false).unwrap();
+        assert_eq!((&buf[..n], from), (&b"ping"[..], a.local_addr().unwrap()));
+    }
+}
