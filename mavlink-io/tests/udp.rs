@@ -180,3 +180,25 @@ fn signed_link_drops_unsigned_commands() {
     assert!(got.iter().any(|(_, m)| same(m, &command_long())));
     assert_eq!(vehicle.rx_stats().unsigned_dropped, 1);
 }
+
+#[test]
+fn ipv6_loopback_exchange_learns_the_v6_partner() {
+    let any: SocketAddr = "[::1]:0".parse().unwrap();
+    let (Ok(mut plant), Ok(mut autopilot)) = (
+        UdpLink::bind(any, Sequencer::new(1, 51)),
+        UdpLink::bind(any, Sequencer::new(1, 1)),
+    ) else {
+        eprintln!("no IPv6 loopback here: skipped");
+        return;
+    };
+    let plant_addr = plant.local_addr().unwrap();
+    let autopilot_addr = autopilot.local_addr().unwrap();
+    autopilot.send_to(plant_addr, &heartbeat()).unwrap();
+    let (from, _, _) = plant.recv(WAIT).unwrap().expect("a frame over ::1");
+    assert_eq!(from, autopilot_addr);
+    assert_eq!(plant.partner(), Some(autopilot_addr));
+    plant.send(&hil_sensor(4000, 0)).unwrap();
+    let (from, _, m) = autopilot.recv(WAIT).unwrap().expect("the answer");
+    assert_eq!((from, m), (plant_addr, hil_sensor(4000, 0)));
+    assert!(plant.recv(Duration::ZERO).unwrap().is_none());
+}
