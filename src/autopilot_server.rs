@@ -129,6 +129,7 @@ impl Server {
                 seq(),
                 signing,
                 0,
+                args.links.stream_budget,
             )?,
             GcsLink::open(
                 "API",
@@ -137,6 +138,7 @@ impl Server {
                 seq(),
                 signing,
                 1,
+                args.links.stream_budget,
             )?,
         ];
         let now = Instant::now();

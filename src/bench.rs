@@ -38,7 +38,7 @@ pub fn run(args: &BenchArgs) -> i32 {
     report::two_process_header();
     let mut two = Vec::new();
     for k in 1..=runs {
-        match two_process::fly_once(&exe, args.instance, args.hold_s) {
+        match two_process::fly_once(&exe, args.instance, args.hold_s, args.stream_budget) {
             Ok(r) => {
                 report::two_process_row(&k.to_string(), &r);
                 two.push(r);

@@ -45,6 +45,10 @@ pub struct BenchArgs {
     /// Simulated seconds to hold in the air between takeoff and landing (0 < s ≤ 3600).
     #[arg(long, default_value_t = 30.0, value_parser = parse_hold_s)]
     pub hold_s: f64,
+    /// The autopilot's `--stream-budget` for the flights (0: every default stream at its
+    /// full rate per simulated second).
+    #[arg(long, default_value_t = crate::gcs::budget::STREAM_MSGS_PER_WALL_S, value_parser = parse_budget)]
+    pub stream_budget: f64,
 }
 
 /// Options of `quadsitl sitl`: the plant's, and the autopilot's that are not the plant's too.
@@ -94,6 +98,11 @@ pub struct LinkArgs {
     /// Where the GCS stream goes before a GCS writes back.
     #[arg(long, default_value = "127.0.0.1:14550")]
     pub gcs: std::net::SocketAddr,
+    /// Default-stream messages per wall-clock second each GCS/API link may carry before the
+    /// streams are thinned (as PX4's MAV_x_RATE); 0: no limit, every stream at its rate per
+    /// simulated second whatever the speed.
+    #[arg(long, default_value_t = crate::gcs::budget::STREAM_MSGS_PER_WALL_S, value_parser = parse_budget)]
+    pub stream_budget: f64,
 }
 
 /// A `NAME=VALUE` parameter given on the command line.
@@ -344,6 +353,13 @@ fn parse_hold_s(s: &str) -> Result<f64, String> {
         _ => Err(format!(
             "{s:?}: the hold is a number of seconds in 0 < s ≤ 3600"
         )),
+    }
+}
+
+fn parse_budget(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        _ => Err(format!("{s:?} is not a message rate ≥ 0")),
     }
 }
 

@@ -67,3 +67,48 @@ def test_timesync_is_answered_with_the_simulated_clock(start_sitl):
         assert reply.get_type() == "TIMESYNC" and mavlink.MAVLINK_MSG_ID_TIMESYNC == 111
     finally:
         gcs.close()
+
+
+def _attitude_rate_per_sim_s(port: int, wall_s: float = 1.0) -> tuple[float, float]:
+    """(ATTITUDE messages per simulated second, simulated seconds per wall second) seen on
+    the API stream, counted from the raw datagrams (MAVLink 2 header: message id at bytes
+    7..10; ATTITUDE's payload starts with time_boot_ms), so the count does not depend on a
+    parser keeping up."""
+    import socket
+    import struct
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 16 << 20)
+    s.bind(("127.0.0.1", port))
+    s.settimeout(0.5)
+    times = []
+    end = time.monotonic() + wall_s
+    try:
+        while time.monotonic() < end:
+            try:
+                data = s.recv(400)
+            except socket.timeout:
+                continue
+            if len(data) >= 14 and data[0] == 0xFD and \
+                    int.from_bytes(data[7:10], "little") == mavlink.MAVLINK_MSG_ID_ATTITUDE:
+                times.append(struct.unpack_from("<I", data, 10)[0])
+    finally:
+        s.close()
+    assert len(times) > 10, f"only {len(times)} ATTITUDE"
+    span_s = (max(times) - min(times)) / 1e3
+    return (len(times) - 1) / span_s, span_s / wall_s
+
+
+def test_the_stream_budget_thins_defaults_at_speed_and_zero_lifts_it(start_sitl):
+    unlimited = start_sitl("--stream-budget", "0")
+    rate, speed = _attitude_rate_per_sim_s(unlimited.api_port)
+    print(f"--stream-budget 0 at {speed:.0f}x: ATTITUDE {rate:.1f} per simulated second")
+    assert abs(rate - 50.0) < 3.0, rate
+    unlimited.proc.stop()
+    budgeted = start_sitl()
+    rate, speed = _attitude_rate_per_sim_s(budgeted.api_port)
+    print(f"default budget at {speed:.0f}x: ATTITUDE {rate:.1f} per simulated second")
+    # Above ~10× real time the default streams (≈ 260 a simulated second) share 2,600
+    # messages a wall second: ATTITUDE gets about 50 × 10 / speed per simulated second
+    # (allowed three times that, for the budget's first, unthinned 200 ms window).
+    if speed > 20:
+        assert rate < 3 * 500.0 / speed + 2.0, (rate, speed)

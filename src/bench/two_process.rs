@@ -106,19 +106,26 @@ fn dead(c: &mut Child, status: &str) -> String {
 }
 
 /// Flies one flight on `instance` with `exe` as the two children.
-pub fn fly_once(exe: &Path, instance: u16, hold_s: f64) -> Result<Run, String> {
+pub fn fly_once(exe: &Path, instance: u16, hold_s: f64, stream_budget: f64) -> Result<Run, String> {
     let params = params_path(instance);
     // A parameter file left by an earlier run would change the vehicle.
     let _ = std::fs::remove_file(&params);
-    let result = fly_with_params(exe, instance, hold_s, &params);
+    let result = fly_with_params(exe, instance, hold_s, stream_budget, &params);
     let _ = std::fs::remove_file(&params);
     result
 }
 
-fn fly_with_params(exe: &Path, instance: u16, hold_s: f64, params: &Path) -> Result<Run, String> {
+fn fly_with_params(
+    exe: &Path,
+    instance: u16,
+    hold_s: f64,
+    stream_budget: f64,
+    params: &Path,
+) -> Result<Run, String> {
     // Bound before the autopilot starts, so its first telemetry already arrives.
     let (mut ends, gcs_sink) = Endpoints::bind(instance)?;
-    let args = sitl_args(instance, gcs_sink, params)?;
+    let mut args = sitl_args(instance, gcs_sink, params)?;
+    args.links.stream_budget = stream_budget;
     // As `quadsitl sitl --speed max` runs them: both children on one CPU.
     let cpu = crate::sitl::child::lockstep_cpu(instance);
     let plant = Child::spawn("plant", exe, &command_lines::plant(&args), cpu)

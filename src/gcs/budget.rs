@@ -24,6 +24,8 @@ struct Share {
 /// The thinning factor, from the load offered in the last window.
 #[derive(Debug, Clone)]
 pub struct StreamBudget {
+    /// Stream messages per wall second allowed (0: no limit).
+    msgs_per_wall_s: f64,
     /// Fraction of due stream messages that go out, 0..1.
     ratio: f64,
     window_start_us: Option<u64>,
@@ -34,7 +36,19 @@ pub struct StreamBudget {
 
 impl Default for StreamBudget {
     fn default() -> Self {
+        Self::new(STREAM_MSGS_PER_WALL_S)
+    }
+}
+
+impl StreamBudget {
+    /// A budget of `msgs_per_wall_s` stream messages per wall second (0: no limit).
+    pub fn new(msgs_per_wall_s: f64) -> Self {
         Self {
+            msgs_per_wall_s: if msgs_per_wall_s.is_finite() {
+                msgs_per_wall_s.max(0.0)
+            } else {
+                0.0
+            },
             ratio: 1.0,
             window_start_us: None,
             window_offered: 0,
@@ -42,9 +56,7 @@ impl Default for StreamBudget {
             skipped: 0,
         }
     }
-}
 
-impl StreamBudget {
     /// Whether stream `msg_id`, due now (`wall_us`), goes out; a thinned one is counted.
     pub fn take(&mut self, msg_id: u32, wall_us: u64) -> bool {
         self.measure(wall_us);
@@ -86,7 +98,11 @@ impl StreamBudget {
         let elapsed = wall_us.saturating_sub(start);
         if elapsed >= WINDOW_US {
             let offered_per_s = self.window_offered as f64 / (elapsed as f64 * 1e-6);
-            self.ratio = (STREAM_MSGS_PER_WALL_S / offered_per_s).min(1.0);
+            self.ratio = if self.msgs_per_wall_s == 0.0 {
+                1.0
+            } else {
+                (self.msgs_per_wall_s / offered_per_s).min(1.0)
+            };
             self.window_start_us = Some(wall_us);
             self.window_offered = 0;
         }
@@ -148,6 +164,13 @@ mod tests {
                 "stream {k}: {share} vs {ratio}"
             );
         }
+    }
+
+    #[test]
+    fn without_a_limit_nothing_is_thinned_at_any_speed() {
+        let mut b = StreamBudget::new(0.0);
+        let sent = offer(&mut b, &[(30, 5000), (1, 200)], 2);
+        assert_eq!(sent, vec![10_000, 400]);
     }
 
     #[test]

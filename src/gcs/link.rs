@@ -45,6 +45,7 @@ impl GcsLink {
         seq: Sequencer,
         key: Option<[u8; 32]>,
         link_id: u8,
+        stream_budget: f64,
     ) -> Result<GcsLink, String> {
         let (sys, comp) = (seq.system_id(), seq.component_id());
         let mut link = UdpLink::bind(local, seq)
@@ -57,7 +58,7 @@ impl GcsLink {
             streams: Streams::new(),
             missions: MissionTransfer::new(sys, comp),
             texts: StatusTexts::new(),
-            budget: StreamBudget::default(),
+            budget: StreamBudget::new(stream_budget),
             requested: Vec::new(),
             due: Vec::with_capacity(32),
             received: Vec::with_capacity(64),
