@@ -80,26 +80,36 @@ fn ready_to_arm_within_five_seconds_then_take_off_hold_land_and_disarm() {
     );
 }
 
+/// Runs until the vehicle would pass its pre-arm checks (within 5 s).
+fn wait_ready(sim: &mut Sim) {
+    run_until(sim, 5.0, |s| {
+        s.vehicle_mut().expect("vehicle").status().health.prearm
+    })
+    .expect("ready to arm");
+}
+
+/// Arms, takes off to MIS_TAKEOFF_ALT and runs until the takeoff completes (AUTO.LOITER).
+fn take_off(sim: &mut Sim) {
+    assert_eq!(
+        command(sim, Command::Arm { force: false }),
+        CommandResult::Accepted
+    );
+    assert_eq!(
+        command(sim, Command::Takeoff { alt_amsl_m: None }),
+        CommandResult::Accepted
+    );
+    run_until(sim, 20.0, |s| {
+        s.vehicle_mut().expect("vehicle").mode() == Mode::Loiter
+    })
+    .expect("takeoff completes");
+}
+
 /// Armed and hovering at the takeoff altitude, in AUTO.LOITER.
 fn airborne(params: VehicleParams) -> Sim {
     let af = airframe::resolve("quad-x").expect("built-in").airframe;
     let mut sim = Sim::with_vehicle(&af, &af, params, 11, SimOptions::default());
-    run_until(&mut sim, 5.0, |s| {
-        s.vehicle_mut().expect("vehicle").status().health.prearm
-    })
-    .expect("ready to arm");
-    assert_eq!(
-        command(&mut sim, Command::Arm { force: false }),
-        CommandResult::Accepted
-    );
-    assert_eq!(
-        command(&mut sim, Command::Takeoff { alt_amsl_m: None }),
-        CommandResult::Accepted
-    );
-    run_until(&mut sim, 20.0, |s| {
-        s.vehicle_mut().expect("vehicle").mode() == Mode::Loiter
-    })
-    .expect("takeoff completes");
+    wait_ready(&mut sim);
+    take_off(&mut sim);
     sim
 }
 
@@ -184,10 +194,7 @@ fn offboard_needs_a_stream_first_and_holds_when_it_stops() {
 fn armed_without_takeoff_disarms_after_com_disarm_prflt() {
     let af = airframe::resolve("quad-x").expect("built-in").airframe;
     let mut sim = Sim::with_vehicle(&af, &af, VehicleParams::default(), 3, SimOptions::default());
-    run_until(&mut sim, 5.0, |s| {
-        s.vehicle_mut().expect("vehicle").status().health.prearm
-    })
-    .expect("ready to arm");
+    wait_ready(&mut sim);
     assert_eq!(
         command(&mut sim, Command::Arm { force: false }),
         CommandResult::Accepted
@@ -207,10 +214,7 @@ fn arming_is_refused_without_gps_and_says_why() {
     use sim_plant::sensors::SensorFault;
     let af = airframe::resolve("quad-x").expect("built-in").airframe;
     let mut sim = Sim::with_vehicle(&af, &af, VehicleParams::default(), 5, SimOptions::default());
-    run_until(&mut sim, 5.0, |s| {
-        s.vehicle_mut().expect("vehicle").status().health.prearm
-    })
-    .expect("ready to arm");
+    wait_ready(&mut sim);
     sim.plant_mut()
         .apply_fault(Fault::Sensor {
             kind: SensorKind::Gps,
@@ -313,22 +317,8 @@ fn hexa_x_takes_off_holds_and_lands_too() {
         SimOptions::default(),
     );
     let ground = sim.truth().state.pos_ned_m.z;
-    run_until(&mut sim, 5.0, |s| {
-        s.vehicle_mut().expect("vehicle").status().health.prearm
-    })
-    .expect("ready to arm");
-    assert_eq!(
-        command(&mut sim, Command::Arm { force: false }),
-        CommandResult::Accepted
-    );
-    assert_eq!(
-        command(&mut sim, Command::Takeoff { alt_amsl_m: None }),
-        CommandResult::Accepted
-    );
-    run_until(&mut sim, 20.0, |s| {
-        s.vehicle_mut().expect("vehicle").mode() == Mode::Loiter
-    })
-    .expect("takeoff completes");
+    wait_ready(&mut sim);
+    take_off(&mut sim);
     sim.run_for(5.0);
     let held = height(&sim, ground);
     println!("hexa-x holding at {held:.2} m");
@@ -354,10 +344,7 @@ fn a_mission_from_the_ground_takes_off_flies_its_items_lands_and_reports_each() 
         17,
         SimOptions::default(),
     );
-    run_until(&mut sim, 5.0, |s| {
-        s.vehicle_mut().expect("vehicle").status().health.prearm
-    })
-    .expect("ready to arm");
+    wait_ready(&mut sim);
     let home = sim
         .vehicle_mut()
         .expect("vehicle")
