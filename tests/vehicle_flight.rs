@@ -404,3 +404,84 @@ fn a_mission_from_the_ground_takes_off_flies_its_items_lands_and_reports_each() 
     let status = sim.vehicle_mut().expect("vehicle").mission_status();
     assert_eq!(status.state, MissionState::Complete);
 }
+
+#[test]
+fn a_mission_paused_by_hold_stops_there_and_resumes_where_it_was() {
+    use autopilot::navigator::NavEvent;
+    use autopilot::status::MissionState;
+    use missions::{Altitude, GlobalPosition, Mission, MissionItem, Waypoint};
+    let mut sim = airborne(VehicleParams::default());
+    let home = sim
+        .vehicle_mut()
+        .expect("vehicle")
+        .home()
+        .expect("home")
+        .position;
+    let wp = |north_m: f64, east_m: f64| {
+        let p = home.offset_ned(&nalgebra::Vector3::new(north_m, east_m, 0.0));
+        MissionItem::Waypoint(Waypoint {
+            position: GlobalPosition {
+                lat_deg: p.lat_deg,
+                lon_deg: p.lon_deg,
+                alt: Altitude::AboveHome(5.0),
+            },
+            hold_s: 0.0,
+            acceptance_radius_m: None,
+            yaw_deg: None,
+        })
+    };
+    sim.vehicle_mut().expect("vehicle").set_mission(Mission {
+        items: vec![wp(10.0, 0.0), wp(30.0, 0.0), wp(30.0, 20.0)],
+    });
+    assert_eq!(
+        command(&mut sim, Command::MissionStart { first: None }),
+        CommandResult::Accepted
+    );
+    let mut reached = Vec::new();
+    let mut collect = |s: &mut Sim, reached: &mut Vec<u16>| {
+        for e in s.vehicle_mut().expect("vehicle").take_nav_events() {
+            if let NavEvent::ItemReached(i) = e {
+                reached.push(i);
+            }
+        }
+    };
+    run_until(&mut sim, 30.0, |s| {
+        collect(s, &mut reached);
+        reached.contains(&0)
+    })
+    .expect("item 0 reached");
+    // Halfway along the second leg: hold.
+    sim.run_for(1.5);
+    assert_eq!(
+        command(&mut sim, Command::SetMode(Mode::Loiter)),
+        CommandResult::Accepted
+    );
+    let status = sim.vehicle_mut().expect("vehicle").mission_status();
+    assert_eq!(status.state, MissionState::Paused);
+    assert_eq!(status.current, 1);
+    // Braking from cruise speed, then settling onto the stopping point (the position loop's
+    // velocity integrator carries it about half a metre past and back, see the navigator's
+    // figures); then it holds.
+    sim.run_for(10.0);
+    let paused_at = sim.truth().state.pos_ned_m;
+    sim.run_for(5.0);
+    let drift = (sim.truth().state.pos_ned_m - paused_at).norm();
+    collect(&mut sim, &mut reached);
+    println!(
+        "paused: drift {drift:.3} m over 5 s from 10 s after the hold, reached so far {reached:?}"
+    );
+    assert!(drift < 0.3, "{drift}");
+    assert_eq!(reached, vec![0], "nothing reached while paused");
+    // Resume: on from item 1, not from the start.
+    assert_eq!(
+        command(&mut sim, Command::SetMode(Mode::Mission)),
+        CommandResult::Accepted
+    );
+    run_until(&mut sim, 60.0, |s| {
+        collect(s, &mut reached);
+        reached.contains(&2)
+    })
+    .expect("the mission completes after the resume");
+    println!("items reached {reached:?}");
+    assert_eq!(reached, vec![0, 1, 2]);
+}
