@@ -438,7 +438,7 @@ fn a_mission_paused_by_hold_stops_there_and_resumes_where_it_was() {
         CommandResult::Accepted
     );
     let mut reached = Vec::new();
-    let mut collect = |s: &mut Sim, reached: &mut Vec<u16>| {
+    let collect = |s: &mut Sim, reached: &mut Vec<u16>| {
         for e in s.vehicle_mut().expect("vehicle").take_nav_events() {
             if let NavEvent::ItemReached(i) = e {
                 reached.push(i);
