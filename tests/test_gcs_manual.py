@@ -71,7 +71,7 @@ def test_timesync_is_answered_with_the_simulated_clock(start_sitl):
 
 def _attitude_rate_per_sim_s(port: int, wall_s: float = 1.0) -> tuple[float, float]:
     """(ATTITUDE messages per simulated second, simulated seconds per wall second) seen on
-    the API stream, counted from the raw datagrams (MAVLink 2 header: message id at bytes
+    the API stream, counted from the raw frames (MAVLink 2 header: message id at bytes
     7..10; ATTITUDE's payload starts with time_boot_ms), so the count does not depend on a
     parser keeping up."""
     import socket
@@ -88,9 +88,15 @@ def _attitude_rate_per_sim_s(port: int, wall_s: float = 1.0) -> tuple[float, flo
                 data = s.recv(400)
             except socket.timeout:
                 continue
-            if len(data) >= 14 and data[0] == 0xFD and \
-                    int.from_bytes(data[7:10], "little") == mavlink.MAVLINK_MSG_ID_ATTITUDE:
-                times.append(struct.unpack_from("<I", data, 10)[0])
+            # A datagram may carry several frames: 10 header bytes, the payload, 2 CRC bytes
+            # and, when incompat_flags says signed, 13 signature bytes.
+            at = 0
+            while at + 12 <= len(data) and data[at] == 0xFD:
+                payload_len = data[at + 1]
+                msg_id = int.from_bytes(data[at + 7:at + 10], "little")
+                if msg_id == mavlink.MAVLINK_MSG_ID_ATTITUDE and payload_len >= 4:
+                    times.append(struct.unpack_from("<I", data, at + 10)[0])
+                at += 12 + payload_len + (13 if data[at + 2] & 1 else 0)
     finally:
         s.close()
     assert len(times) > 10, f"only {len(times)} ATTITUDE"

@@ -22,6 +22,11 @@ use crate::wire::{self, Poll, Received, Wire};
 
 /// The largest UDP payload over IPv4; one receive buffer of this size is allocated per link.
 const MAX_DATAGRAM: usize = 65_536;
+/// Frames packed into one datagram at most by [`UdpLink::send_batch`]: 5 frames of at most
+/// 280 bytes stay within a 1,400-byte datagram, so nothing fragments when `--bind` opens a
+/// link to a real network.
+const BATCH_FRAMES: usize = 5;
+
 /// Datagrams taken per `poll` at most, so one busy peer cannot starve the caller's loop.
 const MAX_DATAGRAMS_PER_POLL: usize = 256;
 
@@ -117,6 +122,23 @@ impl UdpLink {
         let len = bytes.len();
         let sent = send_datagram(&self.socket, to, bytes)?;
         self.wire.count_sent(sent, len);
+        Ok(())
+    }
+
+    /// Sends `msgs` to the partner (or the configured remote) packed into as few datagrams
+    /// as [`BATCH_FRAMES`] at a time: one datagram of several frames costs the loopback path
+    /// once, not once per frame. Every MAVLink receiver parses all frames of a datagram.
+    pub fn send_batch(&mut self, msgs: &[Message]) -> Result<(), LinkError> {
+        let to = self.destination().ok_or(LinkError::NoPeer)?;
+        let mut start = 0;
+        while start < msgs.len() {
+            let end = (start + BATCH_FRAMES).min(msgs.len());
+            let bytes = self.wire.frame_all(&msgs[start..end]);
+            let len = bytes.len();
+            let sent = send_datagram(&self.socket, to, bytes)?;
+            self.wire.count_sent_frames(sent, end - start, len);
+            start = end;
+        }
         Ok(())
     }
 

@@ -65,6 +65,17 @@ impl Wire {
         &self.tx
     }
 
+    /// Frames every message of `msgs` back to back into the reused buffer (one datagram of
+    /// several frames, as PX4 packs its UDP telemetry).
+    pub(crate) fn frame_all(&mut self, msgs: &[Message]) -> &[u8] {
+        self.tx.clear();
+        for msg in msgs {
+            let header = self.seq.next_header();
+            encode_with(header, msg, self.signing.as_ref(), &mut self.tx);
+        }
+        &self.tx
+    }
+
     /// Frames the UNSUPPORTED answer to `cmd`.
     fn frame_refusal(&mut self, cmd: &UnknownCommand) -> &[u8] {
         self.tx.clear();
@@ -76,11 +87,16 @@ impl Wire {
 
     /// Records the outcome of handing `len` bytes to the OS.
     pub(crate) fn count_sent(&mut self, sent: bool, len: usize) {
+        self.count_sent_frames(sent, 1, len);
+    }
+
+    /// Records the outcome of handing `frames` frames of `len` bytes in all to the OS.
+    pub(crate) fn count_sent_frames(&mut self, sent: bool, frames: usize, len: usize) {
         if sent {
-            self.tx_stats.frames_sent += 1;
+            self.tx_stats.frames_sent += frames as u64;
             self.tx_stats.bytes_sent += len as u64;
         } else {
-            self.tx_stats.dropped += 1;
+            self.tx_stats.dropped += frames as u64;
         }
     }
 

@@ -202,3 +202,27 @@ fn ipv6_loopback_exchange_learns_the_v6_partner() {
     assert_eq!((from, m), (plant_addr, hil_sensor(4000, 0)));
     assert!(plant.recv(Duration::ZERO).unwrap().is_none());
 }
+
+#[test]
+fn a_batch_goes_out_packed_five_frames_a_datagram_in_order() {
+    let (a, _) = link(1);
+    // A plain socket on the other end, to see the datagrams themselves.
+    let raw = UdpSocket::bind("127.0.0.1:0").unwrap();
+    raw.set_read_timeout(Some(WAIT)).unwrap();
+    let mut a = a.with_remote(raw.local_addr().unwrap());
+    let msgs: Vec<_> = (0..7).map(|i| hil_sensor(1000 * (i + 1), 0)).collect();
+    a.send_batch(&msgs).unwrap();
+    assert_eq!(a.tx_stats().frames_sent, 7);
+    // Two datagrams: five frames, then two.
+    let mut buf = [0u8; 4096];
+    let mut sizes = Vec::new();
+    let mut decoded = Vec::new();
+    for _ in 0..2 {
+        let (n, _) = raw.recv_from(&mut buf).unwrap();
+        sizes.push(n);
+        let mut stats = mavlink_io::RxStats::default();
+        mavlink_io::decode_datagram(&buf[..n], &mut stats, &mut |_h, m| decoded.push(m));
+    }
+    assert_eq!(decoded, msgs, "every frame, in order");
+    assert!(sizes[0] > sizes[1] && sizes[0] <= 1400, "{sizes:?}");
+}

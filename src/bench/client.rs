@@ -78,12 +78,13 @@ impl Endpoints {
         Ok((ends, gcs_addr))
     }
 
-    /// Reads whatever waits on the GCS socket, without decoding; returns the datagrams (the
-    /// autopilot sends one message per datagram).
+    /// Reads whatever waits on the GCS socket; returns the messages (a datagram may carry
+    /// several).
     fn drain_gcs(&mut self) -> u64 {
         let mut n = 0;
-        while self.gcs.recv_from(&mut self.gcs_buf).is_ok() {
-            n += 1;
+        let mut stats = mavlink_io::RxStats::default();
+        while let Ok((len, _)) = self.gcs.recv_from(&mut self.gcs_buf) {
+            mavlink_io::decode_datagram(&self.gcs_buf[..len], &mut stats, &mut |_, _| n += 1);
         }
         n
     }

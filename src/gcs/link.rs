@@ -31,6 +31,8 @@ pub struct GcsLink {
     /// Streams a client set by SET_MESSAGE_INTERVAL: they keep the rate asked for.
     requested: Vec<u32>,
     due: Vec<u32>,
+    /// The telemetry messages of one frame, sent as one datagram.
+    batch: Vec<Message>,
     received: Vec<Received>,
     last_home: Option<autopilot::status::Home>,
     last_mission: Option<autopilot::status::MissionStatus>,
@@ -61,6 +63,7 @@ impl GcsLink {
             budget: StreamBudget::new(stream_budget),
             requested: Vec::new(),
             due: Vec::with_capacity(32),
+            batch: Vec::with_capacity(32),
             received: Vec::with_capacity(64),
             last_home: None,
             last_mission: None,
@@ -119,15 +122,22 @@ impl GcsLink {
         }
         let mut due = std::mem::take(&mut self.due);
         self.streams.due(status.time_us, &mut |id| due.push(id));
+        let mut batch = std::mem::take(&mut self.batch);
         for &id in &due {
             let exempt = changed.contains(&Some(id)) || self.requested.contains(&id);
             if !exempt && !self.budget.take(id, wall_us) {
                 continue;
             }
             if let Some(msg) = self.build(id, status, unix_us) {
-                self.send(&msg);
+                batch.push(msg);
             }
         }
+        // One datagram for the frame's telemetry, not one per message.
+        if !batch.is_empty() {
+            let _ = self.link.send_batch(&batch);
+        }
+        batch.clear();
+        self.batch = batch;
         due.clear();
         self.due = due;
     }
