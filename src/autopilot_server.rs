@@ -9,9 +9,7 @@ use std::time::{Duration, Instant};
 use autopilot::params::ParamStore;
 use autopilot::vehicle::Vehicle;
 use mavlink_io::mavlink::MavHeader;
-use mavlink_io::mavlink::dialects::common::{
-    HEARTBEAT_DATA, MavAutopilot, MavModeFlag, MavState, MavType,
-};
+use mavlink_io::mavlink::dialects::common::MavCmd;
 use mavlink_io::{Link, LockstepClient, Message, SensorVerdict, Sequencer, TcpClientLink, UdpLink};
 
 use crate::cli::{AutopilotArgs, HilTarget};
@@ -32,6 +30,7 @@ const HIL_WAIT: Duration = Duration::from_millis(2);
 pub struct Server {
     pub(crate) vehicle: Vehicle,
     pub(crate) store: ParamStore,
+    pub(crate) param_protocol: crate::gcs::params::ParamProtocol,
     pub(crate) params_path: PathBuf,
     pub(crate) system_id: u8,
     hil: Link,
@@ -145,6 +144,10 @@ impl Server {
         Ok(Server {
             vehicle,
             store,
+            param_protocol: crate::gcs::params::ParamProtocol::new(
+                system_id,
+                AUTOPILOT_COMPONENT_ID,
+            ),
             params_path,
             system_id,
             hil,
@@ -242,7 +245,9 @@ impl Server {
         _header: MavHeader,
         mut ack: mavlink_io::mavlink::dialects::common::COMMAND_ACK_DATA,
     ) {
-        if self.failure_forwards.is_empty() {
+        // The plant answers INJECT_FAILURE in the order it was forwarded; anything else it
+        // acknowledges was not asked for by a ground station.
+        if ack.command != MavCmd::MAV_CMD_INJECT_FAILURE || self.failure_forwards.is_empty() {
             return;
         }
         let (link, to, sys, comp) = self.failure_forwards.remove(0);
@@ -259,16 +264,9 @@ impl Server {
         for l in &mut self.links {
             l.send(&hb);
         }
-        // The plant learns its partner from the autopilot's first datagram, a HEARTBEAT.
-        let hil_hb = Message::HEARTBEAT(HEARTBEAT_DATA {
-            custom_mode: 0,
-            mavtype: MavType::MAV_TYPE_QUADROTOR,
-            autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
-            base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-            system_status: MavState::MAV_STATE_ACTIVE,
-            mavlink_version: 3,
-        });
-        let _ = self.hil.send(&hil_hb);
+        // The plant learns its partner from the autopilot's first datagram, a HEARTBEAT: the
+        // same one the ground stations get.
+        let _ = self.hil.send(&hb);
     }
 
     /// After every stepped frame: streams due, events, notices.
@@ -327,7 +325,7 @@ impl Server {
 }
 
 /// The wall clock as Unix time, µs (SYSTEM_TIME's time_unix_usec).
-fn unix_time_us() -> u64 {
+pub(crate) fn unix_time_us() -> u64 {
     std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_micros() as u64)

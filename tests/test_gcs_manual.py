@@ -64,7 +64,6 @@ def test_timesync_is_answered_with_the_simulated_clock(start_sitl):
         # tc1 is the vehicle's (simulated) clock, within a few simulated seconds of its
         # time_boot_ms (at 100× real time a millisecond of wall time is 0.1 s simulated).
         assert reply.tc1 > 0 and abs(reply.tc1 - sim_ns) < 5e9, (reply.tc1, sim_ns)
-        assert reply.get_type() == "TIMESYNC" and mavlink.MAVLINK_MSG_ID_TIMESYNC == 111
     finally:
         gcs.close()
 

@@ -104,6 +104,26 @@ fn take_off(sim: &mut Sim) {
     .expect("takeoff completes");
 }
 
+/// A fly-through waypoint 5 m above home, `north_m` and `east_m` from it.
+fn waypoint_5m_up(
+    home: &airframe::frames::Geodetic,
+    north_m: f64,
+    east_m: f64,
+) -> missions::MissionItem {
+    use missions::{Altitude, GlobalPosition, MissionItem, Waypoint};
+    let p = home.offset_ned(&nalgebra::Vector3::new(north_m, east_m, 0.0));
+    MissionItem::Waypoint(Waypoint {
+        position: GlobalPosition {
+            lat_deg: p.lat_deg,
+            lon_deg: p.lon_deg,
+            alt: Altitude::AboveHome(5.0),
+        },
+        hold_s: 0.0,
+        acceptance_radius_m: None,
+        yaw_deg: None,
+    })
+}
+
 /// Armed and hovering at the takeoff altitude, in AUTO.LOITER.
 fn airborne(params: VehicleParams) -> Sim {
     let af = airframe::resolve("quad-x").expect("built-in").airframe;
@@ -335,7 +355,7 @@ fn hexa_x_takes_off_holds_and_lands_too() {
 fn a_mission_from_the_ground_takes_off_flies_its_items_lands_and_reports_each() {
     use autopilot::navigator::NavEvent;
     use autopilot::status::MissionState;
-    use missions::{Altitude, GlobalPosition, Mission, MissionItem, Waypoint};
+    use missions::{Mission, MissionItem};
     let af = airframe::resolve("quad-x").expect("built-in").airframe;
     let mut sim = Sim::with_vehicle(
         &af,
@@ -351,19 +371,7 @@ fn a_mission_from_the_ground_takes_off_flies_its_items_lands_and_reports_each() 
         .home()
         .expect("home")
         .position;
-    let wp = |north_m: f64, east_m: f64| {
-        let p = home.offset_ned(&nalgebra::Vector3::new(north_m, east_m, 0.0));
-        MissionItem::Waypoint(Waypoint {
-            position: GlobalPosition {
-                lat_deg: p.lat_deg,
-                lon_deg: p.lon_deg,
-                alt: Altitude::AboveHome(5.0),
-            },
-            hold_s: 0.0,
-            acceptance_radius_m: None,
-            yaw_deg: None,
-        })
-    };
+    let wp = |north_m, east_m| waypoint_5m_up(&home, north_m, east_m);
     let mission = Mission {
         items: vec![
             wp(10.0, 0.0),
@@ -409,7 +417,7 @@ fn a_mission_from_the_ground_takes_off_flies_its_items_lands_and_reports_each() 
 fn a_mission_paused_by_hold_stops_there_and_resumes_where_it_was() {
     use autopilot::navigator::NavEvent;
     use autopilot::status::MissionState;
-    use missions::{Altitude, GlobalPosition, Mission, MissionItem, Waypoint};
+    use missions::Mission;
     let mut sim = airborne(VehicleParams::default());
     let home = sim
         .vehicle_mut()
@@ -417,19 +425,7 @@ fn a_mission_paused_by_hold_stops_there_and_resumes_where_it_was() {
         .home()
         .expect("home")
         .position;
-    let wp = |north_m: f64, east_m: f64| {
-        let p = home.offset_ned(&nalgebra::Vector3::new(north_m, east_m, 0.0));
-        MissionItem::Waypoint(Waypoint {
-            position: GlobalPosition {
-                lat_deg: p.lat_deg,
-                lon_deg: p.lon_deg,
-                alt: Altitude::AboveHome(5.0),
-            },
-            hold_s: 0.0,
-            acceptance_radius_m: None,
-            yaw_deg: None,
-        })
-    };
+    let wp = |north_m, east_m| waypoint_5m_up(&home, north_m, east_m);
     sim.vehicle_mut().expect("vehicle").set_mission(Mission {
         items: vec![wp(10.0, 0.0), wp(30.0, 0.0), wp(30.0, 20.0)],
     });

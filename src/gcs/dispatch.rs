@@ -19,7 +19,6 @@ use crate::autopilot_server::{AUTOPILOT_COMPONENT_ID, Server};
 use crate::gcs::commands::{self, CommandRequest, Request};
 use crate::gcs::mission_transfer::MissionEvent;
 use crate::gcs::offboard::{self, FrameContext};
-use crate::gcs::params::ParamProtocol;
 use crate::gcs::{px4_mode, service};
 
 /// AUTOPILOT_VERSION's message id.
@@ -58,8 +57,9 @@ pub fn on_message(
         }
         Message::PARAM_REQUEST_LIST(_) | Message::PARAM_REQUEST_READ(_) | Message::PARAM_SET(_) => {
             let mut out = Vec::new();
-            let mut proto = ParamProtocol::new(server.system_id, AUTOPILOT_COMPONENT_ID);
-            let changed = proto.handle(&msg, &mut server.store, &mut out);
+            let changed = server
+                .param_protocol
+                .handle(&msg, &mut server.store, &mut out);
             for m in &out {
                 server.links[link].send_to(from, m);
             }
@@ -291,7 +291,7 @@ fn request_message(
     req: &CommandRequest,
 ) -> MavResult {
     let status = server.vehicle.status();
-    let unix = 0;
+    let unix = crate::autopilot_server::unix_time_us();
     let msgs: Vec<Message> = match msg_id {
         AUTOPILOT_VERSION_ID => vec![service::autopilot_version(server.system_id)],
         AVAILABLE_MODES_ID => {

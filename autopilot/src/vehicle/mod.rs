@@ -152,6 +152,11 @@ impl Vehicle {
         commands::handle(self, cmd)
     }
 
+    /// Simulated time of the latest frame, µs.
+    pub fn time_us(&self) -> u64 {
+        self.time_us
+    }
+
     /// The parameters in use.
     pub fn params(&self) -> &VehicleParams {
         &self.params
