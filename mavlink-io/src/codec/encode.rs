@@ -1,9 +1,13 @@
 //! MAVLink 2 framing of outgoing messages, and the per-link header stamp.
 
-use mavlink::{MAVLinkV2MessageRaw, MavHeader};
+use mavlink::{MAV_STX_V2, MAVLinkV2MessageRaw, MavHeader, MavlinkVersion};
 
 use super::Message;
+use super::crc;
 use crate::signing::Signing;
+
+/// MAVLink 2 header after the start marker: len, incompat, compat, seq, sys, comp, msgid×3.
+const V2_HEADER_AFTER_STX: usize = 9;
 
 /// Stamps headers for one link: our system and component id and a wrapping sequence.
 #[derive(Debug, Clone)]
@@ -71,17 +75,97 @@ pub(crate) fn encode_any<M: mavlink::Message>(
     buf: &mut Vec<u8>,
 ) -> usize {
     debug_assert!(header.system_id <= u32::from(u8::MAX));
+    match signing {
+        Some(signing) => encode_signed(header, msg, signing, buf),
+        None => encode_unsigned(header, msg, buf),
+    }
+}
+
+/// An unsigned frame written straight into `buf`, with our own checksum: byte for byte what
+/// the crate's `serialize_message` writes (the payload is the crate's `ser`, trailing zeros
+/// trimmed as MAVLink 2 wants), without its 280-byte frame copied out afterwards.
+fn encode_unsigned<M: mavlink::Message>(header: MavHeader, msg: &M, buf: &mut Vec<u8>) -> usize {
+    let mut payload = [0u8; mavlink::consts::MAX_PAYLOAD_LEN];
+    let payload_len = msg.ser(MavlinkVersion::V2, &mut payload);
+    let id = msg.message_id().to_le_bytes();
+    let start = buf.len();
+    buf.push(MAV_STX_V2);
+    buf.extend_from_slice(&[
+        payload_len as u8,
+        0, // incompatibility flags: unsigned
+        0, // compatibility flags
+        header.sequence,
+        header.system_id as u8,
+        header.component_id,
+        id[0],
+        id[1],
+        id[2],
+    ]);
+    buf.extend_from_slice(&payload[..payload_len]);
+    debug_assert_eq!(buf.len() - start, 1 + V2_HEADER_AFTER_STX + payload_len);
+    let crc = crc::x25(&buf[start + 1..], M::extra_crc(msg.message_id()));
+    buf.extend_from_slice(&crc.to_le_bytes());
+    buf.len() - start
+}
+
+/// A signed frame, through the crate's signing.
+fn encode_signed<M: mavlink::Message>(
+    header: MavHeader,
+    msg: &M,
+    signing: &Signing,
+    buf: &mut Vec<u8>,
+) -> usize {
     // A fresh raw frame each time: `serialize_message` keeps whatever incompatibility
     // flags a reused buffer held, so a reused one could go out marked signed, unsigned.
     let mut raw = MAVLinkV2MessageRaw::new();
-    match signing {
-        Some(signing) => {
-            raw.serialize_message_for_signing(header, msg);
-            signing.sign(&mut raw);
-        }
-        None => raw.serialize_message(header, msg),
-    }
+    raw.serialize_message_for_signing(header, msg);
+    signing.sign(&mut raw);
     let bytes = raw.raw_bytes();
     buf.extend_from_slice(bytes);
     bytes.len()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mavlink::Message as _;
+
+    /// Every message of the dialect, at its default value and with some non-zero fields,
+    /// framed as the crate frames it.
+    #[test]
+    fn unsigned_frames_are_the_crates_byte_for_byte() {
+        let mut checked = 0;
+        for id in 0..=u32::from(u16::MAX) {
+            let Some(msg) = Message::default_message_from_id(id) else {
+                continue;
+            };
+            let header = MavHeader {
+                system_id: 200,
+                component_id: 1,
+                sequence: (id % 256) as u8,
+            };
+            let mut ours = Vec::new();
+            let len = encode(header, &msg, &mut ours);
+            let mut raw = MAVLinkV2MessageRaw::new();
+            raw.serialize_message(header, &msg);
+            assert_eq!(ours, raw.raw_bytes(), "message {id}");
+            assert_eq!(len, ours.len());
+            checked += 1;
+        }
+        assert!(checked > 200, "only {checked} messages in the dialect?");
+        let sensor = Message::HIL_SENSOR(mavlink::dialects::common::HIL_SENSOR_DATA {
+            time_usec: 123_456_789,
+            xacc: 0.1,
+            zacc: -9.81,
+            abs_pressure: 1013.25,
+            fields_updated: mavlink::dialects::common::HilSensorUpdatedFlags::all(),
+            ..Default::default()
+        });
+        let header = MavHeader::default();
+        let mut ours = Vec::new();
+        encode(header, &sensor, &mut ours);
+        let mut raw = MAVLinkV2MessageRaw::new();
+        raw.serialize_message(header, &sensor);
+        assert_eq!(ours, raw.raw_bytes());
+    }
 }

@@ -1,10 +1,13 @@
 //! Finding and checking frames in bytes: the one parser under datagrams and streams.
 //!
 //! The `mavlink` crate's readers skip bad-CRC and unknown-id frames silently, and its frame
-//! decoder is private, so boundaries are found here; the CRC (`calculate_crc` with the
-//! dialect's CRC_EXTRA), payload parsing (`Message::parse`) and signatures stay the crate's.
+//! decoder is private, so boundaries are found here and the checksum is ours (`crc.rs`, with
+//! the dialect's CRC_EXTRA); payload parsing (`Message::parse`) and signatures stay the
+//! crate's.
 
-use mavlink::{MAV_STX, MAV_STX_V2, MavHeader, MavlinkVersion, Message as _, calculate_crc};
+use mavlink::{MAV_STX, MAV_STX_V2, MavHeader, MavlinkVersion, Message as _};
+
+use super::crc;
 
 use super::Message;
 use super::command::UnknownCommand;
@@ -206,7 +209,7 @@ fn candidate(bytes: &[u8]) -> Candidate {
     };
     let crc_at = header_len + payload_len;
     let expected = u16::from_le_bytes([bytes[crc_at], bytes[crc_at + 1]]);
-    if calculate_crc(&bytes[1..crc_at], Message::extra_crc(msg_id)) != expected {
+    if crc::x25(&bytes[1..crc_at], Message::extra_crc(msg_id)) != expected {
         // `extra_crc` answers 0 for ids it does not know, so ask whether the id exists.
         let fault = if Message::default_message_from_id(msg_id).is_some() {
             Fault::BadCrc

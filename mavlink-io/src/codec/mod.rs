@@ -1,11 +1,13 @@
 //! Framing on byte buffers, over the `mavlink` crate's codec: MAVLink 2 out, 1 and 2 in.
 
 mod command;
+mod crc;
 mod encode;
 mod frame;
 mod stream;
 
 pub use command::{UnknownCommand, encode_command_ack_raw};
+pub use crc::x25;
 use encode::encode_any;
 pub use encode::{Sequencer, encode, encode_with};
 pub use frame::{RxStats, Sink};
