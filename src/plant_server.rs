@@ -62,6 +62,8 @@ struct Server {
     last_frame: Option<sim_plant::sensors::SensorFrame>,
     /// When BATTERY_STATUS goes out next (simulated µs).
     next_battery_us: u64,
+    /// The messages of the frame being sent (reused).
+    outgoing: Vec<MavMessage>,
 }
 
 /// Run the plant process until it is killed.
@@ -93,6 +95,7 @@ pub fn serve(plant: Plant, opts: ServeOptions) -> Result<std::convert::Infallibl
         said_link_error: false,
         last_frame: None,
         next_battery_us: 0,
+        outgoing: Vec::with_capacity(3),
     };
     server.run()
 }
@@ -100,15 +103,14 @@ pub fn serve(plant: Plant, opts: ServeOptions) -> Result<std::convert::Infallibl
 impl Server {
     fn run(&mut self) -> ! {
         loop {
-            let now = Instant::now();
             let timeout = match (self.partner, self.lockstep.latest()) {
                 (Some(_), None) => Duration::ZERO,
-                (Some(_), Some(_)) if self.lockstep.can_advance() => self.pace_wait(now),
+                (Some(_), Some(_)) if self.lockstep.can_advance() => self.pace_wait(),
                 (Some(_), Some(_)) => RESEND_AFTER,
                 (None, _) => Duration::from_millis(100),
             };
             let mut pending = std::mem::take(&mut self.pending);
-            let polled = self.link.poll(timeout, &mut |from, header, msg| {
+            let polled = self.link.poll_one(timeout, &mut |from, header, msg| {
                 pending.push((from, header, msg))
             });
             if let Err(e) = polled {
@@ -119,15 +121,16 @@ impl Server {
                 }
                 std::thread::sleep(Duration::from_millis(1));
             }
+            // One clock read per pass (at `--speed max` the only one).
+            let now = Instant::now();
             for (from, header, msg) in pending.drain(..) {
-                self.handle(from, header, msg);
+                self.handle(from, header, msg, now);
             }
             self.pending = pending;
 
-            let now = Instant::now();
             match self.lockstep.latest() {
                 None if self.partner.is_some() => self.publish(now),
-                Some(_) if self.lockstep.can_advance() && self.pace_wait(now).is_zero() => {
+                Some(_) if self.lockstep.can_advance() && self.pace_wait().is_zero() => {
                     self.advance_frame();
                     self.publish(now);
                 }
@@ -145,21 +148,22 @@ impl Server {
         }
     }
 
-    /// Time left before the next frame is due under `--speed N` (zero at `max`).
-    fn pace_wait(&self, now: Instant) -> Duration {
+    /// Time left before the next frame is due under `--speed N` (zero at `max`, where the
+    /// clock is not read).
+    fn pace_wait(&self) -> Duration {
         let (Speed::Factor(f), Some(origin)) = (self.opts.speed, self.pace_origin) else {
             return Duration::ZERO;
         };
         let next_us = self.plant.time_us() + self.opts.frame_period_us;
         let due = origin + Duration::from_secs_f64(next_us as f64 * 1e-6 / f);
-        due.saturating_duration_since(now)
+        due.saturating_duration_since(Instant::now())
     }
 
-    fn handle(&mut self, from: SocketAddr, header: MavHeader, msg: MavMessage) {
+    fn handle(&mut self, from: SocketAddr, header: MavHeader, msg: MavMessage, now: Instant) {
         match msg {
-            MavMessage::HEARTBEAT(_) => self.on_heartbeat(from),
+            MavMessage::HEARTBEAT(_) => self.on_heartbeat(from, now),
             MavMessage::HIL_ACTUATOR_CONTROLS(m) if Some(from) == self.partner => {
-                self.partner_heard = Instant::now();
+                self.partner_heard = now;
                 self.said_silent = false;
                 if self.lockstep.on_answer(m.time_usec) == AnswerVerdict::Accepted {
                     self.plant.command(plant_edge::rotor_command(&m));
@@ -170,8 +174,7 @@ impl Server {
         }
     }
 
-    fn on_heartbeat(&mut self, from: SocketAddr) {
-        let now = Instant::now();
+    fn on_heartbeat(&mut self, from: SocketAddr, now: Instant) {
         match self.partner {
             Some(p) if p == from => self.partner_heard = now,
             Some(_) if now.duration_since(self.partner_heard) < PARTNER_TIMEOUT => {}
@@ -267,44 +270,45 @@ impl Server {
         }
         let frame = self.plant.sample_sensors();
         let time_us = frame.time_us;
-        if let Some(fix) = &frame.gps {
-            let _ = self.link.send_to(
-                partner,
-                &MavMessage::HIL_GPS(plant_edge::hil_gps(fix, time_us)),
-            );
-        }
-        if time_us >= self.next_battery_us {
-            // Before the frame, so the autopilot has it when it steps.
-            let battery = plant_edge::battery_status(self.plant.battery());
-            let _ = self
-                .link
-                .send_to(partner, &MavMessage::BATTERY_STATUS(battery));
+        let battery = (time_us >= self.next_battery_us).then(|| {
             self.next_battery_us = time_us + plant_edge::BATTERY_PERIOD_US;
-        }
-        let _ = self.link.send_to(
-            partner,
-            &MavMessage::HIL_SENSOR(plant_edge::hil_sensor(&frame)),
-        );
+            plant_edge::battery_status(self.plant.battery())
+        });
+        self.send_frame(partner, &frame, battery);
         self.last_frame = Some(frame);
         self.lockstep.publish(time_us, now);
         self.send_truth(time_us);
     }
 
     fn resend(&mut self, now: Instant) {
-        let (Some(partner), Some(frame)) = (self.partner, self.last_frame.as_ref()) else {
+        let (Some(partner), Some(frame)) = (self.partner, self.last_frame.take()) else {
             return;
         };
-        if let Some(fix) = &frame.gps {
-            let _ = self.link.send_to(
-                partner,
-                &MavMessage::HIL_GPS(plant_edge::hil_gps(fix, frame.time_us)),
-            );
-        }
-        let _ = self.link.send_to(
-            partner,
-            &MavMessage::HIL_SENSOR(plant_edge::hil_sensor(frame)),
-        );
+        self.send_frame(partner, &frame, None);
+        self.last_frame = Some(frame);
         self.lockstep.mark_sent(now);
+    }
+
+    /// One frame's messages in one datagram: the GPS fix and the battery (when due) ahead of
+    /// HIL_SENSOR, so the autopilot has them when the sensor frame steps it, and one wake-up
+    /// of the autopilot per frame instead of one per message.
+    fn send_frame(
+        &mut self,
+        partner: SocketAddr,
+        frame: &sim_plant::sensors::SensorFrame,
+        battery: Option<mavlink_io::mavlink::dialects::common::BATTERY_STATUS_DATA>,
+    ) {
+        self.outgoing.clear();
+        if let Some(fix) = &frame.gps {
+            let gps = plant_edge::hil_gps(fix, frame.time_us);
+            self.outgoing.push(MavMessage::HIL_GPS(gps));
+        }
+        if let Some(b) = battery {
+            self.outgoing.push(MavMessage::BATTERY_STATUS(b));
+        }
+        let sensor = plant_edge::hil_sensor(frame);
+        self.outgoing.push(MavMessage::HIL_SENSOR(sensor));
+        let _ = self.link.send_batch_to(partner, &self.outgoing);
     }
 
     fn send_truth(&mut self, time_us: u64) {

@@ -44,6 +44,20 @@ impl Link {
         each!(self, l => l.poll(timeout, out))
     }
 
+    /// Like [`poll`](Self::poll), but UDP reads one datagram at most (see
+    /// [`UdpLink::poll_one`]); TCP reads as `poll` does, a stream has no datagrams.
+    pub fn poll_one(
+        &mut self,
+        timeout: Duration,
+        out: &mut impl FnMut(SocketAddr, MavHeader, Message),
+    ) -> Result<usize, LinkError> {
+        match self {
+            Link::Udp(l) => l.poll_one(timeout, out),
+            Link::TcpServer(l) => l.poll(timeout, out),
+            Link::TcpClient(l) => l.poll(timeout, out),
+        }
+    }
+
     /// One frame with its source, waiting up to `timeout`.
     pub fn recv(&mut self, timeout: Duration) -> Result<Option<Received>, LinkError> {
         each!(self, l => l.recv(timeout))
@@ -57,6 +71,12 @@ impl Link {
     /// Sends `msg` to `to` (over TCP, `to` must be the connected peer).
     pub fn send_to(&mut self, to: SocketAddr, msg: &Message) -> Result<(), LinkError> {
         each!(self, l => l.send_to(to, msg))
+    }
+
+    /// Sends `msgs` to `to` together: UDP packs them into as few datagrams as fit, TCP
+    /// writes them at once.
+    pub fn send_batch_to(&mut self, to: SocketAddr, msgs: &[Message]) -> Result<(), LinkError> {
+        each!(self, l => l.send_batch_to(to, msgs))
     }
 
     /// The peer this link pairs with: UDP's first writer, or TCP's connected peer.

@@ -22,10 +22,10 @@ use crate::wire::{self, Poll, Received, Wire};
 
 /// The largest UDP payload over IPv4; one receive buffer of this size is allocated per link.
 const MAX_DATAGRAM: usize = 65_536;
-/// Frames packed into one datagram at most by [`UdpLink::send_batch`]: 5 frames of at most
-/// 280 bytes stay within a 1,400-byte datagram, so nothing fragments when `--bind` opens a
-/// link to a real network.
-const BATCH_FRAMES: usize = 5;
+/// Bytes packed into one datagram at most by [`UdpLink::send_batch`]: within a 1,500-byte
+/// Ethernet MTU, so nothing fragments when `--bind` opens a link to a real network, and
+/// within the 2,048-byte receive buffer of MAVSDK's UDP connection.
+pub const MAX_BATCH_BYTES: usize = 1400;
 
 /// Datagrams taken per `poll` at most, so one busy peer cannot starve the caller's loop.
 const MAX_DATAGRAMS_PER_POLL: usize = 256;
@@ -40,6 +40,8 @@ pub struct UdpLink {
     wire: Wire,
     partner: Option<SocketAddr>,
     remote: Option<SocketAddr>,
+    /// The peer the socket is connected to (see [`UdpLink::connect_remote`]).
+    connected: Option<SocketAddr>,
 }
 
 impl UdpLink {
@@ -55,6 +57,7 @@ impl UdpLink {
             wire: Wire::new(seq),
             partner: None,
             remote: None,
+            connected: None,
         })
     }
 
@@ -62,6 +65,17 @@ impl UdpLink {
     pub fn with_remote(mut self, remote: SocketAddr) -> Self {
         self.remote = Some(remote);
         self
+    }
+
+    /// Connects the socket to the configured remote, which becomes the only peer: the kernel
+    /// drops datagrams from anyone else and keeps the route, so a send to it skips the
+    /// route lookup. For a link only one process writes to (the autopilot's HIL link).
+    pub fn connect_remote(mut self) -> Result<Self, LinkError> {
+        if let Some(remote) = self.remote {
+            self.socket.connect(remote)?;
+            self.connected = Some(remote);
+        }
+        Ok(self)
     }
 
     /// The address the socket is bound to (the OS's choice when bound to port 0).
@@ -104,6 +118,24 @@ impl UdpLink {
         Ok(frames)
     }
 
+    /// Like [`poll`](Self::poll), but reads one datagram at most (or hands over what is
+    /// queued): what else waits stays in the socket for the next call. A lockstep loop's
+    /// awaited frame comes alone, so this saves the drain's read that finds nothing, one
+    /// system call per frame.
+    pub fn poll_one(
+        &mut self,
+        timeout: Duration,
+        out: &mut impl FnMut(SocketAddr, MavHeader, Message),
+    ) -> Result<usize, LinkError> {
+        let queued = self.wire.flush_queue(out);
+        if queued > 0 {
+            return Ok(queued);
+        }
+        let frames = self.recv_datagram(timeout, out)?.unwrap_or(0);
+        self.send_refusals();
+        Ok(frames)
+    }
+
     /// One frame with its source, waiting up to `timeout`; frames that arrived in the same
     /// datagram wait in a queue for the next call.
     pub fn recv(&mut self, timeout: Duration) -> Result<Option<Received>, LinkError> {
@@ -120,26 +152,26 @@ impl UdpLink {
     pub fn send_to(&mut self, to: SocketAddr, msg: &Message) -> Result<(), LinkError> {
         let bytes = self.wire.frame(msg);
         let len = bytes.len();
-        let sent = send_datagram(&self.socket, to, bytes)?;
+        let sent = send_datagram(&self.socket, self.connected, to, bytes)?;
         self.wire.count_sent(sent, len);
         Ok(())
     }
 
-    /// Sends `msgs` to the partner (or the configured remote) packed into as few datagrams
-    /// as [`BATCH_FRAMES`] at a time: one datagram of several frames costs the loopback path
-    /// once, not once per frame. Every MAVLink receiver parses all frames of a datagram.
+    /// Sends `msgs` to the partner (or the configured remote), packed into as few datagrams
+    /// of at most [`MAX_BATCH_BYTES`] as they fit: one datagram of several frames costs the
+    /// loopback path once, not once per frame. Every MAVLink receiver parses all frames of a
+    /// datagram.
     pub fn send_batch(&mut self, msgs: &[Message]) -> Result<(), LinkError> {
         let to = self.destination().ok_or(LinkError::NoPeer)?;
-        let mut start = 0;
-        while start < msgs.len() {
-            let end = (start + BATCH_FRAMES).min(msgs.len());
-            let bytes = self.wire.frame_all(&msgs[start..end]);
-            let len = bytes.len();
-            let sent = send_datagram(&self.socket, to, bytes)?;
-            self.wire.count_sent_frames(sent, end - start, len);
-            start = end;
-        }
-        Ok(())
+        self.send_batch_to(to, msgs)
+    }
+
+    /// Sends `msgs` to `to`, packed as [`send_batch`](Self::send_batch) packs them.
+    pub fn send_batch_to(&mut self, to: SocketAddr, msgs: &[Message]) -> Result<(), LinkError> {
+        let (socket, connected) = (&self.socket, self.connected);
+        self.wire.send_packed(msgs, MAX_BATCH_BYTES, |bytes| {
+            send_datagram(socket, connected, to, bytes)
+        })
     }
 
     /// Receives and decodes one datagram; `None` when none came within `wait`.
@@ -154,7 +186,12 @@ impl UdpLink {
             self.read_timeout = Some(wait);
         }
         for _ in 0..MAX_DATAGRAMS_PER_POLL {
-            match raw::recv_from(&self.socket, &mut self.rx, dontwait) {
+            // A connected socket hears only its peer: no source address to copy out.
+            let received = match self.connected {
+                Some(peer) => raw::recv(&self.socket, &mut self.rx, dontwait).map(|n| (n, peer)),
+                None => raw::recv_from(&self.socket, &mut self.rx, dontwait),
+            };
+            match received {
                 Ok((len, from)) => {
                     let accepted = self.wire.decode_datagram(from, &self.rx[..len], out);
                     if accepted > 0 && self.partner.is_none() {
@@ -173,16 +210,27 @@ impl UdpLink {
     }
 
     fn send_refusals(&mut self) {
-        let socket = &self.socket;
-        self.wire
-            .send_refusals(|to, bytes| send_datagram(socket, to, bytes).unwrap_or(false));
+        let (socket, connected) = (&self.socket, self.connected);
+        self.wire.send_refusals(|to, bytes| {
+            send_datagram(socket, connected, to, bytes).unwrap_or(false)
+        });
     }
 }
 
-/// Sends one datagram without blocking; `Ok(false)` when it was dropped the way UDP may
-/// drop it (a full send buffer, an unreachable peer).
-fn send_datagram(socket: &UdpSocket, to: SocketAddr, bytes: &[u8]) -> Result<bool, LinkError> {
-    match raw::send_to(socket, bytes, to) {
+/// Sends one datagram without blocking (to a `connected` peer without naming it); `Ok(false)`
+/// when it was dropped the way UDP may drop it (a full send buffer, an unreachable peer).
+fn send_datagram(
+    socket: &UdpSocket,
+    connected: Option<SocketAddr>,
+    to: SocketAddr,
+    bytes: &[u8],
+) -> Result<bool, LinkError> {
+    let result = if connected == Some(to) {
+        raw::send(socket, bytes)
+    } else {
+        raw::send_to(socket, bytes, to)
+    };
+    match result {
         Ok(_) => Ok(true),
         Err(err) if err.kind() == io::ErrorKind::WouldBlock || is_unreachable(&err) => Ok(false),
         Err(err) => Err(err.into()),

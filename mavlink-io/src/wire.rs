@@ -65,15 +65,35 @@ impl Wire {
         &self.tx
     }
 
-    /// Frames every message of `msgs` back to back into the reused buffer (one datagram of
-    /// several frames, as PX4 packs its UDP telemetry).
-    pub(crate) fn frame_all(&mut self, msgs: &[Message]) -> &[u8] {
+    /// Frames `msgs` back to back and hands them to `send` in runs of at most `max_bytes`
+    /// (one datagram or one stream write each; a frame longer than `max_bytes` goes alone).
+    /// `send` answers whether the OS took the bytes.
+    pub(crate) fn send_packed(
+        &mut self,
+        msgs: &[Message],
+        max_bytes: usize,
+        mut send: impl FnMut(&[u8]) -> Result<bool, LinkError>,
+    ) -> Result<(), LinkError> {
         self.tx.clear();
+        let mut frames = 0;
         for msg in msgs {
+            let start = self.tx.len();
             let header = self.seq.next_header();
             encode_with(header, msg, self.signing.as_ref(), &mut self.tx);
+            if self.tx.len() > max_bytes && frames > 0 {
+                let sent = send(&self.tx[..start])?;
+                self.count_sent_frames(sent, frames, start);
+                self.tx.drain(..start);
+                frames = 0;
+            }
+            frames += 1;
         }
-        &self.tx
+        if frames > 0 {
+            let sent = send(&self.tx)?;
+            let len = self.tx.len();
+            self.count_sent_frames(sent, frames, len);
+        }
+        Ok(())
     }
 
     /// Frames the UNSUPPORTED answer to `cmd`.

@@ -204,25 +204,33 @@ fn ipv6_loopback_exchange_learns_the_v6_partner() {
 }
 
 #[test]
-fn a_batch_goes_out_packed_five_frames_a_datagram_in_order() {
+fn a_batch_goes_out_packed_into_full_datagrams_in_order() {
     let (a, _) = link(1);
     // A plain socket on the other end, to see the datagrams themselves.
     let raw = UdpSocket::bind("127.0.0.1:0").unwrap();
     raw.set_read_timeout(Some(WAIT)).unwrap();
     let mut a = a.with_remote(raw.local_addr().unwrap());
-    let msgs: Vec<_> = (0..7).map(|i| hil_sensor(1000 * (i + 1), 0)).collect();
+    // HIL_SENSOR frames are 77 bytes here: 18 fit in 1,400 bytes, so 40 take three datagrams.
+    let msgs: Vec<_> = (0..40).map(|i| hil_sensor(1000 * (i + 1), 0)).collect();
     a.send_batch(&msgs).unwrap();
-    assert_eq!(a.tx_stats().frames_sent, 7);
-    // Two datagrams: five frames, then two.
+    assert_eq!(a.tx_stats().frames_sent, 40);
     let mut buf = [0u8; 4096];
     let mut sizes = Vec::new();
     let mut decoded = Vec::new();
-    for _ in 0..2 {
+    for _ in 0..3 {
         let (n, _) = raw.recv_from(&mut buf).unwrap();
         sizes.push(n);
         let mut stats = mavlink_io::RxStats::default();
         mavlink_io::decode_datagram(&buf[..n], &mut stats, &mut |_h, m| decoded.push(m));
     }
     assert_eq!(decoded, msgs, "every frame, in order");
-    assert!(sizes[0] > sizes[1] && sizes[0] <= 1400, "{sizes:?}");
+    let frame = sizes[2] / 4;
+    assert_eq!(
+        sizes,
+        [18 * frame, 18 * frame, 4 * frame],
+        "frames of {frame} bytes"
+    );
+    assert!(
+        sizes[0] <= mavlink_io::MAX_BATCH_BYTES && sizes[0] + frame > mavlink_io::MAX_BATCH_BYTES
+    );
 }

@@ -97,6 +97,11 @@ impl TcpClientLink {
         self.session.send_to(to, msg)
     }
 
+    /// Sends `msgs` to `to`, which must be the server, in one write.
+    pub fn send_batch_to(&mut self, to: SocketAddr, msgs: &[Message]) -> Result<(), LinkError> {
+        self.session.send_batch_to(to, msgs)
+    }
+
     /// Tries to connect until `deadline`, at most once per `RETRY`.
     fn connect_until(&mut self, deadline: Instant) {
         loop {

@@ -89,6 +89,11 @@ impl TcpServerLink {
         self.session.send_to(to, msg)
     }
 
+    /// Sends `msgs` to `to`, which must be the connected client, in one write.
+    pub fn send_batch_to(&mut self, to: SocketAddr, msgs: &[Message]) -> Result<(), LinkError> {
+        self.session.send_batch_to(to, msgs)
+    }
+
     fn accept_until(&mut self, deadline: Instant) -> Result<(), LinkError> {
         loop {
             match self.listener.accept() {

@@ -69,14 +69,28 @@ impl Session {
 
     /// Sends `msg` on the stream, which must lead to `to`.
     pub(super) fn send_to(&mut self, to: SocketAddr, msg: &Message) -> Result<(), LinkError> {
+        self.send_batch_to(to, std::slice::from_ref(msg))
+    }
+
+    /// Sends `msgs` on the stream, which must lead to `to`, in one write.
+    pub(super) fn send_batch_to(
+        &mut self,
+        to: SocketAddr,
+        msgs: &[Message],
+    ) -> Result<(), LinkError> {
         let Some(conn) = self.conn.as_mut().filter(|c| c.peer == to) else {
             return Err(LinkError::NotConnected(to));
         };
-        let bytes = self.wire.frame(msg);
-        let len = bytes.len();
-        let result = conn.write(bytes);
-        self.wire.count_sent(result.is_ok(), len);
-        if let Err(err) = result {
+        let mut failed = None;
+        self.wire
+            .send_packed(msgs, usize::MAX, |bytes| match conn.write(bytes) {
+                Ok(()) => Ok(true),
+                Err(err) => {
+                    failed = Some(err);
+                    Ok(false)
+                }
+            })?;
+        if let Some(err) = failed {
             // A frame may be half on the wire: the stream is no longer framed.
             self.detach();
             return Err(err.into());

@@ -38,6 +38,26 @@ pub(super) fn recv_from(
     Ok((n.min(buf.len()), socket_addr_from(&storage, len)?))
 }
 
+/// Receives one datagram from the socket's connected peer into `buf`, as [`recv_from`] does
+/// but without the source address.
+pub(super) fn recv(socket: &UdpSocket, buf: &mut [u8], dontwait: bool) -> io::Result<usize> {
+    let flags = if dontwait { libc::MSG_DONTWAIT } else { 0 };
+    // SAFETY: `buf` is valid for writes of `buf.len()` bytes, borrowed mutably for the whole
+    // call; the fd stays open while `socket` is borrowed.
+    let ret = unsafe {
+        libc::recv(
+            socket.as_raw_fd(),
+            buf.as_mut_ptr().cast(),
+            buf.len(),
+            flags,
+        )
+    };
+    let Ok(n) = usize::try_from(ret) else {
+        return Err(io::Error::last_os_error());
+    };
+    Ok(n.min(buf.len()))
+}
+
 /// Sends one datagram to `to` without ever blocking: a full send buffer is `WouldBlock`.
 pub(super) fn send_to(socket: &UdpSocket, buf: &[u8], to: SocketAddr) -> io::Result<usize> {
     let (storage, len) = sockaddr_from(to);
@@ -51,6 +71,20 @@ pub(super) fn send_to(socket: &UdpSocket, buf: &[u8], to: SocketAddr) -> io::Res
             libc::MSG_DONTWAIT,
             (&raw const storage).cast(),
             len,
+        )
+    };
+    usize::try_from(ret).map_err(|_| io::Error::last_os_error())
+}
+
+/// Sends one datagram to the socket's connected peer without ever blocking.
+pub(super) fn send(socket: &UdpSocket, buf: &[u8]) -> io::Result<usize> {
+    // SAFETY: `buf` is valid for reads of `buf.len()` bytes; the kernel only reads it.
+    let ret = unsafe {
+        libc::send(
+            socket.as_raw_fd(),
+            buf.as_ptr().cast(),
+            buf.len(),
+            libc::MSG_DONTWAIT,
         )
     };
     usize::try_from(ret).map_err(|_| io::Error::last_os_error())
