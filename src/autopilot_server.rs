@@ -104,8 +104,12 @@ impl Server {
                     ports::hil_port(args.instance),
                 ));
                 let local = SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), 0);
-                let link = UdpLink::bind(local, seq()).map_err(|e| format!("HIL link: {e}"))?;
-                Link::Udp(link.with_remote(to))
+                // Only the plant writes to this socket: connected, its sends skip the route
+                // lookup.
+                let link = UdpLink::bind(local, seq())
+                    .and_then(|l| l.with_remote(to).connect_remote())
+                    .map_err(|e| format!("HIL link: {e}"))?;
+                Link::Udp(link)
             }
             HilTarget::Tcp(to) => Link::TcpClient(TcpClientLink::new(to, seq())),
         };
@@ -165,14 +169,19 @@ impl Server {
 
     /// The client clock (wall time since start), µs.
     pub(crate) fn wall_us(&self) -> u64 {
-        self.wall_origin.elapsed().as_micros() as u64
+        self.wall_us_at(Instant::now())
+    }
+
+    /// The client clock at `now`, µs.
+    fn wall_us_at(&self, now: Instant) -> u64 {
+        now.saturating_duration_since(self.wall_origin).as_micros() as u64
     }
 
     fn serve(&mut self) -> Result<std::convert::Infallible, String> {
         let mut said_hil_error = false;
         loop {
             let mut frames = std::mem::take(&mut self.hil_frames);
-            let polled = self.hil.poll(HIL_WAIT, &mut |_from, header, msg| {
+            let polled = self.hil.poll_one(HIL_WAIT, &mut |_from, header, msg| {
                 frames.push((header, msg))
             });
             if let Err(e) = polled {
@@ -183,12 +192,13 @@ impl Server {
                 }
                 std::thread::sleep(Duration::from_millis(1));
             }
+            // One clock read per pass: the frames it brought are stepped at this wall time.
+            let now = Instant::now();
             for (header, msg) in frames.drain(..) {
-                self.on_hil(header, msg);
+                self.on_hil(header, msg, now);
             }
             self.hil_frames = frames;
 
-            let now = Instant::now();
             if now >= self.next_heartbeat {
                 self.send_heartbeats();
                 self.next_heartbeat = now + HEARTBEAT_PERIOD;
@@ -200,14 +210,14 @@ impl Server {
         }
     }
 
-    fn on_hil(&mut self, header: MavHeader, msg: Message) {
+    fn on_hil(&mut self, header: MavHeader, msg: Message, now: Instant) {
         match msg {
             Message::HIL_SENSOR(m) => match self.lockstep.on_sensor_frame(m.time_usec) {
                 SensorVerdict::New => {
                     let gps = self.pending_gps.take();
                     let input = autopilot_edge::sensor_input(&m, gps.as_ref());
-                    let wall = self.wall_us();
-                    let out = self.vehicle.step(&input, wall);
+                    let wall_us = self.wall_us_at(now);
+                    let out = self.vehicle.step(&input, wall_us);
                     let answer = Message::HIL_ACTUATOR_CONTROLS(autopilot_edge::actuator_controls(
                         m.time_usec,
                         out.armed,
@@ -215,7 +225,7 @@ impl Server {
                     ));
                     let _ = self.hil.send(&answer);
                     self.lockstep.store_answer(m.time_usec, answer);
-                    self.after_frame();
+                    self.after_frame(wall_us);
                 }
                 SensorVerdict::Repeat(answer) => {
                     let _ = self.hil.send(&answer);
@@ -269,8 +279,8 @@ impl Server {
         let _ = self.hil.send(&hb);
     }
 
-    /// After every stepped frame: streams due, events, notices.
-    fn after_frame(&mut self) {
+    /// After every stepped frame (`wall_us`: the client clock): streams due, events, notices.
+    fn after_frame(&mut self, wall_us: u64) {
         let status = self.vehicle.status();
         // A mode or arming change is heard at once, not at the next 1 Hz heartbeat (MAVSDK
         // reads the mode from HEARTBEAT only).
@@ -279,10 +289,8 @@ impl Server {
             self.last_heartbeat_state = Some(state);
             self.send_heartbeats();
         }
-        let unix_us = unix_time_us();
-        let wall_us = self.wall_us();
         for l in &mut self.links {
-            l.stream(&status, unix_us, wall_us);
+            l.stream(&status, wall_us);
         }
         for event in self.vehicle.take_nav_events() {
             for l in &mut self.links {

@@ -84,14 +84,15 @@ def _attitude_rate_per_sim_s(port: int, wall_s: float = 1.0) -> tuple[float, flo
     try:
         while time.monotonic() < end:
             try:
-                data = s.recv(400)
+                data = s.recv(65536)
             except socket.timeout:
                 continue
-            # A datagram may carry several frames: 10 header bytes, the payload, 2 CRC bytes
-            # and, when incompat_flags says signed, 13 signature bytes.
+            # A datagram may carry several frames (up to 1,400 bytes): 10 header bytes, the
+            # payload, 2 CRC bytes and, when incompat_flags says signed, 13 signature bytes.
             at = 0
             while at + 12 <= len(data) and data[at] == 0xFD:
                 payload_len = data[at + 1]
+                assert at + 12 + payload_len <= len(data), "a frame cut off by its datagram"
                 msg_id = int.from_bytes(data[at + 7:at + 10], "little")
                 if msg_id == mavlink.MAVLINK_MSG_ID_ATTITUDE and payload_len >= 4:
                     times.append(struct.unpack_from("<I", data, at + 10)[0])

@@ -291,7 +291,6 @@ fn request_message(
     req: &CommandRequest,
 ) -> MavResult {
     let status = server.vehicle.status();
-    let unix = crate::autopilot_server::unix_time_us();
     let msgs: Vec<Message> = match msg_id {
         AUTOPILOT_VERSION_ID => vec![service::autopilot_version(server.system_id)],
         AVAILABLE_MODES_ID => {
@@ -307,7 +306,7 @@ fn request_message(
         }
         CURRENT_MODE_ID => vec![px4_mode::current_mode(status.mode, None)],
         242 if status.home.is_none() => return MavResult::MAV_RESULT_TEMPORARILY_REJECTED,
-        id => match server.links[link].build(id, &status, unix) {
+        id => match server.links[link].build(id, &status) {
             Some(m) => vec![m],
             None => return MavResult::MAV_RESULT_UNSUPPORTED,
         },

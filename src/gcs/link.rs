@@ -19,6 +19,15 @@ use crate::gcs::telemetry::{self, Streams};
 const MISSION_CURRENT_ID: u32 = 42;
 /// HOME_POSITION's message id.
 const HOME_POSITION_ID: u32 = 242;
+/// SYSTEM_TIME's message id.
+const SYSTEM_TIME_ID: u32 = 2;
+/// Telemetry waits up to this long (wall clock, µs) for later frames' telemetry to share its
+/// datagram, as PX4 sends what its MAVLink loop gathered about once a millisecond. Faster than
+/// real time that packs many frames into one datagram; at real time, where frames come 4 ms
+/// apart, every frame's telemetry goes out at once.
+const COALESCE_US: u64 = 1_000;
+/// Messages held at most before they go out regardless (a few full datagrams).
+const MAX_PENDING: usize = 64;
 
 /// A ground-station link.
 pub struct GcsLink {
@@ -31,8 +40,12 @@ pub struct GcsLink {
     /// Streams a client set by SET_MESSAGE_INTERVAL: they keep the rate asked for.
     requested: Vec<u32>,
     due: Vec<u32>,
-    /// The telemetry messages of one frame, sent as one datagram.
-    batch: Vec<Message>,
+    /// Messages waiting to go out together (see [`COALESCE_US`]), oldest first.
+    pending: Vec<Message>,
+    /// Wall time the oldest pending message was queued, µs.
+    pending_since_us: u64,
+    /// Wall time of the previous frame's telemetry, µs.
+    last_frame_us: Option<u64>,
     received: Vec<Received>,
     last_home: Option<autopilot::status::Home>,
     last_mission: Option<autopilot::status::MissionStatus>,
@@ -63,21 +76,45 @@ impl GcsLink {
             budget: StreamBudget::new(stream_budget),
             requested: Vec::new(),
             due: Vec::with_capacity(32),
-            batch: Vec::with_capacity(32),
+            pending: Vec::with_capacity(MAX_PENDING),
+            pending_since_us: 0,
+            last_frame_us: None,
             received: Vec::with_capacity(64),
             last_home: None,
             last_mission: None,
         })
     }
 
-    /// Sends to the partner (or the configured remote); a full socket drops, never blocks.
+    /// Sends to the partner (or the configured remote) now, after whatever telemetry is
+    /// pending and in the same datagram; a full socket drops, never blocks.
     pub fn send(&mut self, msg: &Message) {
-        let _ = self.link.send(msg);
+        self.pending.push(msg.clone());
+        self.flush();
     }
 
-    /// Sends to one peer (the sender of a request).
+    /// Sends to one peer (the sender of a request) now.
     pub fn send_to(&mut self, to: SocketAddr, msg: &Message) {
+        if self.link.destination() == Some(to) {
+            return self.send(msg);
+        }
+        self.flush();
         let _ = self.link.send_to(to, msg);
+    }
+
+    /// Sends every pending message, packed into as few datagrams as fit.
+    fn flush(&mut self) {
+        if !self.pending.is_empty() {
+            let _ = self.link.send_batch(&self.pending);
+            self.pending.clear();
+        }
+    }
+
+    /// Sends the pending telemetry once it has waited [`COALESCE_US`] (`wall_us`: the
+    /// client clock), for when frames stop coming.
+    pub fn flush_if_due(&mut self, wall_us: u64) {
+        if wall_us.saturating_sub(self.pending_since_us) >= COALESCE_US {
+            self.flush();
+        }
     }
 
     /// Installs (or removes) a signing key.
@@ -107,7 +144,7 @@ impl GcsLink {
 
     /// The telemetry due at the latest frame's simulated time, within the link's wall-clock
     /// budget (`wall_us`: the client clock).
-    pub fn stream(&mut self, status: &VehicleStatus, unix_us: u64, wall_us: u64) {
+    pub fn stream(&mut self, status: &VehicleStatus, wall_us: u64) {
         // A change is news: it goes out at once, outside the budget.
         let mut changed = [None; 2];
         if self.last_home != status.home {
@@ -122,24 +159,32 @@ impl GcsLink {
         }
         let mut due = std::mem::take(&mut self.due);
         self.streams.due(status.time_us, &mut |id| due.push(id));
-        let mut batch = std::mem::take(&mut self.batch);
+        if self.pending.is_empty() {
+            self.pending_since_us = wall_us;
+        }
+        let mut pending = std::mem::take(&mut self.pending);
         for &id in &due {
             let exempt = changed.contains(&Some(id)) || self.requested.contains(&id);
             if !exempt && !self.budget.take(id, wall_us) {
                 continue;
             }
-            if let Some(msg) = self.build(id, status, unix_us) {
-                batch.push(msg);
+            if let Some(msg) = self.build(id, status) {
+                pending.push(msg);
             }
         }
-        // One datagram for the frame's telemetry, not one per message.
-        if !batch.is_empty() {
-            let _ = self.link.send_batch(&batch);
-        }
-        batch.clear();
-        self.batch = batch;
+        self.pending = pending;
         due.clear();
         self.due = due;
+        // Frames far apart (real time) share nothing: then each frame's telemetry goes now.
+        let gap_us = self
+            .last_frame_us
+            .map_or(u64::MAX, |t| wall_us.saturating_sub(t));
+        self.last_frame_us = Some(wall_us);
+        if gap_us >= COALESCE_US || self.pending.len() >= MAX_PENDING {
+            self.flush();
+        } else {
+            self.flush_if_due(wall_us);
+        }
     }
 
     /// SET_MESSAGE_INTERVAL on this link: −1 off, 0 back to the default, else the interval
@@ -159,12 +204,17 @@ impl GcsLink {
     }
 
     /// A message by id, as streams and REQUEST_MESSAGE send it.
-    pub fn build(&self, id: u32, status: &VehicleStatus, unix_us: u64) -> Option<Message> {
+    pub fn build(&self, id: u32, status: &VehicleStatus) -> Option<Message> {
         if id == MISSION_CURRENT_ID {
-            Some(mission_transfer::mission_current(&status.mission))
-        } else {
-            telemetry::build(id, status, unix_us)
+            return Some(mission_transfer::mission_current(&status.mission));
         }
+        // The wall clock is read only for the one message that carries it.
+        let unix_us = if id == SYSTEM_TIME_ID {
+            crate::autopilot_server::unix_time_us()
+        } else {
+            0
+        };
+        telemetry::build(id, status, unix_us)
     }
 
     /// MISSION_ITEM_REACHED and MISSION_CURRENT as the navigator reports them.
@@ -181,18 +231,19 @@ impl GcsLink {
 
     /// A STATUSTEXT for a notice.
     pub fn notice(&mut self, notice: &Notice) {
-        let link = &mut self.link;
-        self.texts.messages(notice, &mut |msg| {
-            let _ = link.send(&msg);
-        });
+        let pending = &mut self.pending;
+        self.texts.messages(notice, &mut |msg| pending.push(msg));
+        self.flush();
     }
 
-    /// Mission-transfer retries and time-outs (wall clock).
+    /// Mission-transfer retries and time-outs, and telemetry left pending (wall clock).
     pub fn tick(&mut self, wall_us: u64) {
-        let mut out = Vec::new();
-        self.missions.tick(wall_us, &mut out);
-        for m in &out {
-            self.send(m);
+        let before = self.pending.len();
+        self.missions.tick(wall_us, &mut self.pending);
+        if self.pending.len() > before {
+            self.flush();
+        } else {
+            self.flush_if_due(wall_us);
         }
     }
 }

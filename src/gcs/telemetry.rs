@@ -244,6 +244,27 @@ mod tests {
     }
 
     #[test]
+    fn frames_between_due_times_change_nothing() {
+        // At 1 kHz frames most calls fall between two due times; the counts are those of
+        // 250 Hz frames.
+        let mut fast = Streams::new();
+        let mut counts = std::collections::HashMap::new();
+        for k in 0..10_000u64 {
+            fast.due(1_000_000 + k * 1000, &mut |id| {
+                *counts.entry(id).or_insert(0) += 1
+            });
+        }
+        let slow = run(&mut Streams::new(), 1_000_000, 10);
+        for (id, n) in slow {
+            let got: u32 = counts.get(&id).copied().unwrap_or(0);
+            assert!(
+                got.abs_diff(n) <= 1,
+                "id {id}: {got} at 1 kHz, {n} at 250 Hz"
+            );
+        }
+    }
+
+    #[test]
     fn set_interval_disables_restores_and_sets() {
         let mut s = Streams::new();
         let att = ATTITUDE_DATA::ID;
