@@ -13,6 +13,24 @@ use std::time::{Duration, Instant};
 
 /// How many of a child's last stderr lines are kept for the report when it dies.
 const KEPT_LINES: usize = 20;
+/// glibc's tunables, taken from the environment when a process starts.
+const GLIBC_TUNABLES: &str = "GLIBC_TUNABLES";
+/// Turns off glibc's restartable-sequence registration. Nothing in the children uses rseq,
+/// and with it registered every lockstep hand-over pays the kernel's rseq update on the way
+/// back to user space (`quadsitl bench`: 0.12 ms of CPU per simulated second).
+const RSEQ_OFF: &str = "glibc.pthread.rseq=0";
+
+/// The children's GLIBC_TUNABLES: the user's own, if any, with rseq off added.
+fn without_rseq(user: Option<OsString>) -> OsString {
+    match user {
+        Some(mut tunables) if !tunables.is_empty() => {
+            tunables.push(":");
+            tunables.push(RSEQ_OFF);
+            tunables
+        }
+        _ => OsString::from(RSEQ_OFF),
+    }
+}
 /// How long a stopped child gets between SIGTERM and SIGKILL.
 pub const STOP_GRACE: Duration = Duration::from_secs(2);
 /// How long the relay may take to drain what a dead child wrote before the report.
@@ -56,6 +74,10 @@ impl Child {
         let mut command = std::process::Command::new(exe);
         command
             .args(args)
+            .env(
+                GLIBC_TUNABLES,
+                without_rseq(std::env::var_os(GLIBC_TUNABLES)),
+            )
             .stdin(Stdio::null())
             .stdout(Stdio::inherit())
             .stderr(Stdio::piped());
@@ -201,4 +223,19 @@ pub fn lockstep_cpu(instance: u16) -> Option<usize> {
             .collect()
     };
     (allowed.len() > 1).then(|| allowed[instance as usize % allowed.len()])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rseq_off_is_added_to_the_users_tunables() {
+        assert_eq!(without_rseq(None), "glibc.pthread.rseq=0");
+        assert_eq!(without_rseq(Some("".into())), "glibc.pthread.rseq=0");
+        assert_eq!(
+            without_rseq(Some("glibc.malloc.check=3".into())),
+            "glibc.malloc.check=3:glibc.pthread.rseq=0"
+        );
+    }
 }
