@@ -113,8 +113,9 @@ def test_the_stream_budget_thins_defaults_at_speed_and_zero_lifts_it(start_sitl)
     budgeted = start_sitl()
     rate, speed = _attitude_rate_per_sim_s(budgeted.api_port)
     print(f"default budget at {speed:.0f}x: ATTITUDE {rate:.1f} per simulated second")
-    # Above ~10× real time the default streams (≈ 260 a simulated second) share 2,600
-    # messages a wall second: ATTITUDE gets about 50 × 10 / speed per simulated second
-    # (allowed three times that, for the budget's first, unthinned 200 ms window).
+    # Above ~13× real time the default streams (200 a simulated second) share 2,600
+    # messages a wall second: ATTITUDE (50 of the 200) gets 50 × 13 / speed per simulated
+    # second. At most one window's budget goes out before the load is first measured.
     if speed > 20:
-        assert rate < 3 * 500.0 / speed + 2.0, (rate, speed)
+        expected = 50.0 * 2600.0 / 200.0 / speed
+        assert 0.7 * expected < rate < 1.3 * expected + 0.5, (rate, expected, speed)

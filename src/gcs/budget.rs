@@ -92,11 +92,18 @@ impl StreamBudget {
         self.ratio
     }
 
+    /// Counts one offered message; the ratio is re-estimated at the end of each window, and
+    /// early, once a window has been offered a whole window's budget: so at the start, or
+    /// when the speed jumps, no more than one window's budget goes out unthinned (at
+    /// `--speed max` a 200 ms window would otherwise let some 8,000 messages through at
+    /// once, more than a Python client's socket buffer holds).
     fn measure(&mut self, wall_us: u64) {
         self.window_offered += 1;
         let start = *self.window_start_us.get_or_insert(wall_us);
         let elapsed = wall_us.saturating_sub(start);
-        if elapsed >= WINDOW_US {
+        let window_budget = self.msgs_per_wall_s * WINDOW_US as f64 * 1e-6;
+        let over_budget = self.msgs_per_wall_s > 0.0 && self.window_offered as f64 >= window_budget;
+        if elapsed >= WINDOW_US || (over_budget && elapsed > 0) {
             let offered_per_s = self.window_offered as f64 / (elapsed as f64 * 1e-6);
             self.ratio = if self.msgs_per_wall_s == 0.0 {
                 1.0
@@ -148,11 +155,11 @@ mod tests {
         let offered: u64 = rates.iter().map(|r| r.1).sum();
         let sent = offer(&mut b, &rates, 5);
         let total: u64 = sent.iter().sum();
-        // Everything goes out in the first window, before the load is measured.
-        let first = WINDOW_US as f64 * 1e-6;
-        let expected = offered as f64 * first + STREAM_MSGS_PER_WALL_S * (5.0 - first);
+        // The budget, plus at most one window's worth before the load is first measured.
+        let expected = STREAM_MSGS_PER_WALL_S * 5.0;
+        let window_budget = STREAM_MSGS_PER_WALL_S * WINDOW_US as f64 * 1e-6;
         assert!(
-            (total as f64 - expected).abs() < 0.05 * expected,
+            total as f64 >= 0.97 * expected && (total as f64) <= expected + 1.1 * window_budget,
             "{total} vs {expected}"
         );
         // Each stream is thinned by the same factor (the slow ones are not starved).
@@ -164,6 +171,25 @@ mod tests {
                 "stream {k}: {share} vs {ratio}"
             );
         }
+    }
+
+    #[test]
+    fn the_first_burst_is_at_most_one_windows_budget() {
+        // 40,000 stream messages a wall second (the default streams at 200 × real time):
+        // in the first 50 ms one window's budget goes out, then the budget's rate (and a
+        // message banked per stream), not the 2,000 offered.
+        let mut b = StreamBudget::default();
+        let mut sent = 0;
+        for n in 0..2_000u64 {
+            sent += u64::from(b.take(30 + (n % 8) as u32, n * 25));
+        }
+        let window_budget = STREAM_MSGS_PER_WALL_S * WINDOW_US as f64 * 1e-6;
+        let allowed = window_budget + STREAM_MSGS_PER_WALL_S * 0.05 + 8.0;
+        assert!(
+            sent as f64 <= allowed,
+            "{sent} in the first 50 ms, allowed {allowed}"
+        );
+        assert!(b.ratio() < 0.1, "ratio {}", b.ratio());
     }
 
     #[test]
