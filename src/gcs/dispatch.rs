@@ -102,6 +102,13 @@ pub fn on_message(
                 Some(MissionEvent::SetCurrent(seq)) => {
                     server.vehicle.set_mission_current(seq);
                 }
+                Some(MissionEvent::Refused { seq, why }) => {
+                    say(
+                        server,
+                        Severity::Warning,
+                        format!("Mission item {seq}: {why}"),
+                    );
+                }
                 None => {}
             }
         }

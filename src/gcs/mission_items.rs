@@ -20,6 +20,28 @@ const E7: f64 = 1e7;
 /// DO_CHANGE_SPEED speed type 1: ground speed (what a multicopter's cruise speed is).
 const SPEED_TYPE_GROUND: f32 = 1.0;
 
+/// Why an item is refused: what the pilot is told; [`Refusal::result`] is the MISSION_ACK.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum Refusal {
+    #[error("{0:?} is not supported")]
+    Command(MavCmd),
+    #[error("{command:?} is not supported in frame {frame:?}")]
+    Frame { command: MavCmd, frame: MavFrame },
+    #[error(transparent)]
+    Item(#[from] ItemError),
+}
+
+impl Refusal {
+    /// The MAV_MISSION_RESULT that refuses the item.
+    pub fn result(&self) -> MavMissionResult {
+        match self {
+            Refusal::Command(_) => MavMissionResult::MAV_MISSION_UNSUPPORTED,
+            Refusal::Frame { .. } => MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME,
+            Refusal::Item(e) => item_error_result(e),
+        }
+    }
+}
+
 /// What an item says, whichever message carried it: positions in degrees.
 struct Fields {
     frame: MavFrame,
@@ -59,6 +81,13 @@ impl Fields {
         self.params[n - 1] as f64
     }
 
+    fn frame_refusal(&self) -> Refusal {
+        Refusal::Frame {
+            command: self.command,
+            frame: self.frame,
+        }
+    }
+
     /// Yaw in param4, degrees; NaN: the navigator's choice.
     fn yaw_deg(&self) -> Option<f64> {
         let yaw = self.param(4);
@@ -83,10 +112,8 @@ impl Fields {
         }
     }
 
-    fn position(&self) -> Result<GlobalPosition, MavMissionResult> {
-        let alt = self
-            .altitude()
-            .ok_or(MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME)?;
+    fn position(&self) -> Result<GlobalPosition, Refusal> {
+        let alt = self.altitude().ok_or(self.frame_refusal())?;
         Ok(GlobalPosition {
             lat_deg: self.lat_deg,
             lon_deg: self.lon_deg,
@@ -95,22 +122,25 @@ impl Fields {
     }
 
     /// Items without a position (RTL, DO_*) take MAV_FRAME_MISSION or any global frame.
-    fn check_positionless_frame(&self) -> Result<(), MavMissionResult> {
+    fn check_positionless_frame(&self) -> Result<(), Refusal> {
         if self.frame == MavFrame::MAV_FRAME_MISSION || self.altitude().is_some() {
             Ok(())
         } else {
-            Err(MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME)
+            Err(self.frame_refusal())
         }
     }
 }
 
-/// A whole number in `min..=max` from a float parameter.
-fn whole(value: f64, min: f64, max: f64) -> Option<f64> {
-    (value.is_finite() && value.fract() == 0.0 && (min..=max).contains(&value)).then_some(value)
+/// A whole number in `min..=max` from float parameter `name`.
+fn whole(name: &'static str, value: f64, min: f64, max: f64) -> Result<f64, ItemError> {
+    if value.is_finite() && value.fract() == 0.0 && (min..=max).contains(&value) {
+        Ok(value)
+    } else {
+        Err(ItemError::Param { name, value })
+    }
 }
 
-fn to_item(f: &Fields) -> Result<MissionItem, MavMissionResult> {
-    use MavMissionResult::*;
+fn to_item(f: &Fields) -> Result<MissionItem, Refusal> {
     let item = match f.command {
         MavCmd::MAV_CMD_NAV_WAYPOINT => {
             let radius = f.param(2);
@@ -122,7 +152,7 @@ fn to_item(f: &Fields) -> Result<MissionItem, MavMissionResult> {
             })
         }
         MavCmd::MAV_CMD_NAV_TAKEOFF => MissionItem::Takeoff {
-            alt: f.altitude().ok_or(MAV_MISSION_UNSUPPORTED_FRAME)?,
+            alt: f.altitude().ok_or(f.frame_refusal())?,
             lat_lon_deg: f.optional_lat_lon(),
             yaw_deg: f.yaw_deg(),
         },
@@ -133,7 +163,7 @@ fn to_item(f: &Fields) -> Result<MissionItem, MavMissionResult> {
         },
         MavCmd::MAV_CMD_NAV_LAND => {
             // The landing altitude (z) is the ground wherever the vehicle comes down.
-            f.altitude().ok_or(MAV_MISSION_UNSUPPORTED_FRAME)?;
+            f.altitude().ok_or(f.frame_refusal())?;
             MissionItem::Land {
                 lat_lon_deg: f.optional_lat_lon(),
                 yaw_deg: f.yaw_deg(),
@@ -153,40 +183,32 @@ fn to_item(f: &Fields) -> Result<MissionItem, MavMissionResult> {
         }
         MavCmd::MAV_CMD_DO_JUMP => {
             f.check_positionless_frame()?;
-            let target =
-                whole(f.param(1), 0.0, u16::MAX as f64).ok_or(MAV_MISSION_INVALID_PARAM1)?;
-            let repeat = whole(f.param(2), i32::MIN as f64, i32::MAX as f64)
-                .ok_or(MAV_MISSION_INVALID_PARAM2)?;
+            let target = whole("jump target", f.param(1), 0.0, u16::MAX as f64)?;
+            let repeat = whole("repeat", f.param(2), i32::MIN as f64, i32::MAX as f64)?;
             MissionItem::Jump {
                 target: target as u16,
                 repeat: repeat as i32,
             }
         }
-        _ => return Err(MAV_MISSION_UNSUPPORTED),
+        command => return Err(Refusal::Command(command)),
     };
     Ok(item)
 }
 
-fn checked(f: &Fields, count: usize) -> Result<MissionItem, MavMissionResult> {
+fn checked(f: &Fields, count: usize) -> Result<MissionItem, Refusal> {
     let item = to_item(f)?;
-    validate_item(&item, count).map_err(|e| item_error_result(&e))?;
+    validate_item(&item, count)?;
     Ok(item)
 }
 
-/// The item a MISSION_ITEM_INT describes, as item of a mission of `count` items, or the
-/// MAV_MISSION_RESULT that refuses it.
-pub fn item_from_int(
-    m: &MISSION_ITEM_INT_DATA,
-    count: usize,
-) -> Result<MissionItem, MavMissionResult> {
+/// The item a MISSION_ITEM_INT describes, as item of a mission of `count` items, or why it
+/// is refused.
+pub fn item_from_int(m: &MISSION_ITEM_INT_DATA, count: usize) -> Result<MissionItem, Refusal> {
     checked(&Fields::from_int(m), count)
 }
 
 /// The item a legacy MISSION_ITEM (float degrees in x/y) describes; as [`item_from_int`].
-pub fn item_from_float(
-    m: &MISSION_ITEM_DATA,
-    count: usize,
-) -> Result<MissionItem, MavMissionResult> {
+pub fn item_from_float(m: &MISSION_ITEM_DATA, count: usize) -> Result<MissionItem, Refusal> {
     checked(&Fields::from_float(m), count)
 }
 
@@ -198,9 +220,10 @@ pub fn item_error_result(e: &ItemError) -> MavMissionResult {
         ItemError::Longitude(_) => MAV_MISSION_INVALID_PARAM6_Y,
         ItemError::Altitude(_) => MAV_MISSION_INVALID_PARAM7,
         ItemError::JumpTarget { .. } => MAV_MISSION_INVALID_PARAM1,
-        // The names `missions::validate_item` gives, where each item keeps that value.
+        // The names `missions::validate_item` and `whole` give, where each item keeps that
+        // value.
         ItemError::Param { name, .. } => match *name {
-            "hold" | "loiter time" => MAV_MISSION_INVALID_PARAM1,
+            "hold" | "loiter time" | "jump target" => MAV_MISSION_INVALID_PARAM1,
             "acceptance radius" | "speed" | "repeat" => MAV_MISSION_INVALID_PARAM2,
             "yaw" => MAV_MISSION_INVALID_PARAM4,
             _ => MAV_MISSION_INVALID,

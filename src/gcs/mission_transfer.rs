@@ -21,7 +21,7 @@ use mavlink_io::mavlink::dialects::common::{
 };
 use missions::{MAX_ITEMS, Mission, MissionItem};
 
-use super::mission_items::{item_from_float, item_from_int, item_to_int};
+use super::mission_items::{Refusal, item_from_float, item_from_int, item_to_int};
 
 /// An expected item not in within this long is requested again, µs of wall time.
 pub const ITEM_TIMEOUT_US: u64 = 250_000;
@@ -42,6 +42,9 @@ pub enum MissionEvent {
     Cleared,
     /// Continue the mission at this item (in range of the current mission).
     SetCurrent(u16),
+    /// An upload was refused at item `seq` (the peer has its MISSION_ACK): tell the pilot
+    /// why. The vehicle keeps its mission.
+    Refused { seq: u16, why: Refusal },
 }
 
 /// An upload in progress: who sends it, how many items, what has arrived.
@@ -303,7 +306,7 @@ impl MissionTransfer {
         mission_type: MavMissionType,
         wall_us: u64,
         out: &mut Vec<Message>,
-        convert: impl FnOnce(usize) -> Result<MissionItem, MavMissionResult>,
+        convert: impl FnOnce(usize) -> Result<MissionItem, Refusal>,
     ) -> Option<MissionEvent> {
         use MavMissionResult::*;
         match kind(mission_type) {
@@ -334,10 +337,10 @@ impl MissionTransfer {
             return None;
         }
         match convert(up.count as usize) {
-            Err(result) => {
-                out.push(ack(from, result, mission_type));
+            Err(why) => {
+                out.push(ack(from, why.result(), mission_type));
                 self.upload = None;
-                None
+                Some(MissionEvent::Refused { seq, why })
             }
             Ok(item) => {
                 up.items.push(item);

@@ -22,6 +22,15 @@ fn waypoint() -> MISSION_ITEM_INT_DATA {
     }
 }
 
+/// The item, or the MISSION_ACK result that refuses it.
+fn result(m: &MISSION_ITEM_INT_DATA, count: usize) -> Result<MissionItem, MavMissionResult> {
+    item_from_int(m, count).map_err(|e| e.result())
+}
+
+fn result_float(m: &MISSION_ITEM_DATA, count: usize) -> Result<MissionItem, MavMissionResult> {
+    item_from_float(m, count).map_err(|e| e.result())
+}
+
 fn with(f: impl FnOnce(&mut MISSION_ITEM_INT_DATA)) -> MISSION_ITEM_INT_DATA {
     let mut m = waypoint();
     f(&mut m);
@@ -133,8 +142,12 @@ fn refusals_name_the_field() {
         ),
     ];
     for (what, m, want) in cases {
-        assert_eq!(item_from_int(&m, 1), Err(want), "{what}");
+        assert_eq!(result(&m, 1), Err(want), "{what}");
     }
+    // The pilot is told what was refused.
+    let unlimited = with(|m| m.command = MavCmd::MAV_CMD_NAV_LOITER_UNLIM);
+    let why = item_from_int(&unlimited, 1).unwrap_err();
+    assert_eq!(why.to_string(), "MAV_CMD_NAV_LOITER_UNLIM is not supported");
 }
 
 fn do_item(command: MavCmd, params: [f32; 4]) -> MISSION_ITEM_INT_DATA {
@@ -150,20 +163,20 @@ fn do_item(command: MavCmd, params: [f32; 4]) -> MISSION_ITEM_INT_DATA {
 fn change_speed_as_mavsdk_sends_it() {
     let m = do_item(MavCmd::MAV_CMD_DO_CHANGE_SPEED, [1.0, 7.5, -1.0, 0.0]);
     assert_eq!(
-        item_from_int(&m, 1),
+        result(&m, 1),
         Ok(MissionItem::ChangeSpeed {
             speed_mps: Some(7.5)
         })
     );
     let m = do_item(MavCmd::MAV_CMD_DO_CHANGE_SPEED, [1.0, -1.0, -1.0, 0.0]);
     assert_eq!(
-        item_from_int(&m, 1),
+        result(&m, 1),
         Ok(MissionItem::ChangeSpeed { speed_mps: None })
     );
     let m = do_item(MavCmd::MAV_CMD_DO_CHANGE_SPEED, [1.0, f32::NAN, -1.0, 0.0]);
-    assert_eq!(item_from_int(&m, 1), Err(MAV_MISSION_INVALID_PARAM2));
+    assert_eq!(result(&m, 1), Err(MAV_MISSION_INVALID_PARAM2));
     let m = do_item(MavCmd::MAV_CMD_DO_CHANGE_SPEED, [1.0, 80.0, -1.0, 0.0]);
-    assert_eq!(item_from_int(&m, 1), Err(MAV_MISSION_INVALID_PARAM2));
+    assert_eq!(result(&m, 1), Err(MAV_MISSION_INVALID_PARAM2));
 }
 
 #[test]
@@ -171,36 +184,24 @@ fn jump_targets_and_repeats() {
     let jump =
         |target: f32, repeat: f32| do_item(MavCmd::MAV_CMD_DO_JUMP, [target, repeat, 0.0, 0.0]);
     assert_eq!(
-        item_from_int(&jump(1.0, 3.0), 4),
+        result(&jump(1.0, 3.0), 4),
         Ok(MissionItem::Jump {
             target: 1,
             repeat: 3
         })
     );
+    assert_eq!(result(&jump(4.0, 3.0), 4), Err(MAV_MISSION_INVALID_PARAM1));
+    assert_eq!(result(&jump(1.5, 3.0), 4), Err(MAV_MISSION_INVALID_PARAM1));
     assert_eq!(
-        item_from_int(&jump(4.0, 3.0), 4),
+        result(&jump(f32::NAN, 3.0), 4),
         Err(MAV_MISSION_INVALID_PARAM1)
     );
+    assert_eq!(result(&jump(-1.0, 3.0), 4), Err(MAV_MISSION_INVALID_PARAM1));
     assert_eq!(
-        item_from_int(&jump(1.5, 3.0), 4),
-        Err(MAV_MISSION_INVALID_PARAM1)
-    );
-    assert_eq!(
-        item_from_int(&jump(f32::NAN, 3.0), 4),
-        Err(MAV_MISSION_INVALID_PARAM1)
-    );
-    assert_eq!(
-        item_from_int(&jump(-1.0, 3.0), 4),
-        Err(MAV_MISSION_INVALID_PARAM1)
-    );
-    assert_eq!(
-        item_from_int(&jump(1.0, f32::NAN), 4),
+        result(&jump(1.0, f32::NAN), 4),
         Err(MAV_MISSION_INVALID_PARAM2)
     );
-    assert_eq!(
-        item_from_int(&jump(1.0, -2.0), 4),
-        Err(MAV_MISSION_INVALID_PARAM2)
-    );
+    assert_eq!(result(&jump(1.0, -2.0), 4), Err(MAV_MISSION_INVALID_PARAM2));
 }
 
 #[test]
@@ -210,7 +211,7 @@ fn takeoff_and_land_without_a_position_stay_where_they_are() {
         (m.x, m.y, m.z) = (0, 0, 15.0);
     });
     assert_eq!(
-        item_from_int(&takeoff, 1),
+        result(&takeoff, 1),
         Ok(MissionItem::Takeoff {
             alt: Altitude::AboveHome(15.0),
             lat_lon_deg: None,
@@ -222,7 +223,7 @@ fn takeoff_and_land_without_a_position_stay_where_they_are() {
         (m.x, m.y, m.z, m.param4) = (0, 0, 0.0, 90.0);
     });
     assert_eq!(
-        item_from_int(&land, 1),
+        result(&land, 1),
         Ok(MissionItem::Land {
             lat_lon_deg: None,
             yaw_deg: Some(90.0)
@@ -260,10 +261,7 @@ fn legacy_float_item_in_degrees() {
     assert!((position.lat_deg - 47.398).abs() < 1e-5);
     assert_eq!((time_s, yaw_deg), (30.0, Some(45.0)));
     let nan_lat = MISSION_ITEM_DATA { x: f32::NAN, ..m };
-    assert_eq!(
-        item_from_float(&nan_lat, 1),
-        Err(MAV_MISSION_INVALID_PARAM5_X)
-    );
+    assert_eq!(result_float(&nan_lat, 1), Err(MAV_MISSION_INVALID_PARAM5_X));
 }
 
 #[test]
@@ -275,6 +273,7 @@ fn every_validation_name_maps_to_a_param() {
         "speed",
         "repeat",
         "yaw",
+        "jump target",
     ] {
         let e = ItemError::Param { name, value: 0.0 };
         assert_ne!(item_error_result(&e), MAV_MISSION_INVALID, "{name}");
@@ -328,6 +327,6 @@ fn canonical_forms_round_trip() {
             (seq as u16, 255, 190)
         );
         assert_eq!(back.mission_type, MavMissionType::MAV_MISSION_TYPE_MISSION);
-        assert_eq!(item_from_int(&back, items.len()), Ok(item));
+        assert_eq!(result(&back, items.len()), Ok(item));
     }
 }

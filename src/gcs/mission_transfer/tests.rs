@@ -371,7 +371,12 @@ fn bad_items_are_refused_with_the_matching_result_and_the_old_mission_kept() {
                 .is_empty()
         );
         assert_eq!(link.mission, old, "{what}");
-        assert_eq!(link.events.len(), 1, "{what}");
+        // The first upload's, then the refusal to tell the pilot about.
+        assert_eq!(link.events.len(), 2, "{what}");
+        let Some(MissionEvent::Refused { seq: 1, why }) = link.events.last() else {
+            panic!("{what}: {:?}", link.events)
+        };
+        assert_eq!(why.result(), result, "{what}");
     }
 }
 
