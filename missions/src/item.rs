@@ -68,6 +68,8 @@ pub enum MissionItem {
     ChangeSpeed { speed_mps: Option<f64> },
     /// DO_JUMP: continue at item `target` (0-based), `repeat` more times (−1: forever).
     Jump { target: u16, repeat: i32 },
+    /// NAV_DELAY: hold where the previous item left the vehicle for `time_s`, then go on.
+    Delay { time_s: f64 },
 }
 
 impl MissionItem {

@@ -5,6 +5,9 @@ use crate::item::{Altitude, GlobalPosition, MissionItem};
 /// The most items a mission holds (MISSION_ACK NO_SPACE beyond).
 pub const MAX_ITEMS: usize = 2000;
 
+/// The longest a loiter or a delay may wait, s (a day: longer is a typing error, not a plan).
+const MAX_WAIT_S: f64 = 86_400.0;
+
 /// Why an item is refused.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum ItemError {
@@ -90,7 +93,7 @@ pub fn validate_item(item: &MissionItem, count: usize) -> Result<(), ItemError> 
             yaw_deg,
         } => {
             check_position(position)?;
-            check_param("loiter time", *time_s, 0.0, 86_400.0)?;
+            check_param("loiter time", *time_s, 0.0, MAX_WAIT_S)?;
             check_yaw(*yaw_deg)
         }
         MissionItem::Land {
@@ -116,5 +119,37 @@ pub fn validate_item(item: &MissionItem, count: usize) -> Result<(), ItemError> 
             }
             check_param("repeat", *repeat as f64, -1.0, 10_000.0)
         }
+        MissionItem::Delay { time_s } => check_param("delay", *time_s, 0.0, MAX_WAIT_S),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn delays() {
+        let delay = |time_s| MissionItem::Delay { time_s };
+        let refused = |name, value| Err(ItemError::Param { name, value });
+        let cases = [
+            ("no delay", delay(0.0), Ok(())),
+            ("3 s", delay(3.0), Ok(())),
+            ("a day", delay(86_400.0), Ok(())),
+            ("past a day", delay(86_400.5), refused("delay", 86_400.5)),
+            ("negative", delay(-1.0), refused("delay", -1.0)),
+            (
+                "infinite",
+                delay(f64::INFINITY),
+                refused("delay", f64::INFINITY),
+            ),
+        ];
+        for (what, item, want) in cases {
+            assert_eq!(validate_item(&item, 1), want, "{what}");
+        }
+        // NaN is out of range too, though it compares unequal to itself.
+        assert!(matches!(
+            validate_item(&delay(f64::NAN), 1),
+            Err(ItemError::Param { name: "delay", value }) if value.is_nan()
+        ));
     }
 }

@@ -27,6 +27,10 @@ pub enum Refusal {
     Command(MavCmd),
     #[error("{command:?} is not supported in frame {frame:?}")]
     Frame { command: MavCmd, frame: MavFrame },
+    /// NAV_DELAY's other form: param1 −1, wait until the hour, minute and second in params
+    /// 2–4 (PX4 reads it; no clock of the day here to read it against).
+    #[error("NAV_DELAY until a time of day is not supported")]
+    DelayUntilTimeOfDay,
     #[error(transparent)]
     Item(#[from] ItemError),
 }
@@ -35,7 +39,9 @@ impl Refusal {
     /// The MAV_MISSION_RESULT that refuses the item.
     pub fn result(&self) -> MavMissionResult {
         match self {
-            Refusal::Command(_) => MavMissionResult::MAV_MISSION_UNSUPPORTED,
+            Refusal::Command(_) | Refusal::DelayUntilTimeOfDay => {
+                MavMissionResult::MAV_MISSION_UNSUPPORTED
+            }
             Refusal::Frame { .. } => MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME,
             Refusal::Item(e) => item_error_result(e),
         }
@@ -190,6 +196,13 @@ fn to_item(f: &Fields) -> Result<MissionItem, Refusal> {
                 repeat: repeat as i32,
             }
         }
+        MavCmd::MAV_CMD_NAV_DELAY => {
+            f.check_positionless_frame()?;
+            if f.param(1) == -1.0 {
+                return Err(Refusal::DelayUntilTimeOfDay);
+            }
+            MissionItem::Delay { time_s: f.param(1) }
+        }
         command => return Err(Refusal::Command(command)),
     };
     Ok(item)
@@ -223,7 +236,7 @@ pub fn item_error_result(e: &ItemError) -> MavMissionResult {
         // The names `missions::validate_item` and `whole` give, where each item keeps that
         // value.
         ItemError::Param { name, .. } => match *name {
-            "hold" | "loiter time" | "jump target" => MAV_MISSION_INVALID_PARAM1,
+            "hold" | "loiter time" | "delay" | "jump target" => MAV_MISSION_INVALID_PARAM1,
             "acceptance radius" | "speed" | "repeat" => MAV_MISSION_INVALID_PARAM2,
             "yaw" => MAV_MISSION_INVALID_PARAM4,
             _ => MAV_MISSION_INVALID,
@@ -256,8 +269,9 @@ fn yaw_param(yaw: Option<f64>) -> f32 {
 /// Canonical forms: NAV_WAYPOINT, NAV_TAKEOFF and NAV_LOITER_TIME in GLOBAL_RELATIVE_ALT_INT
 /// or GLOBAL_INT as their altitude says, yaw NaN when unset, acceptance radius 0 when unset,
 /// x = y = 0 for "where the vehicle is"; NAV_LAND in GLOBAL_RELATIVE_ALT_INT with z = 0;
-/// RTL and DO_* in MAV_FRAME_MISSION; DO_CHANGE_SPEED as MAVSDK writes it (ground speed,
-/// −1 for the default speed, throttle −1).
+/// RTL, NAV_DELAY and DO_* in MAV_FRAME_MISSION; DO_CHANGE_SPEED and NAV_DELAY as MAVSDK
+/// writes them (ground speed, −1 for the default speed, throttle −1; hour, minute and second
+/// −1).
 pub fn item_to_int(item: &MissionItem, seq: u16, to: (u8, u8)) -> MISSION_ITEM_INT_DATA {
     let mission = MavFrame::MAV_FRAME_MISSION;
     let (frame, command, params, (x, y), z) = match *item {
@@ -333,6 +347,13 @@ pub fn item_to_int(item: &MissionItem, seq: u16, to: (u8, u8)) -> MISSION_ITEM_I
             mission,
             MavCmd::MAV_CMD_DO_JUMP,
             [target as f32, repeat as f32, 0.0, 0.0],
+            (0, 0),
+            0.0,
+        ),
+        MissionItem::Delay { time_s } => (
+            mission,
+            MavCmd::MAV_CMD_NAV_DELAY,
+            [time_s as f32, -1.0, -1.0, -1.0],
             (0, 0),
             0.0,
         ),

@@ -3,7 +3,10 @@
 //! planned as soon as the waypoint before it becomes current, early enough to start the
 //! turn. Items are reached by the estimated position (PX4's acceptance radius and
 //! NAV_MC_ALT_RAD); a flown-through waypoint also counts as reached once the trajectory has
-//! passed it, so a tracking error never stalls a mission.
+//! passed it, so a tracking error never stalls a mission. A delay (NAV_DELAY) plans no leg:
+//! the vehicle flies out the trajectory the item before left, stopping where it ends, and
+//! holds there; its time counts from the moment it becomes current, as PX4 counts it, and a
+//! delay resumed after a pause starts over (PX4 resets an item's timer on every start).
 
 use nalgebra::Vector3;
 
@@ -18,7 +21,8 @@ use crate::status::MissionState;
 enum Phase {
     /// Climbing to MIS_TAKEOFF_ALT above the start before the first item (started landed).
     Takeoff { z: f64 },
-    /// Flying to item `seq` along leg `leg`; `inside_since`: when it came within reach.
+    /// Flying to item `seq` along leg `leg`; `inside_since`: when it came within reach (a
+    /// delay: when it began).
     Fly {
         seq: usize,
         target: Target,
@@ -135,6 +139,9 @@ impl MissionRun {
                         }
                     }
                     Target::Climb { z } => (pos.z - z).abs() < alt_rad,
+                    Target::Delay { time_s } => {
+                        inside_since.is_some_and(|t0| ctx.t - t0 >= time_s - 1e-9)
+                    }
                     Target::Land { .. } | Target::Return => true,
                 };
                 let seq = *seq;
@@ -282,6 +289,18 @@ impl MissionRun {
                     seq,
                     descent: None,
                     landed: false,
+                };
+                None
+            }
+            Target::Delay { time_s } => {
+                if time_s <= 0.0 {
+                    return Some(true);
+                }
+                self.phase = Phase::Fly {
+                    seq,
+                    target,
+                    leg: None,
+                    inside_since: Some(t),
                 };
                 None
             }

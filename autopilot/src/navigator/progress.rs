@@ -39,6 +39,9 @@ pub(crate) enum Target {
     Land { north_east: Option<(f64, f64)> },
     /// Hand over to RTL.
     Return,
+    /// Hold where the trajectory ends (where the item before left the vehicle) for
+    /// `time_s`, counted from the item's start.
+    Delay { time_s: f64 },
 }
 
 /// A NAV item ahead and the cruise speed that will be in effect flying to it.
@@ -167,6 +170,9 @@ impl Progress {
                 },
             }),
             MissionItem::ReturnToLaunch => Some(Target::Return),
+            MissionItem::Delay { time_s } => Some(Target::Delay {
+                time_s: positive(Some(*time_s)).unwrap_or(0.0),
+            }),
             MissionItem::ChangeSpeed { .. } | MissionItem::Jump { .. } => None,
         }
     }

@@ -517,3 +517,5 @@ fn a_landing_interrupted_by_unusable_input_carries_on_descending() {
     assert!(f.run_until(30.0, 20_000, |f| f.input.landed));
     assert_eq!(f.kinds(), [NavEvent::LandingStarted]);
 }
+
+mod delay;

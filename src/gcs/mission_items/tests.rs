@@ -79,7 +79,7 @@ fn zero_acceptance_radius_is_the_default() {
 
 #[test]
 fn refusals_name_the_field() {
-    let cases: [(&str, MISSION_ITEM_INT_DATA, MavMissionResult); 12] = [
+    let cases: [(&str, MISSION_ITEM_INT_DATA, MavMissionResult); 15] = [
         (
             "terrain frame",
             with(|m| m.frame = MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT_INT),
@@ -131,8 +131,26 @@ fn refusals_name_the_field() {
             MAV_MISSION_INVALID_PARAM4,
         ),
         (
-            "NAV_DELAY",
-            with(|m| m.command = MavCmd::MAV_CMD_NAV_DELAY),
+            "NAV_DELAY until 14:30:00",
+            do_item(MavCmd::MAV_CMD_NAV_DELAY, [-1.0, 14.0, 30.0, 0.0]),
+            MAV_MISSION_UNSUPPORTED,
+        ),
+        (
+            "NAV_DELAY −2 s",
+            do_item(MavCmd::MAV_CMD_NAV_DELAY, [-2.0, -1.0, -1.0, -1.0]),
+            MAV_MISSION_INVALID_PARAM1,
+        ),
+        (
+            "NAV_DELAY NaN",
+            do_item(MavCmd::MAV_CMD_NAV_DELAY, [f32::NAN, -1.0, -1.0, -1.0]),
+            MAV_MISSION_INVALID_PARAM1,
+        ),
+        (
+            "VTOL transition (MAVSDK's TRANSITION_TO_FW)",
+            do_item(
+                MavCmd::MAV_CMD_DO_VTOL_TRANSITION,
+                [4.0, 0.0, f32::NAN, f32::NAN],
+            ),
             MAV_MISSION_UNSUPPORTED,
         ),
         (
@@ -144,19 +162,32 @@ fn refusals_name_the_field() {
     for (what, m, want) in cases {
         assert_eq!(result(&m, 1), Err(want), "{what}");
     }
-    // The pilot is told what was refused.
+    // The pilot is told what was refused, and for a delay which form it was.
     let unlimited = with(|m| m.command = MavCmd::MAV_CMD_NAV_LOITER_UNLIM);
     let why = item_from_int(&unlimited, 1).unwrap_err();
     assert_eq!(why.to_string(), "MAV_CMD_NAV_LOITER_UNLIM is not supported");
+    let until = do_item(MavCmd::MAV_CMD_NAV_DELAY, [-1.0, 14.0, 30.0, 0.0]);
+    let why = item_from_int(&until, 1).unwrap_err();
+    assert_eq!(why, Refusal::DelayUntilTimeOfDay);
+    assert!(why.to_string().contains("time of day"), "{why}");
 }
 
-fn do_item(command: MavCmd, params: [f32; 4]) -> MISSION_ITEM_INT_DATA {
+/// An item in MAV_FRAME_MISSION with these parameters, x, y and z.
+fn in_mission_frame(
+    command: MavCmd,
+    params: [f32; 4],
+    (x, y, z): (i32, i32, f32),
+) -> MISSION_ITEM_INT_DATA {
     with(|m| {
         m.command = command;
         m.frame = MavFrame::MAV_FRAME_MISSION;
         [m.param1, m.param2, m.param3, m.param4] = params;
-        (m.x, m.y, m.z) = (0, 0, f32::NAN);
+        (m.x, m.y, m.z) = (x, y, z);
     })
+}
+
+fn do_item(command: MavCmd, params: [f32; 4]) -> MISSION_ITEM_INT_DATA {
+    in_mission_frame(command, params, (0, 0, f32::NAN))
 }
 
 #[test]
@@ -273,6 +304,7 @@ fn every_validation_name_maps_to_a_param() {
         "speed",
         "repeat",
         "yaw",
+        "delay",
         "jump target",
     ] {
         let e = ItemError::Param { name, value: 0.0 };
@@ -313,6 +345,7 @@ fn canonical_forms_round_trip() {
         do_item(MavCmd::MAV_CMD_DO_JUMP, [1.0, 2.0, 0.0, 0.0]),
         do_item(MavCmd::MAV_CMD_DO_JUMP, [0.0, -1.0, 0.0, 0.0]),
         do_item(MavCmd::MAV_CMD_NAV_RETURN_TO_LAUNCH, [0.0; 4]),
+        do_item(MavCmd::MAV_CMD_NAV_DELAY, [3.0, -1.0, -1.0, -1.0]),
     ];
     for (seq, sent) in items.iter().enumerate() {
         let mut sent = sent.clone();
