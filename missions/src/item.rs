@@ -70,6 +70,54 @@ pub enum MissionItem {
     Jump { target: u16, repeat: i32 },
     /// NAV_DELAY: hold where the previous item left the vehicle for `time_s`, then go on.
     Delay { time_s: f64 },
+    /// A camera or gimbal command for a payload this vehicle does not carry: kept as sent
+    /// (seven parameters, NaN where unset) so that a download returns it, passed at once,
+    /// doing nothing else — as PX4 passes them in a mission without a payload.
+    Payload {
+        command: PayloadCommand,
+        params: [f64; 7],
+    },
+}
+
+/// The payload commands a mission may carry, named as MAVLink names them. Any other command
+/// is refused.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PayloadCommand {
+    /// DO_MOUNT_CONFIGURE (204).
+    MountConfigure,
+    /// DO_MOUNT_CONTROL (205): gimbal angles as QGroundControl's camera section and MAVSDK
+    /// before 2.0 write them.
+    MountControl,
+    /// DO_SET_CAM_TRIGG_DIST (206): MAVSDK's start and stop photo distance.
+    SetCamTriggDist,
+    /// DO_GIMBAL_MANAGER_PITCHYAW (1000): MAVSDK's gimbal pitch and yaw.
+    GimbalManagerPitchYaw,
+    /// DO_GIMBAL_MANAGER_CONFIGURE (1001): MAVSDK takes gimbal control before its first
+    /// pitch/yaw and releases it after the last item.
+    GimbalManagerConfigure,
+    /// IMAGE_START_CAPTURE (2000): MAVSDK's take photo and start photo interval.
+    ImageStartCapture,
+    /// IMAGE_STOP_CAPTURE (2001): MAVSDK's stop photo interval.
+    ImageStopCapture,
+    /// VIDEO_START_CAPTURE (2500).
+    VideoStartCapture,
+    /// VIDEO_STOP_CAPTURE (2501).
+    VideoStopCapture,
+}
+
+impl PayloadCommand {
+    /// Every payload command.
+    pub const ALL: [PayloadCommand; 9] = [
+        PayloadCommand::MountConfigure,
+        PayloadCommand::MountControl,
+        PayloadCommand::SetCamTriggDist,
+        PayloadCommand::GimbalManagerPitchYaw,
+        PayloadCommand::GimbalManagerConfigure,
+        PayloadCommand::ImageStartCapture,
+        PayloadCommand::ImageStopCapture,
+        PayloadCommand::VideoStartCapture,
+        PayloadCommand::VideoStopCapture,
+    ];
 }
 
 impl MissionItem {
@@ -78,7 +126,9 @@ impl MissionItem {
     pub fn is_nav(&self) -> bool {
         !matches!(
             self,
-            MissionItem::ChangeSpeed { .. } | MissionItem::Jump { .. }
+            MissionItem::ChangeSpeed { .. }
+                | MissionItem::Jump { .. }
+                | MissionItem::Payload { .. }
         )
     }
 }

@@ -5,5 +5,5 @@
 mod item;
 mod validate;
 
-pub use item::{Altitude, GlobalPosition, Mission, MissionItem, Waypoint};
+pub use item::{Altitude, GlobalPosition, Mission, MissionItem, PayloadCommand, Waypoint};
 pub use validate::{ItemError, MAX_ITEMS, validate_item};

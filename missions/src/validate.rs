@@ -120,15 +120,18 @@ pub fn validate_item(item: &MissionItem, count: usize) -> Result<(), ItemError> 
             check_param("repeat", *repeat as f64, -1.0, 10_000.0)
         }
         MissionItem::Delay { time_s } => check_param("delay", *time_s, 0.0, MAX_WAIT_S),
+        // Kept verbatim for a payload that is not there: no value of theirs matters here.
+        MissionItem::Payload { .. } => Ok(()),
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::item::PayloadCommand;
 
     #[test]
-    fn delays() {
+    fn delays_and_payload_items() {
         let delay = |time_s| MissionItem::Delay { time_s };
         let refused = |name, value| Err(ItemError::Param { name, value });
         let cases = [
@@ -141,6 +144,14 @@ mod tests {
                 "infinite",
                 delay(f64::INFINITY),
                 refused("delay", f64::INFINITY),
+            ),
+            (
+                "gimbal pitch, NaN yaw and rates",
+                MissionItem::Payload {
+                    command: PayloadCommand::GimbalManagerPitchYaw,
+                    params: [-45.0, f64::NAN, f64::NAN, f64::NAN, 12.0, 0.0, 0.0],
+                },
+                Ok(()),
             ),
         ];
         for (what, item, want) in cases {

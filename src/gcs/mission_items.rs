@@ -12,7 +12,9 @@
 use mavlink_io::mavlink::dialects::common::{
     MISSION_ITEM_DATA, MISSION_ITEM_INT_DATA, MavCmd, MavFrame, MavMissionResult, MavMissionType,
 };
-use missions::{Altitude, GlobalPosition, ItemError, MissionItem, Waypoint, validate_item};
+use missions::{
+    Altitude, GlobalPosition, ItemError, MissionItem, PayloadCommand, Waypoint, validate_item,
+};
 
 /// Degrees per unit of MISSION_ITEM_INT.x/y.
 const E7: f64 = 1e7;
@@ -55,6 +57,8 @@ struct Fields {
     params: [f32; 4],
     lat_deg: f64,
     lon_deg: f64,
+    /// x and y as sent: parameters 5 and 6 of an item without a position.
+    raw_xy: [f64; 2],
     z: f32,
 }
 
@@ -68,6 +72,7 @@ impl Fields {
             params: [m.param1, m.param2, m.param3, m.param4],
             lat_deg: m.x as f64 / E7,
             lon_deg: m.y as f64 / E7,
+            raw_xy: [m.x as f64, m.y as f64],
             z: m.z,
         }
     }
@@ -79,12 +84,20 @@ impl Fields {
             params: [m.param1, m.param2, m.param3, m.param4],
             lat_deg: m.x as f64,
             lon_deg: m.y as f64,
+            raw_xy: [m.x as f64, m.y as f64],
             z: m.z,
         }
     }
 
     fn param(&self, n: usize) -> f64 {
         self.params[n - 1] as f64
+    }
+
+    /// All seven parameters as sent.
+    fn all_params(&self) -> [f64; 7] {
+        let [p1, p2, p3, p4] = self.params.map(f64::from);
+        let [x, y] = self.raw_xy;
+        [p1, p2, p3, p4, x, y, self.z as f64]
     }
 
     fn frame_refusal(&self) -> Refusal {
@@ -146,6 +159,22 @@ fn whole(name: &'static str, value: f64, min: f64, max: f64) -> Result<f64, Item
     }
 }
 
+/// MAVLink's number for each payload command (the list itself is
+/// [`PayloadCommand::ALL`]).
+fn payload_cmd(c: PayloadCommand) -> MavCmd {
+    match c {
+        PayloadCommand::MountConfigure => MavCmd::MAV_CMD_DO_MOUNT_CONFIGURE,
+        PayloadCommand::MountControl => MavCmd::MAV_CMD_DO_MOUNT_CONTROL,
+        PayloadCommand::SetCamTriggDist => MavCmd::MAV_CMD_DO_SET_CAM_TRIGG_DIST,
+        PayloadCommand::GimbalManagerPitchYaw => MavCmd::MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW,
+        PayloadCommand::GimbalManagerConfigure => MavCmd::MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE,
+        PayloadCommand::ImageStartCapture => MavCmd::MAV_CMD_IMAGE_START_CAPTURE,
+        PayloadCommand::ImageStopCapture => MavCmd::MAV_CMD_IMAGE_STOP_CAPTURE,
+        PayloadCommand::VideoStartCapture => MavCmd::MAV_CMD_VIDEO_START_CAPTURE,
+        PayloadCommand::VideoStopCapture => MavCmd::MAV_CMD_VIDEO_STOP_CAPTURE,
+    }
+}
+
 fn to_item(f: &Fields) -> Result<MissionItem, Refusal> {
     let item = match f.command {
         MavCmd::MAV_CMD_NAV_WAYPOINT => {
@@ -203,7 +232,17 @@ fn to_item(f: &Fields) -> Result<MissionItem, Refusal> {
             }
             MissionItem::Delay { time_s: f.param(1) }
         }
-        command => return Err(Refusal::Command(command)),
+        command => {
+            let payload = PayloadCommand::ALL
+                .into_iter()
+                .find(|&c| payload_cmd(c) == command)
+                .ok_or(Refusal::Command(command))?;
+            f.check_positionless_frame()?;
+            MissionItem::Payload {
+                command: payload,
+                params: f.all_params(),
+            }
+        }
     };
     Ok(item)
 }
@@ -271,7 +310,8 @@ fn yaw_param(yaw: Option<f64>) -> f32 {
 /// x = y = 0 for "where the vehicle is"; NAV_LAND in GLOBAL_RELATIVE_ALT_INT with z = 0;
 /// RTL, NAV_DELAY and DO_* in MAV_FRAME_MISSION; DO_CHANGE_SPEED and NAV_DELAY as MAVSDK
 /// writes them (ground speed, −1 for the default speed, throttle −1; hour, minute and second
-/// −1).
+/// −1); payload commands with their seven parameters as they came (x and y rounded to whole
+/// numbers, which they are in MISSION_ITEM_INT).
 pub fn item_to_int(item: &MissionItem, seq: u16, to: (u8, u8)) -> MISSION_ITEM_INT_DATA {
     let mission = MavFrame::MAV_FRAME_MISSION;
     let (frame, command, params, (x, y), z) = match *item {
@@ -356,6 +396,15 @@ pub fn item_to_int(item: &MissionItem, seq: u16, to: (u8, u8)) -> MISSION_ITEM_I
             [time_s as f32, -1.0, -1.0, -1.0],
             (0, 0),
             0.0,
+        ),
+        MissionItem::Payload { command, params: p } => (
+            mission,
+            payload_cmd(command),
+            [p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32],
+            // Whole numbers within i32 when they came in MISSION_ITEM_INT; `as` saturates
+            // (NaN: 0) for what a legacy MISSION_ITEM may have carried.
+            (p[4].round() as i32, p[5].round() as i32),
+            p[6] as f32,
         ),
     };
     MISSION_ITEM_INT_DATA {

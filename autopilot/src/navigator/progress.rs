@@ -173,7 +173,9 @@ impl Progress {
             MissionItem::Delay { time_s } => Some(Target::Delay {
                 time_s: positive(Some(*time_s)).unwrap_or(0.0),
             }),
-            MissionItem::ChangeSpeed { .. } | MissionItem::Jump { .. } => None,
+            MissionItem::ChangeSpeed { .. }
+            | MissionItem::Jump { .. }
+            | MissionItem::Payload { .. } => None,
         }
     }
 }
@@ -196,6 +198,11 @@ fn resolve(
                     Some(_) => {}
                     None => *speed = None,
                 }
+                applied.push(i as u16);
+                i += 1;
+            }
+            // Nothing to drive: passed at once, reported like any DO item.
+            MissionItem::Payload { .. } => {
                 applied.push(i as u16);
                 i += 1;
             }

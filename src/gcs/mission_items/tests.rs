@@ -79,7 +79,7 @@ fn zero_acceptance_radius_is_the_default() {
 
 #[test]
 fn refusals_name_the_field() {
-    let cases: [(&str, MISSION_ITEM_INT_DATA, MavMissionResult); 15] = [
+    let cases: [(&str, MISSION_ITEM_INT_DATA, MavMissionResult); 17] = [
         (
             "terrain frame",
             with(|m| m.frame = MavFrame::MAV_FRAME_GLOBAL_TERRAIN_ALT_INT),
@@ -146,10 +146,26 @@ fn refusals_name_the_field() {
             MAV_MISSION_INVALID_PARAM1,
         ),
         (
+            "gimbal pitch in a local frame",
+            with(|m| {
+                m.command = MavCmd::MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW;
+                m.frame = MavFrame::MAV_FRAME_LOCAL_NED;
+            }),
+            MAV_MISSION_UNSUPPORTED_FRAME,
+        ),
+        (
             "VTOL transition (MAVSDK's TRANSITION_TO_FW)",
             do_item(
                 MavCmd::MAV_CMD_DO_VTOL_TRANSITION,
                 [4.0, 0.0, f32::NAN, f32::NAN],
+            ),
+            MAV_MISSION_UNSUPPORTED,
+        ),
+        (
+            "camera trigger interval: a payload command not in the list",
+            do_item(
+                MavCmd::MAV_CMD_DO_SET_CAM_TRIGG_INTERVAL,
+                [2.0, 0.0, 0.0, 0.0],
             ),
             MAV_MISSION_UNSUPPORTED,
         ),
@@ -361,5 +377,116 @@ fn canonical_forms_round_trip() {
         );
         assert_eq!(back.mission_type, MavMissionType::MAV_MISSION_TYPE_MISSION);
         assert_eq!(result(&back, items.len()), Ok(item));
+    }
+}
+
+/// MAVSDK's items for `loiter_time_s`, `gimbal_pitch_deg`/`gimbal_yaw_deg` and each
+/// `camera_action`, as its mission_impl.cpp (v3) writes them, and QGroundControl's gimbal.
+fn mavsdk_extra_items() -> Vec<MISSION_ITEM_INT_DATA> {
+    use MavCmd::*;
+    let nan = f32::NAN;
+    // GIMBAL_MANAGER_FLAGS_ROLL_LOCK | GIMBAL_MANAGER_FLAGS_PITCH_LOCK.
+    let locks = 4 | 8;
+    let item = in_mission_frame;
+    vec![
+        item(MAV_CMD_NAV_DELAY, [3.0, -1.0, -1.0, -1.0], (0, 0, 0.0)),
+        // Gimbal control taken, pitch only, pitch and yaw.
+        item(
+            MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE,
+            [-2.0, -2.0, -1.0, -1.0],
+            (0, 0, 0.0),
+        ),
+        item(
+            MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW,
+            [-45.0, nan, nan, nan],
+            (locks, 0, 0.0),
+        ),
+        item(
+            MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW,
+            [-90.0, 30.0, nan, nan],
+            (locks, 0, 0.0),
+        ),
+        // Take photo, start photo interval 2.5 s, stop it, start and stop video.
+        item(
+            MAV_CMD_IMAGE_START_CAPTURE,
+            [0.0, 0.0, 1.0, 0.0],
+            (0, 0, nan),
+        ),
+        item(
+            MAV_CMD_IMAGE_START_CAPTURE,
+            [0.0, 2.5, 0.0, 0.0],
+            (0, 0, nan),
+        ),
+        item(
+            MAV_CMD_IMAGE_STOP_CAPTURE,
+            [0.0, nan, nan, nan],
+            (0, 0, nan),
+        ),
+        item(
+            MAV_CMD_VIDEO_START_CAPTURE,
+            [0.0, 0.0, nan, nan],
+            (0, 0, nan),
+        ),
+        item(
+            MAV_CMD_VIDEO_STOP_CAPTURE,
+            [0.0, nan, nan, nan],
+            (0, 0, nan),
+        ),
+        // Start photo distance 20 m, stop it.
+        item(
+            MAV_CMD_DO_SET_CAM_TRIGG_DIST,
+            [20.0, 0.0, 1.0, nan],
+            (0, 0, nan),
+        ),
+        item(
+            MAV_CMD_DO_SET_CAM_TRIGG_DIST,
+            [0.0, 0.0, 0.0, nan],
+            (0, 0, nan),
+        ),
+        // Gimbal control released after the last item.
+        item(
+            MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE,
+            [-3.0, -3.0, -1.0, -1.0],
+            (0, 0, 0.0),
+        ),
+        // QGroundControl's camera section: gimbal pitch and yaw, mount mode 2 in z.
+        item(
+            MAV_CMD_DO_MOUNT_CONTROL,
+            [-30.0, 0.0, 90.0, 0.0],
+            (0, 0, 2.0),
+        ),
+    ]
+}
+
+#[test]
+fn mavsdk_delay_gimbal_and_camera_items_come_back_bit_for_bit() {
+    let items = mavsdk_extra_items();
+    for (seq, sent) in items.iter().enumerate() {
+        let command = sent.command;
+        let item = item_from_int(sent, items.len()).unwrap_or_else(|e| panic!("{command:?}: {e}"));
+        assert_eq!(
+            item.is_nav(),
+            command == MavCmd::MAV_CMD_NAV_DELAY,
+            "{command:?}"
+        );
+        let back = item_to_int(&item, seq as u16, (255, 190));
+        assert_eq!(wire(&back), wire(sent), "{item:?}");
+    }
+    assert_eq!(
+        item_from_int(&items[0], 1),
+        Ok(MissionItem::Delay { time_s: 3.0 })
+    );
+}
+
+#[test]
+fn every_payload_command_has_its_own_mav_cmd() {
+    let cmds: Vec<MavCmd> = PayloadCommand::ALL.into_iter().map(payload_cmd).collect();
+    for (i, c) in cmds.iter().enumerate() {
+        assert!(!cmds[..i].contains(c), "{c:?} twice");
+        let Ok(MissionItem::Payload { command, .. }) = item_from_int(&do_item(*c, [0.0; 4]), 1)
+        else {
+            panic!("{c:?}")
+        };
+        assert_eq!(payload_cmd(command), *c);
     }
 }

@@ -1,9 +1,24 @@
-//! Delays in a mission, against the exact vehicle of the parent module.
+//! Delays and payload items in a mission, against the exact vehicle of the parent module.
 
 use super::*;
+use missions::PayloadCommand;
 
 fn delay(time_s: f64) -> MissionItem {
     MissionItem::Delay { time_s }
+}
+
+fn gimbal_pitch(deg: f64) -> MissionItem {
+    MissionItem::Payload {
+        command: PayloadCommand::GimbalManagerPitchYaw,
+        params: [deg, f64::NAN, f64::NAN, f64::NAN, 12.0, 0.0, 0.0],
+    }
+}
+
+fn take_photo() -> MissionItem {
+    MissionItem::Payload {
+        command: PayloadCommand::ImageStartCapture,
+        params: [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, f64::NAN],
+    }
 }
 
 /// When `e` was first reported.
@@ -131,5 +146,43 @@ fn a_zero_delay_passes_at_once() {
     assert_eq!(
         when(&f, NavEvent::ItemReached(0)),
         when(&f, NavEvent::ItemReached(1))
+    );
+}
+
+#[test]
+fn payload_items_pass_at_once_and_the_corner_is_still_rounded() {
+    let items = vec![
+        wp(20.0, 0.0, 10.0, 0.0),
+        gimbal_pitch(-45.0),
+        take_photo(),
+        wp(20.0, 20.0, 10.0, 0.0),
+    ];
+    let mut f = Flight::new(NavigatorParams::default(), Vector3::new(0.0, 0.0, -10.0));
+    f.nav.set_mission(Mission { items });
+    f.start(Task::Mission);
+    assert!(f.run_until(30.0, 20_000, |f| f.has(NavEvent::ItemReached(0))));
+    let mut slowest = f64::MAX;
+    while !f.has(NavEvent::ItemReached(3)) && f.t() < 60.0 {
+        let sp = f.step(20_000);
+        if f.input.pos_ned_m.y < 15.0 {
+            slowest = slowest.min(sp.vel_ned_mps.xy().norm());
+        }
+    }
+    use NavEvent::*;
+    println!("through the payload items: slowest {slowest:.2} m/s before the last leg's end");
+    assert_eq!(
+        f.kinds(),
+        [
+            ItemReached(0),
+            ItemReached(1),
+            ItemReached(2),
+            CurrentChanged(3),
+            ItemReached(3),
+            MissionDone
+        ]
+    );
+    assert!(
+        slowest > 1.0,
+        "the corner was flown, not stopped at: {slowest}"
     );
 }
