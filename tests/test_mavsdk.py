@@ -161,18 +161,45 @@ def test_action_takeoff_hold_land(start_sitl, launch):
     assert abs(landed_alt) < 0.5
 
 
+def mission_item(home, north_m: float, east_m: float, alt_m: float, speed: float,
+                 fly_through: bool, gimbal_pitch_deg: float = math.nan,
+                 camera_action=MissionItem.CameraAction.NONE, loiter_time_s: float = math.nan):
+    """((latitude, longitude), MAVSDK MissionItem) `north_m`, `east_m` from `home`, the fields
+    not named here unset."""
+    dlat, dlon = offset_deg(home.latitude_deg, north_m, east_m)
+    lat, lon = home.latitude_deg + dlat, home.longitude_deg + dlon
+    nan = math.nan
+    return (lat, lon), MissionItem(lat, lon, alt_m, speed, fly_through, gimbal_pitch_deg, nan,
+                                   camera_action, loiter_time_s, nan, nan, nan, nan,
+                                   MissionItem.VehicleAction.NONE)
+
+
+def watch_progress(drone, rec, into: list):
+    """A task appending (simulated time, current, total) for each mission_progress."""
+    async def watch():
+        async for p in drone.mission.mission_progress():
+            into.append((rec.t_us, p.current, p.total))
+    return asyncio.ensure_future(watch())
+
+
+def same_or_both_nan(a: float, b: float, tol: float = 1e-3) -> bool:
+    return (math.isnan(a) and math.isnan(b)) or abs(a - b) <= tol
+
+
 def assert_download_is_upload(plan, downloaded):
     """The download is the upload as MAVSDK reads it back (a NaN acceptance radius travels
-    as MAVSDK's fly-through default, 3 m)."""
+    as MAVSDK's default: 3 m flown through, 1 m stopped at)."""
     assert len(downloaded.mission_items) == len(plan.mission_items)
-    for up, down in zip(plan.mission_items, downloaded.mission_items):
+    for i, (up, down) in enumerate(zip(plan.mission_items, downloaded.mission_items)):
         assert down.latitude_deg == pytest.approx(up.latitude_deg, abs=2e-7)
         assert down.longitude_deg == pytest.approx(up.longitude_deg, abs=2e-7)
         assert down.relative_altitude_m == pytest.approx(up.relative_altitude_m, abs=1e-3)
-        assert down.speed_m_s == pytest.approx(up.speed_m_s, abs=1e-3)
         assert down.is_fly_through == up.is_fly_through
-        assert down.acceptance_radius_m == pytest.approx(3.0)
+        assert down.acceptance_radius_m == pytest.approx(3.0 if up.is_fly_through else 1.0)
         assert math.isnan(down.yaw_deg)
+        for name in ("speed_m_s", "loiter_time_s", "gimbal_pitch_deg", "gimbal_yaw_deg"):
+            assert same_or_both_nan(getattr(down, name), getattr(up, name)), \
+                f"item {i} {name}: uploaded {getattr(up, name)}, downloaded {getattr(down, name)}"
         assert down.vehicle_action == up.vehicle_action
         assert down.camera_action == up.camera_action
 
@@ -187,27 +214,14 @@ def test_mission_square_then_rtl(start_sitl, launch):
         drone = await connect(server)
         rec = await Recorder(drone).start()
         progress = []
-
-        async def watch_progress():
-            async for p in drone.mission.mission_progress():
-                progress.append((rec.t_us, p.current, p.total))
-
-        progress_task = asyncio.ensure_future(watch_progress())
+        progress_task = watch_progress(drone, rec, progress)
         try:
             await wait_healthy(drone)
             # Where the vehicle stands (home is set where it arms): the mission's reference.
             home = await first(drone.telemetry.position(), lambda p: True, 5, "position")
-            points = []
-            items = []
-            for north, east in offsets:
-                dlat, dlon = offset_deg(home.latitude_deg, north, east)
-                points.append((home.latitude_deg + dlat, home.longitude_deg + dlon))
-                items.append(MissionItem(points[-1][0], points[-1][1], alt_m, speed, True,
-                                         float("nan"), float("nan"),
-                                         MissionItem.CameraAction.NONE, float("nan"),
-                                         float("nan"), float("nan"), float("nan"),
-                                         float("nan"), MissionItem.VehicleAction.NONE))
-            plan = MissionPlan(items)
+            points, items = zip(*(mission_item(home, north, east, alt_m, speed, True)
+                                  for north, east in offsets))
+            plan = MissionPlan(list(items))
             await bounded(drone.mission.set_return_to_launch_after_mission(True), REQUEST_S,
                           "set_return_to_launch_after_mission")
             await bounded(drone.mission.upload_mission(plan), REQUEST_S, "upload_mission")
@@ -282,6 +296,68 @@ def test_mission_square_then_rtl(start_sitl, launch):
     # The return is judged by where the vehicle came down: AUTO.RTL may fall between two
     # wall-clock heartbeats at --speed max (see the action test).
     assert home_dist < 2.0 and abs(landed.relative_altitude_m) < 0.5
+
+
+def test_mission_with_loiter_time_gimbal_and_camera(start_sitl, launch):
+    """loiter_time_s (MAVSDK sends NAV_DELAY after the waypoint), a gimbal pitch
+    (DO_GIMBAL_MANAGER_CONFIGURE + PITCHYAW, released after the last item) and a photo
+    (IMAGE_START_CAPTURE): accepted, read back as sent, flown in order. The vehicle has no
+    gimbal or camera; the delay holds it at its waypoint."""
+    sitl = start_sitl()
+    server = start_mavsdk_server(launch, sitl)
+    alt_m, speed, delay_s = 10.0, 5.0, 3.0
+
+    async def run():
+        drone = await connect(server)
+        rec = await Recorder(drone).start()
+        progress = []
+        progress_task = watch_progress(drone, rec, progress)
+        try:
+            await wait_healthy(drone)
+            home = await first(drone.telemetry.position(), lambda p: True, 5, "position")
+            points, items = zip(
+                mission_item(home, 20.0, 0.0, alt_m, speed, False, loiter_time_s=delay_s),
+                mission_item(home, 20.0, 20.0, alt_m, speed, True, gimbal_pitch_deg=-45.0,
+                             camera_action=MissionItem.CameraAction.TAKE_PHOTO),
+                mission_item(home, 0.0, 20.0, alt_m, speed, True))
+            plan = MissionPlan(list(items))
+            await bounded(drone.mission.upload_mission(plan), REQUEST_S, "upload_mission")
+            downloaded = await bounded(drone.mission.download_mission(), REQUEST_S,
+                                       "download_mission")
+            await bounded(drone.action.arm(), REQUEST_S, "arm")
+            t_start = rec.t_us
+            await bounded(drone.mission.start_mission(), REQUEST_S, "start_mission")
+            await rec.until(lambda: progress and progress[-1][1] == progress[-1][2] == 3, 60,
+                            f"mission progress 3/3 (progress so far {progress})", sim_s=90)
+            finished = await bounded(drone.mission.is_mission_finished(), REQUEST_S,
+                                     "is_mission_finished")
+            return (plan, downloaded, points, list(progress), finished,
+                    rec.since(rec.position, t_start), rec.texts())
+        finally:
+            progress_task.cancel()
+            await asyncio.gather(progress_task, return_exceptions=True)
+            await rec.stop()
+
+    plan, downloaded, points, progress, finished, flown, texts = asyncio.run(run())
+
+    # Time within 1 m of the delay's waypoint: MAVSDK's 0.5 s hold there and the 3 s delay,
+    # with the way in and out (4.6 to 4.8 s measured; 2.2 s without the delay).
+    near = [s.t_us for s in flown
+            if horizontal_m(*points[0], s.value.latitude_deg, s.value.longitude_deg) <= 1.0]
+    dwell_s = (near[-1] - near[0]) / 1e6 if near else 0.0
+    closest = [min(horizontal_m(lat, lon, s.value.latitude_deg, s.value.longitude_deg)
+                   for s in flown) for lat, lon in points]
+    currents = [c for _, c, _ in progress]
+    print(f"\nmission with delay and payload: progress {progress}; finished {finished}; "
+          f"{dwell_s:.2f} s sim within 1 m of the delay's waypoint ({len(near)} positions); "
+          f"closest approach {[round(c, 2) for c in closest]} m; STATUSTEXT {texts}")
+    assert_download_is_upload(plan, downloaded)
+    assert all(total == 3 for _, _, total in progress)
+    assert currents == sorted(currents) and currents[-1] == 3
+    assert set(range(1, 4)) <= set(currents), f"progress skipped items: {currents}"
+    assert finished is True
+    assert delay_s + 0.5 <= dwell_s <= delay_s + 3.5, f"held {dwell_s} s at the delay"
+    assert closest[0] <= 1.0 and all(c <= 3.0 + 0.5 for c in closest[1:])
 
 
 def test_offboard_velocity_position_and_setpoint_loss(start_sitl, launch):

@@ -104,6 +104,15 @@ fn take_off(sim: &mut Sim) {
     .expect("takeoff completes");
 }
 
+/// Where the vehicle set its home (the waypoints below are placed from it).
+fn home_position(sim: &mut Sim) -> airframe::frames::Geodetic {
+    sim.vehicle_mut()
+        .expect("vehicle")
+        .home()
+        .expect("home")
+        .position
+}
+
 /// A fly-through waypoint 5 m above home, `north_m` and `east_m` from it.
 fn waypoint_5m_up(
     home: &airframe::frames::Geodetic,
@@ -365,12 +374,7 @@ fn a_mission_from_the_ground_takes_off_flies_its_items_lands_and_reports_each() 
         SimOptions::default(),
     );
     wait_ready(&mut sim);
-    let home = sim
-        .vehicle_mut()
-        .expect("vehicle")
-        .home()
-        .expect("home")
-        .position;
+    let home = home_position(&mut sim);
     let wp = |north_m, east_m| waypoint_5m_up(&home, north_m, east_m);
     let mission = Mission {
         items: vec![
@@ -419,12 +423,7 @@ fn a_mission_paused_by_hold_stops_there_and_resumes_where_it_was() {
     use autopilot::status::MissionState;
     use missions::Mission;
     let mut sim = airborne(VehicleParams::default());
-    let home = sim
-        .vehicle_mut()
-        .expect("vehicle")
-        .home()
-        .expect("home")
-        .position;
+    let home = home_position(&mut sim);
     let wp = |north_m, east_m| waypoint_5m_up(&home, north_m, east_m);
     sim.vehicle_mut().expect("vehicle").set_mission(Mission {
         items: vec![wp(10.0, 0.0), wp(30.0, 0.0), wp(30.0, 20.0)],
@@ -480,4 +479,103 @@ fn a_mission_paused_by_hold_stops_there_and_resumes_where_it_was() {
     .expect("the mission completes after the resume");
     println!("items reached {reached:?}");
     assert_eq!(reached, vec![0, 1, 2]);
+}
+
+#[test]
+fn a_delay_holds_its_time_and_gimbal_and_camera_items_pass_at_once() {
+    use autopilot::navigator::NavEvent;
+    use missions::{Mission, MissionItem, PayloadCommand};
+    let mut sim = airborne(VehicleParams::default());
+    let home = home_position(&mut sim);
+    let wp = |north_m, east_m| waypoint_5m_up(&home, north_m, east_m);
+    // A stop-at waypoint and a 3 s delay, then a gimbal pitch and a photo on a fly-through
+    // waypoint, with the gimbal released at the end, as MAVSDK sends its items. The waypoint
+    // holds 2 s (MAVSDK's 0.5 s leaves the vehicle still creeping in, about 0.45 m, when the
+    // delay begins; test_mavsdk.py flies that form), so the drift measured is the delay's.
+    let mut stop = wp(10.0, 0.0);
+    if let MissionItem::Waypoint(w) = &mut stop {
+        (w.hold_s, w.acceptance_radius_m) = (2.0, Some(1.0));
+    }
+    let payload = |command, params| MissionItem::Payload { command, params };
+    let nan = f64::NAN;
+    let items = vec![
+        stop,
+        MissionItem::Delay { time_s: 3.0 },
+        wp(10.0, 10.0),
+        payload(
+            PayloadCommand::GimbalManagerConfigure,
+            [-2.0, -2.0, -1.0, -1.0, 0.0, 0.0, 0.0],
+        ),
+        payload(
+            PayloadCommand::GimbalManagerPitchYaw,
+            [-45.0, nan, nan, nan, 12.0, 0.0, 0.0],
+        ),
+        payload(
+            PayloadCommand::ImageStartCapture,
+            [0.0, 0.0, 1.0, 0.0, 0.0, 0.0, nan],
+        ),
+        wp(0.0, 10.0),
+        payload(
+            PayloadCommand::GimbalManagerConfigure,
+            [-3.0, -3.0, -1.0, -1.0, 0.0, 0.0, 0.0],
+        ),
+    ];
+    let n = items.len() as u16;
+    sim.vehicle_mut()
+        .expect("vehicle")
+        .set_mission(Mission { items });
+    assert_eq!(
+        command(&mut sim, Command::MissionStart { first: None }),
+        CommandResult::Accepted
+    );
+    let mut reached: Vec<(u16, f64)> = Vec::new();
+    let mut done = false;
+    // Truth position when the delay began, the farthest it got from there during the delay,
+    // and the slowest ground speed over the 2 s after the fly-through waypoint.
+    let mut delay_start: Option<nalgebra::Vector3<f64>> = None;
+    let mut drift = 0.0f64;
+    let mut slowest_after_corner = f64::MAX;
+    run_until(&mut sim, 90.0, |s| {
+        let t = s.time_s();
+        for e in s.vehicle_mut().expect("vehicle").take_nav_events() {
+            match e {
+                NavEvent::ItemReached(i) => reached.push((i, t)),
+                NavEvent::MissionDone => done = true,
+                _ => {}
+            }
+        }
+        let truth = s.truth();
+        let at = |i| reached.iter().find(|r| r.0 == i).map(|r| r.1);
+        match (at(0), at(1), at(2)) {
+            (Some(_), None, _) => {
+                let p0 = *delay_start.get_or_insert(truth.state.pos_ned_m);
+                drift = drift.max((truth.state.pos_ned_m - p0).norm());
+            }
+            (_, _, Some(t2)) if t - t2 <= 2.0 => {
+                slowest_after_corner = slowest_after_corner.min(truth.vel_ned_mps.xy().norm());
+            }
+            _ => {}
+        }
+        done
+    })
+    .expect("the mission completes");
+    let at = |i| reached.iter().find(|r| r.0 == i).map(|r| r.1).unwrap();
+    let held = at(1) - at(0);
+    println!(
+        "delay {held:.3} s, drift {drift:.3} m; payload items reached {:?} s after the \
+         waypoint before them; slowest {slowest_after_corner:.2} m/s over the 2 s after it",
+        [3, 4, 5].map(|i| at(i) - at(2))
+    );
+    let order: Vec<u16> = reached.iter().map(|r| r.0).collect();
+    assert_eq!(order, (0..n).collect::<Vec<_>>());
+    // One navigator frame (50 Hz) either side.
+    assert!((held - 3.0).abs() <= 0.02, "delay lasted {held} s");
+    assert!(drift <= 0.5, "drifted {drift} m while delaying");
+    for i in [3, 4, 5] {
+        assert_eq!(at(i), at(2), "item {i} passed at once");
+    }
+    assert!(
+        slowest_after_corner > 1.0,
+        "flown through, not stopped: {slowest_after_corner}"
+    );
 }
