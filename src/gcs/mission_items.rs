@@ -12,13 +12,43 @@
 use mavlink_io::mavlink::dialects::common::{
     MISSION_ITEM_DATA, MISSION_ITEM_INT_DATA, MavCmd, MavFrame, MavMissionResult, MavMissionType,
 };
-use missions::{Altitude, GlobalPosition, ItemError, MissionItem, Waypoint, validate_item};
+use missions::{
+    Altitude, GlobalPosition, ItemError, MissionItem, PayloadCommand, Waypoint, validate_item,
+};
 
 /// Degrees per unit of MISSION_ITEM_INT.x/y.
 const E7: f64 = 1e7;
 
 /// DO_CHANGE_SPEED speed type 1: ground speed (what a multicopter's cruise speed is).
 const SPEED_TYPE_GROUND: f32 = 1.0;
+
+/// Why an item is refused: what the pilot is told; [`Refusal::result`] is the MISSION_ACK.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum Refusal {
+    #[error("{0:?} is not supported")]
+    Command(MavCmd),
+    #[error("{command:?} is not supported in frame {frame:?}")]
+    Frame { command: MavCmd, frame: MavFrame },
+    /// NAV_DELAY's other form: param1 −1, wait until the hour, minute and second in params
+    /// 2–4 (PX4 reads it; no clock of the day here to read it against).
+    #[error("NAV_DELAY until a time of day is not supported")]
+    DelayUntilTimeOfDay,
+    #[error(transparent)]
+    Item(#[from] ItemError),
+}
+
+impl Refusal {
+    /// The MAV_MISSION_RESULT that refuses the item.
+    pub fn result(&self) -> MavMissionResult {
+        match self {
+            Refusal::Command(_) | Refusal::DelayUntilTimeOfDay => {
+                MavMissionResult::MAV_MISSION_UNSUPPORTED
+            }
+            Refusal::Frame { .. } => MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME,
+            Refusal::Item(e) => item_error_result(e),
+        }
+    }
+}
 
 /// What an item says, whichever message carried it: positions in degrees.
 struct Fields {
@@ -27,6 +57,8 @@ struct Fields {
     params: [f32; 4],
     lat_deg: f64,
     lon_deg: f64,
+    /// x and y as sent: parameters 5 and 6 of an item without a position.
+    raw_xy: [f64; 2],
     z: f32,
 }
 
@@ -40,6 +72,7 @@ impl Fields {
             params: [m.param1, m.param2, m.param3, m.param4],
             lat_deg: m.x as f64 / E7,
             lon_deg: m.y as f64 / E7,
+            raw_xy: [m.x as f64, m.y as f64],
             z: m.z,
         }
     }
@@ -51,12 +84,27 @@ impl Fields {
             params: [m.param1, m.param2, m.param3, m.param4],
             lat_deg: m.x as f64,
             lon_deg: m.y as f64,
+            raw_xy: [m.x as f64, m.y as f64],
             z: m.z,
         }
     }
 
     fn param(&self, n: usize) -> f64 {
         self.params[n - 1] as f64
+    }
+
+    /// All seven parameters as sent.
+    fn all_params(&self) -> [f64; 7] {
+        let [p1, p2, p3, p4] = self.params.map(f64::from);
+        let [x, y] = self.raw_xy;
+        [p1, p2, p3, p4, x, y, self.z as f64]
+    }
+
+    fn frame_refusal(&self) -> Refusal {
+        Refusal::Frame {
+            command: self.command,
+            frame: self.frame,
+        }
     }
 
     /// Yaw in param4, degrees; NaN: the navigator's choice.
@@ -83,10 +131,8 @@ impl Fields {
         }
     }
 
-    fn position(&self) -> Result<GlobalPosition, MavMissionResult> {
-        let alt = self
-            .altitude()
-            .ok_or(MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME)?;
+    fn position(&self) -> Result<GlobalPosition, Refusal> {
+        let alt = self.altitude().ok_or(self.frame_refusal())?;
         Ok(GlobalPosition {
             lat_deg: self.lat_deg,
             lon_deg: self.lon_deg,
@@ -95,22 +141,41 @@ impl Fields {
     }
 
     /// Items without a position (RTL, DO_*) take MAV_FRAME_MISSION or any global frame.
-    fn check_positionless_frame(&self) -> Result<(), MavMissionResult> {
+    fn check_positionless_frame(&self) -> Result<(), Refusal> {
         if self.frame == MavFrame::MAV_FRAME_MISSION || self.altitude().is_some() {
             Ok(())
         } else {
-            Err(MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME)
+            Err(self.frame_refusal())
         }
     }
 }
 
-/// A whole number in `min..=max` from a float parameter.
-fn whole(value: f64, min: f64, max: f64) -> Option<f64> {
-    (value.is_finite() && value.fract() == 0.0 && (min..=max).contains(&value)).then_some(value)
+/// A whole number in `min..=max` from float parameter `name`.
+fn whole(name: &'static str, value: f64, min: f64, max: f64) -> Result<f64, ItemError> {
+    if value.is_finite() && value.fract() == 0.0 && (min..=max).contains(&value) {
+        Ok(value)
+    } else {
+        Err(ItemError::Param { name, value })
+    }
 }
 
-fn to_item(f: &Fields) -> Result<MissionItem, MavMissionResult> {
-    use MavMissionResult::*;
+/// MAVLink's number for each payload command (the list itself is
+/// [`PayloadCommand::ALL`]).
+fn payload_cmd(c: PayloadCommand) -> MavCmd {
+    match c {
+        PayloadCommand::MountConfigure => MavCmd::MAV_CMD_DO_MOUNT_CONFIGURE,
+        PayloadCommand::MountControl => MavCmd::MAV_CMD_DO_MOUNT_CONTROL,
+        PayloadCommand::SetCamTriggDist => MavCmd::MAV_CMD_DO_SET_CAM_TRIGG_DIST,
+        PayloadCommand::GimbalManagerPitchYaw => MavCmd::MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW,
+        PayloadCommand::GimbalManagerConfigure => MavCmd::MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE,
+        PayloadCommand::ImageStartCapture => MavCmd::MAV_CMD_IMAGE_START_CAPTURE,
+        PayloadCommand::ImageStopCapture => MavCmd::MAV_CMD_IMAGE_STOP_CAPTURE,
+        PayloadCommand::VideoStartCapture => MavCmd::MAV_CMD_VIDEO_START_CAPTURE,
+        PayloadCommand::VideoStopCapture => MavCmd::MAV_CMD_VIDEO_STOP_CAPTURE,
+    }
+}
+
+fn to_item(f: &Fields) -> Result<MissionItem, Refusal> {
     let item = match f.command {
         MavCmd::MAV_CMD_NAV_WAYPOINT => {
             let radius = f.param(2);
@@ -122,7 +187,7 @@ fn to_item(f: &Fields) -> Result<MissionItem, MavMissionResult> {
             })
         }
         MavCmd::MAV_CMD_NAV_TAKEOFF => MissionItem::Takeoff {
-            alt: f.altitude().ok_or(MAV_MISSION_UNSUPPORTED_FRAME)?,
+            alt: f.altitude().ok_or(f.frame_refusal())?,
             lat_lon_deg: f.optional_lat_lon(),
             yaw_deg: f.yaw_deg(),
         },
@@ -133,7 +198,7 @@ fn to_item(f: &Fields) -> Result<MissionItem, MavMissionResult> {
         },
         MavCmd::MAV_CMD_NAV_LAND => {
             // The landing altitude (z) is the ground wherever the vehicle comes down.
-            f.altitude().ok_or(MAV_MISSION_UNSUPPORTED_FRAME)?;
+            f.altitude().ok_or(f.frame_refusal())?;
             MissionItem::Land {
                 lat_lon_deg: f.optional_lat_lon(),
                 yaw_deg: f.yaw_deg(),
@@ -153,40 +218,49 @@ fn to_item(f: &Fields) -> Result<MissionItem, MavMissionResult> {
         }
         MavCmd::MAV_CMD_DO_JUMP => {
             f.check_positionless_frame()?;
-            let target =
-                whole(f.param(1), 0.0, u16::MAX as f64).ok_or(MAV_MISSION_INVALID_PARAM1)?;
-            let repeat = whole(f.param(2), i32::MIN as f64, i32::MAX as f64)
-                .ok_or(MAV_MISSION_INVALID_PARAM2)?;
+            let target = whole("jump target", f.param(1), 0.0, u16::MAX as f64)?;
+            let repeat = whole("repeat", f.param(2), i32::MIN as f64, i32::MAX as f64)?;
             MissionItem::Jump {
                 target: target as u16,
                 repeat: repeat as i32,
             }
         }
-        _ => return Err(MAV_MISSION_UNSUPPORTED),
+        MavCmd::MAV_CMD_NAV_DELAY => {
+            f.check_positionless_frame()?;
+            if f.param(1) == -1.0 {
+                return Err(Refusal::DelayUntilTimeOfDay);
+            }
+            MissionItem::Delay { time_s: f.param(1) }
+        }
+        command => {
+            let payload = PayloadCommand::ALL
+                .into_iter()
+                .find(|&c| payload_cmd(c) == command)
+                .ok_or(Refusal::Command(command))?;
+            f.check_positionless_frame()?;
+            MissionItem::Payload {
+                command: payload,
+                params: f.all_params(),
+            }
+        }
     };
     Ok(item)
 }
 
-fn checked(f: &Fields, count: usize) -> Result<MissionItem, MavMissionResult> {
+fn checked(f: &Fields, count: usize) -> Result<MissionItem, Refusal> {
     let item = to_item(f)?;
-    validate_item(&item, count).map_err(|e| item_error_result(&e))?;
+    validate_item(&item, count)?;
     Ok(item)
 }
 
-/// The item a MISSION_ITEM_INT describes, as item of a mission of `count` items, or the
-/// MAV_MISSION_RESULT that refuses it.
-pub fn item_from_int(
-    m: &MISSION_ITEM_INT_DATA,
-    count: usize,
-) -> Result<MissionItem, MavMissionResult> {
+/// The item a MISSION_ITEM_INT describes, as item of a mission of `count` items, or why it
+/// is refused.
+pub fn item_from_int(m: &MISSION_ITEM_INT_DATA, count: usize) -> Result<MissionItem, Refusal> {
     checked(&Fields::from_int(m), count)
 }
 
 /// The item a legacy MISSION_ITEM (float degrees in x/y) describes; as [`item_from_int`].
-pub fn item_from_float(
-    m: &MISSION_ITEM_DATA,
-    count: usize,
-) -> Result<MissionItem, MavMissionResult> {
+pub fn item_from_float(m: &MISSION_ITEM_DATA, count: usize) -> Result<MissionItem, Refusal> {
     checked(&Fields::from_float(m), count)
 }
 
@@ -198,9 +272,10 @@ pub fn item_error_result(e: &ItemError) -> MavMissionResult {
         ItemError::Longitude(_) => MAV_MISSION_INVALID_PARAM6_Y,
         ItemError::Altitude(_) => MAV_MISSION_INVALID_PARAM7,
         ItemError::JumpTarget { .. } => MAV_MISSION_INVALID_PARAM1,
-        // The names `missions::validate_item` gives, where each item keeps that value.
+        // The names `missions::validate_item` and `whole` give, where each item keeps that
+        // value.
         ItemError::Param { name, .. } => match *name {
-            "hold" | "loiter time" => MAV_MISSION_INVALID_PARAM1,
+            "hold" | "loiter time" | "delay" | "jump target" => MAV_MISSION_INVALID_PARAM1,
             "acceptance radius" | "speed" | "repeat" => MAV_MISSION_INVALID_PARAM2,
             "yaw" => MAV_MISSION_INVALID_PARAM4,
             _ => MAV_MISSION_INVALID,
@@ -233,8 +308,10 @@ fn yaw_param(yaw: Option<f64>) -> f32 {
 /// Canonical forms: NAV_WAYPOINT, NAV_TAKEOFF and NAV_LOITER_TIME in GLOBAL_RELATIVE_ALT_INT
 /// or GLOBAL_INT as their altitude says, yaw NaN when unset, acceptance radius 0 when unset,
 /// x = y = 0 for "where the vehicle is"; NAV_LAND in GLOBAL_RELATIVE_ALT_INT with z = 0;
-/// RTL and DO_* in MAV_FRAME_MISSION; DO_CHANGE_SPEED as MAVSDK writes it (ground speed,
-/// −1 for the default speed, throttle −1).
+/// RTL, NAV_DELAY and DO_* in MAV_FRAME_MISSION; DO_CHANGE_SPEED and NAV_DELAY as MAVSDK
+/// writes them (ground speed, −1 for the default speed, throttle −1; hour, minute and second
+/// −1); payload commands with their seven parameters as they came (x and y rounded to whole
+/// numbers, which they are in MISSION_ITEM_INT).
 pub fn item_to_int(item: &MissionItem, seq: u16, to: (u8, u8)) -> MISSION_ITEM_INT_DATA {
     let mission = MavFrame::MAV_FRAME_MISSION;
     let (frame, command, params, (x, y), z) = match *item {
@@ -312,6 +389,22 @@ pub fn item_to_int(item: &MissionItem, seq: u16, to: (u8, u8)) -> MISSION_ITEM_I
             [target as f32, repeat as f32, 0.0, 0.0],
             (0, 0),
             0.0,
+        ),
+        MissionItem::Delay { time_s } => (
+            mission,
+            MavCmd::MAV_CMD_NAV_DELAY,
+            [time_s as f32, -1.0, -1.0, -1.0],
+            (0, 0),
+            0.0,
+        ),
+        MissionItem::Payload { command, params: p } => (
+            mission,
+            payload_cmd(command),
+            [p[0] as f32, p[1] as f32, p[2] as f32, p[3] as f32],
+            // Whole numbers within i32 when they came in MISSION_ITEM_INT; `as` saturates
+            // (NaN: 0) for what a legacy MISSION_ITEM may have carried.
+            (p[4].round() as i32, p[5].round() as i32),
+            p[6] as f32,
         ),
     };
     MISSION_ITEM_INT_DATA {

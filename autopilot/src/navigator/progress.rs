@@ -39,6 +39,9 @@ pub(crate) enum Target {
     Land { north_east: Option<(f64, f64)> },
     /// Hand over to RTL.
     Return,
+    /// Hold where the trajectory ends (where the item before left the vehicle) for
+    /// `time_s`, counted from the item's start.
+    Delay { time_s: f64 },
 }
 
 /// A NAV item ahead and the cruise speed that will be in effect flying to it.
@@ -167,7 +170,12 @@ impl Progress {
                 },
             }),
             MissionItem::ReturnToLaunch => Some(Target::Return),
-            MissionItem::ChangeSpeed { .. } | MissionItem::Jump { .. } => None,
+            MissionItem::Delay { time_s } => Some(Target::Delay {
+                time_s: positive(Some(*time_s)).unwrap_or(0.0),
+            }),
+            MissionItem::ChangeSpeed { .. }
+            | MissionItem::Jump { .. }
+            | MissionItem::Payload { .. } => None,
         }
     }
 }
@@ -190,6 +198,11 @@ fn resolve(
                     Some(_) => {}
                     None => *speed = None,
                 }
+                applied.push(i as u16);
+                i += 1;
+            }
+            // Nothing to drive: passed at once, reported like any DO item.
+            MissionItem::Payload { .. } => {
                 applied.push(i as u16);
                 i += 1;
             }
