@@ -3,8 +3,9 @@
 //!
 //! The same core physics as the plant, simplified: first-order motor lag, thrust kT·ω² and
 //! reaction torque kQ·ω² per rotor, rotor angular momentum (gyroscopic and spin-up torques —
-//! the spin-up torque dominates a small quad's fast yaw response), linear drag, gravity;
-//! semi-implicit Euler at 1 kHz. No ground, wind, battery or sensor models.
+//! the spin-up torque dominates a small quad's fast yaw response), linear drag and rotor
+//! drag (the larger share of a small quad's drag, which the velocity loop feeds forward),
+//! gravity; semi-implicit Euler at 1 kHz. No ground, wind, battery or sensor models.
 
 use airframe::frames::GRAVITY_MPS2;
 use airframe::{Airframe, MAX_CHANNELS, MAX_ROTORS, omega_from_command};
@@ -61,7 +62,7 @@ impl TestSim {
         let spec = self.af.rotor;
         let mut force_z = 0.0;
         let mut torque = Vector3::zeros();
-        let (mut h_rotor, mut h_rotor_dot) = (0.0, 0.0);
+        let (mut h_rotor, mut h_rotor_dot, mut omega_sum) = (0.0, 0.0, 0.0);
         for (i, rotor) in self.af.rotors.iter().enumerate() {
             let cmd = omega_from_command(
                 controls[rotor.channel],
@@ -79,6 +80,7 @@ impl TestSim {
             torque.z -= s * spec.kq * w * w;
             h_rotor += s * spec.jr_kgm2 * w;
             h_rotor_dot += s * spec.jr_kgm2 * w_dot;
+            omega_sum += w;
             self.rotor_radps[i] = w + w_dot * h;
         }
         let w = self.rate_radps;
@@ -90,7 +92,13 @@ impl TestSim {
         self.q *= UnitQuaternion::from_scaled_axis(self.rate_radps * h);
 
         let v_body = self.q.inverse_transform_vector(&self.vel_ned_mps);
-        let f_body = Vector3::new(0.0, 0.0, force_z) - v_body * self.af.linear_drag_n_per_mps;
+        let mut f_body = Vector3::new(0.0, 0.0, force_z) - v_body * self.af.linear_drag_n_per_mps;
+        if self.af.effects.rotor_drag {
+            // −c·Σω·v across the rotor discs, as the plant has it.
+            let c = spec.rotor_drag_ns_per_m_rad * omega_sum;
+            f_body.x -= c * v_body.x;
+            f_body.y -= c * v_body.y;
+        }
         let acc = self.q * f_body / self.af.mass_kg + Vector3::new(0.0, 0.0, GRAVITY_MPS2);
         self.vel_ned_mps += acc * h;
         self.pos_ned_m += self.vel_ned_mps * h;
