@@ -1,0 +1,157 @@
+//! Unit tests of the position/velocity loops: signs, limits and anti-windup.
+
+use super::*;
+use nalgebra::UnitQuaternion;
+
+const DT: f64 = 0.02;
+
+fn tilt_deg(q: &UnitQuaternion<f64>) -> f64 {
+    (q * Vector3::z()).z.clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+fn step(
+    c: &mut PositionController,
+    pos: Vector3<f64>,
+    sp: &TrajectorySetpoint,
+) -> AttitudeSetpoint {
+    c.update(pos, Vector3::zeros(), 0.0, sp, DT)
+}
+
+#[test]
+fn at_the_setpoint_it_hovers_level_facing_the_yaw() {
+    let p = ControlParams::default();
+    let mut c = PositionController::new(&p);
+    let at = Vector3::new(3.0, -2.0, -10.0);
+    let out = step(&mut c, at, &TrajectorySetpoint::position(at, 1.2));
+    assert!((out.thrust_norm - p.mpc_thr_hover).abs() < 1e-12);
+    let (roll, pitch, yaw) = out.q_sp.euler_angles();
+    assert!(roll.abs() < 1e-12 && pitch.abs() < 1e-12 && (yaw - 1.2).abs() < 1e-12);
+    assert_eq!(out.yaw_rate_ff_radps, 0.0);
+}
+
+#[test]
+fn signs_north_east_up() {
+    let mut c = PositionController::new(&ControlParams::default());
+    let north = step(
+        &mut c,
+        Vector3::zeros(),
+        &TrajectorySetpoint::position(Vector3::x(), 0.0),
+    );
+    let (_, pitch, _) = north.q_sp.euler_angles();
+    assert!(pitch < 0.0, "nose down to go north");
+    let east = step(
+        &mut c,
+        Vector3::zeros(),
+        &TrajectorySetpoint::position(Vector3::y(), 0.0),
+    );
+    assert!(east.q_sp.euler_angles().0 > 0.0, "roll right to go east");
+    let up = step(
+        &mut c,
+        Vector3::zeros(),
+        &TrajectorySetpoint::position(-Vector3::z(), 0.0),
+    );
+    assert!(up.thrust_norm > 0.22);
+    // Facing east (yaw-aligned frame), going north is a roll to the left.
+    let mut c = PositionController::new(&ControlParams::default());
+    let sp = TrajectorySetpoint::position(Vector3::x(), std::f64::consts::FRAC_PI_2);
+    let (roll, pitch, _) = step(&mut c, Vector3::zeros(), &sp).q_sp.euler_angles();
+    assert!(roll < 0.0 && pitch.abs() < 1e-9, "{roll} {pitch}");
+}
+
+#[test]
+fn velocity_tilt_and_thrust_limits_hold() {
+    let p = ControlParams::default();
+    let c = PositionController::new(&p);
+    let far = TrajectorySetpoint::position(Vector3::new(1e3, 1e3, 1e3), 0.0);
+    let v = c.velocity_setpoint(&Vector3::zeros(), &far);
+    assert!((v.xy().norm() - p.mpc_xy_vel_max).abs() < 1e-9 && v.z == p.mpc_z_vel_max_dn);
+    let up = TrajectorySetpoint::position(Vector3::new(0.0, 0.0, -1e3), 0.0);
+    assert_eq!(
+        c.velocity_setpoint(&Vector3::zeros(), &up).z,
+        -p.mpc_z_vel_max_up
+    );
+
+    let mut c = PositionController::new(&p);
+    let out = step(&mut c, Vector3::zeros(), &far);
+    assert!(tilt_deg(&out.q_sp) <= p.mpc_tiltmax_air + 1e-9);
+    assert!(out.thrust_norm >= p.mpc_thr_min - 1e-12);
+    // Accelerating north as hard as allowed, while climbing as hard as allowed.
+    let sp = TrajectorySetpoint {
+        acc_ned_mps2: Vector3::new(100.0, 0.0, -100.0),
+        ..TrajectorySetpoint::default()
+    };
+    let out = step(&mut c, Vector3::zeros(), &sp);
+    assert!(out.thrust_norm <= p.mpc_thr_max + 1e-12);
+    assert!(tilt_deg(&out.q_sp) <= p.mpc_tiltmax_air + 1e-9);
+    assert!(tilt_deg(&out.q_sp) > 1.0, "the xy margin keeps some tilt");
+}
+
+#[test]
+fn vertical_integrator_holds_at_a_thrust_limit() {
+    let p = ControlParams::default();
+    let mut c = PositionController::new(&p);
+    // Far below the setpoint at minimum thrust: falling is what it wants, no windup.
+    let sp = TrajectorySetpoint {
+        vel_ned_mps: Vector3::new(0.0, 0.0, 1.5),
+        acc_ned_mps2: Vector3::new(0.0, 0.0, 50.0),
+        ..TrajectorySetpoint::default()
+    };
+    for _ in 0..500 {
+        let out = c.update(Vector3::zeros(), Vector3::zeros(), 0.0, &sp, DT);
+        assert!((out.thrust_norm - p.mpc_thr_min).abs() < 1e-12);
+    }
+    assert_eq!(c.integral().z, 0.0);
+}
+
+#[test]
+fn horizontal_integrator_stays_bounded_under_saturation() {
+    let p = ControlParams::default();
+    let mut c = PositionController::new(&p);
+    let far = TrajectorySetpoint::position(Vector3::new(500.0, 0.0, 0.0), 0.0);
+    for _ in 0..1500 {
+        step(&mut c, Vector3::zeros(), &far);
+    }
+    // Without anti-windup 30 s at 12 m/s error would wind to 0.4·12·30 = 144 m/s². The
+    // tracking term instead settles it where e − (2/P)·(P·e + I − a_max) = 0, i.e.
+    // I = a_max − P·e/2 = 5 − 1.8·12/2 = −5.8 m/s²: pulling the request back toward
+    // what the limits let through.
+    let expect = p.mpc_acc_hor_max - p.mpc_xy_vel_p_acc * p.mpc_xy_vel_max / 2.0;
+    assert!((c.integral().x - expect).abs() < 1e-3, "{}", c.integral());
+}
+
+#[test]
+fn nan_components_select_the_control_mode() {
+    let mut c = PositionController::new(&ControlParams::default());
+    // Velocity only: 2 m/s north while at rest tilts north.
+    let sp = TrajectorySetpoint {
+        vel_ned_mps: Vector3::new(2.0, 0.0, 0.0),
+        ..TrajectorySetpoint::default()
+    };
+    let out = c.update(Vector3::new(9.0, 9.0, -9.0), Vector3::zeros(), 0.7, &sp, DT);
+    let (_, _, yaw) = out.q_sp.euler_angles();
+    assert!(
+        (out.q_sp * Vector3::z()).x < 0.0,
+        "body z leans south: thrust north"
+    );
+    assert!((yaw - 0.7).abs() < 1e-12, "NaN yaw keeps the heading");
+    // Nothing given at all, or garbage measured: finite and level-ish.
+    let mut c = PositionController::new(&ControlParams::default());
+    let out = c.update(
+        Vector3::zeros(),
+        Vector3::zeros(),
+        0.0,
+        &TrajectorySetpoint::default(),
+        DT,
+    );
+    assert!(tilt_deg(&out.q_sp) < 1e-9 && out.thrust_norm.is_finite());
+    let nan = Vector3::repeat(f64::NAN);
+    let out = c.update(
+        nan,
+        nan,
+        f64::NAN,
+        &TrajectorySetpoint::position(Vector3::zeros(), 0.0),
+        DT,
+    );
+    assert!(out.thrust_norm.is_finite() && out.q_sp.coords.iter().all(|v| v.is_finite()));
+    assert!(c.integral().iter().all(|v| v.is_finite()));
+}
