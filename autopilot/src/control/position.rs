@@ -2,6 +2,10 @@
 //! setpoint (+ feed-forward, limited) → velocity PID (+ acceleration feed-forward) →
 //! acceleration setpoint → tilt- and thrust-limited thrust vector → attitude setpoint.
 //!
+//! The D term acts on the error against the acceleration feed-forward, not on the
+//! measurement alone as PX4's does, so it damps tracking errors without fighting the
+//! trajectory's planned accelerations.
+//!
 //! Anti-windup: the vertical integrator holds while the collective sits at a thrust limit
 //! in the error's direction; the horizontal one tracks the acceleration the limited thrust
 //! actually produces (Rundqwist 1990, PX4's gain 2/P).
@@ -71,13 +75,17 @@ impl PositionController {
         let vel_sp = self.velocity_setpoint(&pos_ned_m, setpoint);
 
         // Velocity PID where there is a velocity setpoint, plus the acceleration feed-forward.
+        // D damps the error's rate, and the acceleration feed-forward is the setpoint's own
+        // rate: on the measurement alone (PX4's form) D = 0.2 took 0.6 m/s² off every 3 m/s²
+        // the trajectory planned. Without a feed-forward (a velocity step) it is the
+        // measurement's rate: no kick.
         self.vel_int.z = self.vel_int.z.clamp(-GRAVITY_MPS2, GRAVITY_MPS2);
         let mut vel_error = vel_sp - vel_ned_mps;
         let mut acc_sp = Vector3::zeros();
         for i in 0..3 {
             let ff = finite_or_zero(setpoint.acc_ned_mps2[i]);
             acc_sp[i] = if vel_sp[i].is_finite() {
-                ff + g.vel_p[i] * vel_error[i] + self.vel_int[i] - g.vel_d[i] * vel_dot[i]
+                ff + g.vel_p[i] * vel_error[i] + self.vel_int[i] + g.vel_d[i] * (ff - vel_dot[i])
             } else {
                 ff
             };

@@ -119,6 +119,46 @@ fn horizontal_integrator_stays_bounded_under_saturation() {
     assert!((c.integral().x - expect).abs() < 1e-3, "{}", c.integral());
 }
 
+/// The horizontal acceleration `out` asks for, NED m/s² (level flight: 1 g vertical).
+fn acc_xy(out: &AttitudeSetpoint, p: &ControlParams) -> Vector2<f64> {
+    let thrust = -(out.q_sp * Vector3::z()) * out.thrust_norm;
+    Vector2::new(thrust.x, thrust.y) * (GRAVITY_MPS2 / p.mpc_thr_hover)
+}
+
+#[test]
+fn d_term_leaves_a_planned_acceleration_alone_and_steps_unkicked() {
+    let p = ControlParams::default();
+    let mut c = PositionController::new(&p);
+    // Accelerating north at 3 m/s² exactly as planned for 1 s: D adds nothing (on the
+    // measurement alone it would take D·3 = 0.6 m/s² off), nor does the integrator.
+    let mut a = Vector2::zeros();
+    for k in 0..50 {
+        let v = 3.0 * k as f64 * DT;
+        let sp = TrajectorySetpoint {
+            vel_ned_mps: Vector3::new(v, 0.0, 0.0),
+            acc_ned_mps2: Vector3::new(3.0, 0.0, 0.0),
+            ..TrajectorySetpoint::default()
+        };
+        a = acc_xy(
+            &c.update(Vector3::zeros(), Vector3::x() * v, 0.0, &sp, DT),
+            &p,
+        );
+    }
+    assert!((a.x - 3.0).abs() < 1e-6, "{a}");
+    assert!(c.integral().norm() < 1e-9, "{}", c.integral());
+    // A velocity step without a feed-forward: P alone, no derivative kick.
+    let mut c = PositionController::new(&p);
+    let sp = TrajectorySetpoint {
+        vel_ned_mps: Vector3::new(2.0, 0.0, 0.0),
+        ..TrajectorySetpoint::default()
+    };
+    let a = acc_xy(
+        &c.update(Vector3::zeros(), Vector3::zeros(), 0.0, &sp, DT),
+        &p,
+    );
+    assert!((a.x - p.mpc_xy_vel_p_acc * 2.0).abs() < 1e-9, "{a}");
+}
+
 #[test]
 fn nan_components_select_the_control_mode() {
     let mut c = PositionController::new(&ControlParams::default());
