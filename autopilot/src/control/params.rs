@@ -76,6 +76,10 @@ pub struct ControlParams {
     pub mpc_xy_vel_i_acc: f64,
     /// `MPC_XY_VEL_D_ACC`: horizontal velocity D gain, (m/s²) per (m/s²).
     pub mpc_xy_vel_d_acc: f64,
+    /// `MPC_XY_VEL_FF`: horizontal velocity feed-forward, (m/s²) per (m/s) of velocity
+    /// setpoint: the acceleration that holds that speed against drag. Not PX4's (PX4 leaves
+    /// drag to the integrator); the velocity loop's MC_ROLLRATE_FF, ArduPilot's PSC_VELXY_FF.
+    pub mpc_xy_vel_ff: f64,
     /// `MPC_Z_VEL_P_ACC`: vertical velocity P gain, (m/s²) per (m/s).
     pub mpc_z_vel_p_acc: f64,
     /// `MPC_Z_VEL_I_ACC`: vertical velocity I gain, (m/s²) per m.
@@ -151,6 +155,13 @@ impl Default for ControlParams {
             mpc_xy_vel_p_acc: 1.8,
             mpc_xy_vel_i_acc: 0.4,
             mpc_xy_vel_d_acc: 0.2,
+            // Drag: quad-x loses 0.10 N/(m/s) / 0.68 kg to body drag plus about 0.30
+            // (m/s²)/(m/s) to rotor drag (hexa-x 0.13 + 0.30); in level flight at 1 to 8 m/s
+            // it takes 0.455. Left to the integrator alone (PX4's I = 0.4 against P = 1.8),
+            // the drag of a 5 m/s leg took seconds to learn and as long to unlearn after a
+            // turn or a stop: a 2 m/s setpoint made 1.80 m/s after 3 s, and a stop overshot
+            // by half a metre and crept back for 10 s.
+            mpc_xy_vel_ff: 0.45,
             mpc_z_vel_p_acc: 4.0,
             mpc_z_vel_i_acc: 2.0,
             mpc_z_vel_d_acc: 0.0,

@@ -1,10 +1,12 @@
 //! The position and velocity loops, after PX4's `PositionControl`: position P → velocity
-//! setpoint (+ feed-forward, limited) → velocity PID (+ acceleration feed-forward) →
-//! acceleration setpoint → tilt- and thrust-limited thrust vector → attitude setpoint.
+//! setpoint (+ feed-forward, limited) → velocity PID (+ acceleration and drag feed-forward)
+//! → acceleration setpoint → tilt- and thrust-limited thrust vector → attitude setpoint.
 //!
-//! The D term acts on the error against the acceleration feed-forward, not on the
-//! measurement alone as PX4's does, so it damps tracking errors without fighting the
-//! trajectory's planned accelerations.
+//! Three departures from PX4, each for tracking: the drag feed-forward (MPC_XY_VEL_FF)
+//! holds a speed without the integrator; the D term acts on the error against the
+//! acceleration feed-forward, not on the measurement alone; and the integrator learns the
+//! departure from a reference model of the loop, not the raw error, so a step's transient
+//! does not wind it up.
 //!
 //! Anti-windup: the vertical integrator holds while the collective sits at a thrust limit
 //! in the error's direction; the horizontal one tracks the acceleration the limited thrust
@@ -25,6 +27,7 @@ struct Gains {
     vel_p: Vector3<f64>,
     vel_i: Vector3<f64>,
     vel_d: Vector3<f64>,
+    vel_ff_xy: f64,
     veld_cutoff_hz: f64,
     vel_xy_max: f64,
     vel_up_max: f64,
@@ -42,6 +45,8 @@ struct Gains {
 pub struct PositionController {
     gains: Gains,
     vel_int: Vector3<f64>,
+    /// The reference model's velocity, NED m/s (NaN: the axis is not velocity-controlled).
+    vel_ref: Vector3<f64>,
     vel_dot: FilteredDerivative,
 }
 
@@ -51,6 +56,7 @@ impl PositionController {
         Self {
             gains: gains(params),
             vel_int: Vector3::zeros(),
+            vel_ref: Vector3::repeat(f64::NAN),
             vel_dot: FilteredDerivative::default(),
         }
     }
@@ -80,7 +86,7 @@ impl PositionController {
         // the trajectory planned. Without a feed-forward (a velocity step) it is the
         // measurement's rate: no kick.
         self.vel_int.z = self.vel_int.z.clamp(-GRAVITY_MPS2, GRAVITY_MPS2);
-        let mut vel_error = vel_sp - vel_ned_mps;
+        let vel_error = vel_sp - vel_ned_mps;
         let mut acc_sp = Vector3::zeros();
         for i in 0..3 {
             let ff = finite_or_zero(setpoint.acc_ned_mps2[i]);
@@ -90,17 +96,23 @@ impl PositionController {
                 ff
             };
         }
+        // Drag feed-forward: the share that holds the velocity setpoint. It is not
+        // acceleration, so MPC_ACC_HOR_MAX limits the rest (the tilt limit bounds the sum).
+        let drag = Vector2::new(vel_sp.x, vel_sp.y).map(finite_or_zero) * g.vel_ff_xy;
         let acc_xy = Vector2::new(acc_sp.x, acc_sp.y);
-        let acc_xy_limited = constrain_xy(&acc_xy, &Vector2::zeros(), g.acc_xy_max);
+        let acc_xy_limited = constrain_xy(&acc_xy, &Vector2::zeros(), g.acc_xy_max) + drag;
+        let acc_xy = acc_xy + drag;
         acc_sp.x = acc_xy_limited.x;
         acc_sp.y = acc_xy_limited.y;
 
+        // The integrator's error, then its anti-windup.
+        let mut int_error = self.reference_error(&vel_sp, &vel_ned_mps, setpoint, dt_s);
         let mut thr = thrust_from_acceleration(&acc_sp, g.thr_hover, g.tilt_max_rad, g.thr_min);
         // Vertical anti-windup: no integrating further into a collective limit.
-        if (-thr.z <= g.thr_min && vel_error.z >= 0.0)
-            || (-thr.z >= g.thr_max && vel_error.z <= 0.0)
+        if (-thr.z <= g.thr_min && int_error.z >= 0.0)
+            || (-thr.z >= g.thr_max && int_error.z <= 0.0)
         {
-            vel_error.z = 0.0;
+            int_error.z = 0.0;
         }
         saturate_thrust(&mut thr, g.thr_max, g.thr_xy_margin);
 
@@ -117,10 +129,10 @@ impl PositionController {
         } else {
             0.0
         };
-        vel_error.x -= arw * (acc_xy.x - achieved.x);
-        vel_error.y -= arw * (acc_xy.y - achieved.y);
+        int_error.x -= arw * (acc_xy.x - achieved.x);
+        int_error.y -= arw * (acc_xy.y - achieved.y);
         if dt_s.is_finite() && dt_s > 0.0 {
-            let next = self.vel_int + vel_error.map(finite_or_zero).component_mul(&g.vel_i) * dt_s;
+            let next = self.vel_int + int_error.map(finite_or_zero).component_mul(&g.vel_i) * dt_s;
             if next.iter().all(|v| v.is_finite()) {
                 self.vel_int = next;
             }
@@ -140,6 +152,46 @@ impl PositionController {
             thrust_norm: thr.norm(),
             yaw_rate_ff_radps: finite_or_zero(setpoint.yaw_rate_radps),
         }
+    }
+
+    /// What the integrator learns from: the measured velocity's departure from the reference
+    /// model, the velocity that the P, D and feed-forward terms alone would fly on a plant
+    /// whose drag is MPC_XY_VEL_FF, v' = a_ff + (P + FF)/(1 + D)·(v_sp − v). A step's own
+    /// transient is then not charged to the integrator, so it does not wind up on the way and
+    /// hand the overshoot back for seconds after; in steady state the model sits on the
+    /// setpoint and this is the velocity error. The model then advances `dt_s`.
+    fn reference_error(
+        &mut self,
+        vel_sp: &Vector3<f64>,
+        vel_ned_mps: &Vector3<f64>,
+        sp: &TrajectorySetpoint,
+        dt_s: f64,
+    ) -> Vector3<f64> {
+        let g = &self.gains;
+        let mut error = Vector3::zeros();
+        for i in 0..3 {
+            if !vel_sp[i].is_finite() {
+                self.vel_ref[i] = f64::NAN;
+                continue;
+            }
+            if !self.vel_ref[i].is_finite() {
+                // Taking over an axis: from where the vehicle is.
+                self.vel_ref[i] = if vel_ned_mps[i].is_finite() {
+                    vel_ned_mps[i]
+                } else {
+                    vel_sp[i]
+                };
+            }
+            error[i] = self.vel_ref[i] - vel_ned_mps[i];
+            if dt_s.is_finite() && dt_s > 0.0 {
+                let drag = if i < 2 { g.vel_ff_xy } else { 0.0 };
+                let decay = (-(g.vel_p[i] + drag) / (1.0 + g.vel_d[i]) * dt_s).exp();
+                // Exact for a step; a feed-forward ramp is followed without lag.
+                let a_ff = finite_or_zero(sp.acc_ned_mps2[i]);
+                self.vel_ref[i] = vel_sp[i] + (self.vel_ref[i] - vel_sp[i]) * decay + a_ff * dt_s;
+            }
+        }
+        error
     }
 
     /// Position P plus velocity feed-forward, limited; NaN where neither is given and there
@@ -177,9 +229,10 @@ impl PositionController {
         self.vel_int
     }
 
-    /// Empty the integrators and forget the derivative history.
+    /// Empty the integrators and forget the derivative history and the reference model.
     pub fn reset(&mut self) {
         self.vel_int = Vector3::zeros();
+        self.vel_ref = Vector3::repeat(f64::NAN);
         self.vel_dot.reset();
     }
 }
@@ -210,6 +263,7 @@ fn gains(p: &ControlParams) -> Gains {
         vel_p: Vector3::new(p.mpc_xy_vel_p_acc, p.mpc_xy_vel_p_acc, p.mpc_z_vel_p_acc),
         vel_i: Vector3::new(p.mpc_xy_vel_i_acc, p.mpc_xy_vel_i_acc, p.mpc_z_vel_i_acc),
         vel_d: Vector3::new(p.mpc_xy_vel_d_acc, p.mpc_xy_vel_d_acc, p.mpc_z_vel_d_acc),
+        vel_ff_xy: p.mpc_xy_vel_ff,
         veld_cutoff_hz: p.mpc_veld_lp,
         vel_xy_max: p.mpc_xy_vel_max,
         vel_up_max: p.mpc_z_vel_max_up,

@@ -1,4 +1,5 @@
-//! Unit tests of the position/velocity loops: signs, limits and anti-windup.
+//! Unit tests of the position/velocity loops: signs, limits, anti-windup and the three
+//! departures from PX4 (drag feed-forward, D on the error, the reference-model integrator).
 
 use super::*;
 use nalgebra::UnitQuaternion;
@@ -105,7 +106,11 @@ fn vertical_integrator_holds_at_a_thrust_limit() {
 
 #[test]
 fn horizontal_integrator_stays_bounded_under_saturation() {
-    let p = ControlParams::default();
+    // The acceleration limit alone first: no drag feed-forward to tilt past it.
+    let p = ControlParams {
+        mpc_xy_vel_ff: 0.0,
+        ..ControlParams::default()
+    };
     let mut c = PositionController::new(&p);
     let far = TrajectorySetpoint::position(Vector3::new(500.0, 0.0, 0.0), 0.0);
     for _ in 0..1500 {
@@ -117,6 +122,17 @@ fn horizontal_integrator_stays_bounded_under_saturation() {
     // what the limits let through.
     let expect = p.mpc_acc_hor_max - p.mpc_xy_vel_p_acc * p.mpc_xy_vel_max / 2.0;
     assert!((c.integral().x - expect).abs() < 1e-3, "{}", c.integral());
+    // With it, a_max plus the drag share (0.45·12) is past the 45° tilt limit, which
+    // produces g·tan 45°: I = g − FF·e − P·e/2.
+    let p = ControlParams::default();
+    let mut c = PositionController::new(&p);
+    for _ in 0..1500 {
+        step(&mut c, Vector3::zeros(), &far);
+    }
+    let e = p.mpc_xy_vel_max;
+    let produced = GRAVITY_MPS2 * p.tilt_max_rad().tan();
+    let expect = produced - p.mpc_xy_vel_ff * e - p.mpc_xy_vel_p_acc * e / 2.0;
+    assert!((c.integral().x - expect).abs() < 1e-3, "{}", c.integral());
 }
 
 /// The horizontal acceleration `out` asks for, NED m/s² (level flight: 1 g vertical).
@@ -126,14 +142,32 @@ fn acc_xy(out: &AttitudeSetpoint, p: &ControlParams) -> Vector2<f64> {
 }
 
 #[test]
+fn drag_feed_forward_holds_the_speed_asked_for() {
+    let p = ControlParams::default();
+    let mut c = PositionController::new(&p);
+    // Flying the setpoint exactly: the feed-forward alone tilts against the drag.
+    let v = Vector3::new(3.0, -4.0, 0.0);
+    let sp = TrajectorySetpoint {
+        vel_ned_mps: v,
+        ..TrajectorySetpoint::default()
+    };
+    for _ in 0..100 {
+        let out = c.update(Vector3::zeros(), v, 0.0, &sp, DT);
+        let a = acc_xy(&out, &p);
+        assert!((a - v.xy() * p.mpc_xy_vel_ff).norm() < 1e-9, "{a}");
+    }
+    assert!(c.integral().norm() < 1e-12, "{}", c.integral());
+}
+
+#[test]
 fn d_term_leaves_a_planned_acceleration_alone_and_steps_unkicked() {
     let p = ControlParams::default();
     let mut c = PositionController::new(&p);
     // Accelerating north at 3 m/s² exactly as planned for 1 s: D adds nothing (on the
     // measurement alone it would take D·3 = 0.6 m/s² off), nor does the integrator.
-    let mut a = Vector2::zeros();
+    let (mut a, mut v) = (Vector2::zeros(), 0.0);
     for k in 0..50 {
-        let v = 3.0 * k as f64 * DT;
+        v = 3.0 * k as f64 * DT;
         let sp = TrajectorySetpoint {
             vel_ned_mps: Vector3::new(v, 0.0, 0.0),
             acc_ned_mps2: Vector3::new(3.0, 0.0, 0.0),
@@ -144,9 +178,9 @@ fn d_term_leaves_a_planned_acceleration_alone_and_steps_unkicked() {
             &p,
         );
     }
-    assert!((a.x - 3.0).abs() < 1e-6, "{a}");
+    assert!((a.x - (3.0 + p.mpc_xy_vel_ff * v)).abs() < 1e-6, "{a}");
     assert!(c.integral().norm() < 1e-9, "{}", c.integral());
-    // A velocity step without a feed-forward: P alone, no derivative kick.
+    // A velocity step without a feed-forward: P and drag feed-forward, no derivative.
     let mut c = PositionController::new(&p);
     let sp = TrajectorySetpoint {
         vel_ned_mps: Vector3::new(2.0, 0.0, 0.0),
@@ -156,7 +190,50 @@ fn d_term_leaves_a_planned_acceleration_alone_and_steps_unkicked() {
         &c.update(Vector3::zeros(), Vector3::zeros(), 0.0, &sp, DT),
         &p,
     );
-    assert!((a.x - p.mpc_xy_vel_p_acc * 2.0).abs() < 1e-9, "{a}");
+    let expect = (p.mpc_xy_vel_p_acc + p.mpc_xy_vel_ff) * 2.0;
+    assert!((a.x - expect).abs() < 1e-9, "{a}");
+}
+
+/// A 2 m/s velocity step flown by a point mass with drag `drag` (1/s) and a constant
+/// disturbance `push` (m/s²) that follows the asked acceleration at once, for `s`
+/// seconds; returns the velocity and integrator trace.
+fn velocity_step(drag: f64, push: f64, s: f64) -> Vec<(f64, f64)> {
+    let p = ControlParams::default();
+    let mut c = PositionController::new(&p);
+    let sp = TrajectorySetpoint {
+        vel_ned_mps: Vector3::new(2.0, 0.0, 0.0),
+        ..TrajectorySetpoint::default()
+    };
+    let mut v = 0.0;
+    let mut trace = Vec::new();
+    for _ in 0..(s / DT) as usize {
+        let a = acc_xy(
+            &c.update(Vector3::zeros(), Vector3::x() * v, 0.0, &sp, DT),
+            &p,
+        );
+        for _ in 0..20 {
+            v += (a.x - drag * v + push) * DT / 20.0;
+        }
+        trace.push((v, c.integral().x));
+    }
+    trace
+}
+
+#[test]
+fn the_integrator_learns_disturbances_not_the_step() {
+    // Drag as the feed-forward has it: the step is the model's, the integrator idles
+    // and nothing overshoots.
+    let ff = ControlParams::default().mpc_xy_vel_ff;
+    let trace = velocity_step(ff, 0.0, 10.0);
+    let peak = trace.iter().map(|t| t.0).fold(0.0, f64::max);
+    let busiest = trace.iter().map(|t| t.1.abs()).fold(0.0, f64::max);
+    println!("2 m/s step, drag as modelled: peak {peak:.4} m/s, |I| ≤ {busiest:.4} m/s²");
+    assert!(peak < 2.0 * 1.01 && busiest < 0.05, "{peak} {busiest}");
+    // A headwind's 0.5 m/s²: the integrator takes it over and the speed comes back.
+    let trace = velocity_step(ff, -0.5, 20.0);
+    let (v, i) = trace[trace.len() - 1];
+    println!("2 m/s step against 0.5 m/s²: {v:.4} m/s, I = {i:.4} m/s² after 20 s");
+    assert!((v - 2.0).abs() < 0.01 && (i - 0.5).abs() < 0.03, "{v} {i}");
 }
 
 #[test]

@@ -1,6 +1,7 @@
-//! The controllers' parameters (`ControlParams`): all PX4's, in PX4's units (angles in
-//! degrees, rate gains on normalized torque, thrusts as fractions of the maximum). Ranges
-//! are PX4's; where PX4 gives no bound, one that keeps the loop meaningful.
+//! The controllers' parameters (`ControlParams`): PX4's, in PX4's units (angles in degrees,
+//! rate gains on normalized torque, thrusts as fractions of the maximum), plus one PX4 lacks
+//! (MPC_XY_VEL_FF, the drag feed-forward). Ranges are PX4's; where PX4 gives no bound, one
+//! that keeps the loop meaningful.
 
 use super::def::{ParamDef, param};
 
@@ -37,6 +38,7 @@ pub(super) static DEFS: &[ParamDef] = &[
     param!(Float, "MPC_XY_VEL_P_ACC", "",      1.2, 5.0,   flight.control.mpc_xy_vel_p_acc, "Proportional gain for horizontal velocity error"),
     param!(Float, "MPC_XY_VEL_I_ACC", "",      0.0, 60.0,  flight.control.mpc_xy_vel_i_acc, "Integral gain for horizontal velocity error"),
     param!(Float, "MPC_XY_VEL_D_ACC", "",      0.1, 2.0,   flight.control.mpc_xy_vel_d_acc, "Differential gain for horizontal velocity error"),
+    param!(Float, "MPC_XY_VEL_FF",    "",      0.0, 2.0,   flight.control.mpc_xy_vel_ff, "Horizontal velocity feed-forward (drag compensation)"),
     param!(Float, "MPC_Z_VEL_P_ACC",  "",      2.0, 15.0,  flight.control.mpc_z_vel_p_acc, "Proportional gain for vertical velocity error"),
     param!(Float, "MPC_Z_VEL_I_ACC",  "",      0.2, 3.0,   flight.control.mpc_z_vel_i_acc, "Integral gain for vertical velocity error"),
     param!(Float, "MPC_Z_VEL_D_ACC",  "",      0.0, 2.0,   flight.control.mpc_z_vel_d_acc, "Differential gain for vertical velocity error"),
