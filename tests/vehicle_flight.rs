@@ -135,8 +135,13 @@ fn waypoint_5m_up(
 
 /// Armed and hovering at the takeoff altitude, in AUTO.LOITER.
 fn airborne(params: VehicleParams) -> Sim {
+    airborne_with(params, SimOptions::default())
+}
+
+/// As `airborne`, with `options`' sensors.
+fn airborne_with(params: VehicleParams, options: SimOptions) -> Sim {
     let af = airframe::resolve("quad-x").expect("built-in").airframe;
-    let mut sim = Sim::with_vehicle(&af, &af, params, 11, SimOptions::default());
+    let mut sim = Sim::with_vehicle(&af, &af, params, 11, options);
     wait_ready(&mut sim);
     take_off(&mut sim);
     sim
@@ -174,40 +179,60 @@ fn data_link_loss_returns_after_com_dl_loss_t() {
     assert!(disarmed.is_some(), "RTL ends landed and disarmed");
 }
 
+/// 2 m/s north at the takeoff altitude, velocity only, as MAVSDK's set_velocity_ned sends it.
+fn north_2_mps() -> autopilot::flight::Setpoint {
+    use autopilot::control::TrajectorySetpoint;
+    use nalgebra::Vector3;
+    autopilot::flight::Setpoint::Trajectory(TrajectorySetpoint {
+        vel_ned_mps: Vector3::new(2.0, 0.0, 0.0),
+        pos_ned_m: Vector3::new(f64::NAN, f64::NAN, -2.5),
+        ..TrajectorySetpoint::default()
+    })
+}
+
+/// Hands the vehicle one offboard setpoint, stamped now.
+fn send_offboard(sim: &mut Sim, setpoint: autopilot::flight::Setpoint) {
+    let t = (sim.time_s() * 1e6) as u64;
+    sim.vehicle_mut().expect("vehicle").on_offboard(setpoint, t);
+}
+
+/// Streams `setpoint` at 50 Hz for `seconds`, calling `probe` with the time since the start
+/// after each 20 ms.
+fn stream_offboard(
+    sim: &mut Sim,
+    setpoint: autopilot::flight::Setpoint,
+    seconds: f64,
+    mut probe: impl FnMut(&Sim, f64),
+) {
+    let t0 = sim.time_s();
+    for _ in 0..(seconds / 0.02).round() as usize {
+        send_offboard(sim, setpoint);
+        for _ in 0..5 {
+            sim.step();
+        }
+        probe(sim, sim.time_s() - t0);
+    }
+}
+
 #[test]
 fn offboard_needs_a_stream_first_and_holds_when_it_stops() {
-    use autopilot::control::TrajectorySetpoint;
-    use autopilot::flight::Setpoint;
-    use nalgebra::Vector3;
     let mut sim = airborne(VehicleParams::default());
     let refused = command(&mut sim, Command::SetMode(Mode::Offboard));
     assert!(
         matches!(refused, CommandResult::TemporarilyRejected(_)),
         "{refused:?}"
     );
-    let north = Setpoint::Trajectory(TrajectorySetpoint {
-        vel_ned_mps: Vector3::new(2.0, 0.0, 0.0),
-        pos_ned_m: Vector3::new(f64::NAN, f64::NAN, -2.5),
-        ..TrajectorySetpoint::default()
-    });
-    let stream = |sim: &mut Sim| {
-        let t = (sim.time_s() * 1e6) as u64;
-        sim.vehicle_mut().expect("vehicle").on_offboard(north, t);
-    };
-    stream(&mut sim);
+    send_offboard(&mut sim, north_2_mps());
     assert_eq!(
         command(&mut sim, Command::SetMode(Mode::Offboard)),
         CommandResult::Accepted
     );
-    for _ in 0..(3.0 / 0.02) as usize {
-        stream(&mut sim);
-        for _ in 0..5 {
-            sim.step();
-        }
-    }
+    stream_offboard(&mut sim, north_2_mps(), 3.0, |_, _| {});
     let vn = sim.truth().vel_ned_mps.x;
+    // Default sensors: the truth is the estimate's few cm/s off (the ideal-sensor test
+    // below judges the controller).
     println!("offboard north speed after 3 s: {vn:.2} m/s");
-    assert!((vn - 2.0).abs() < 0.3, "{vn}");
+    assert!((vn - 2.0).abs() < 0.15, "{vn}");
     // The stream stops: after COM_OF_LOSS_T (1 s) the vehicle holds.
     let held = run_until(&mut sim, 2.0, |s| {
         s.vehicle_mut().expect("vehicle").mode() == Mode::Loiter
@@ -217,6 +242,45 @@ fn offboard_needs_a_stream_first_and_holds_when_it_stops() {
     let v = sim.truth().vel_ned_mps.norm();
     println!("speed 5 s into the hold: {v:.3} m/s");
     assert!(v < 0.3, "{v}");
+}
+
+#[test]
+fn offboard_velocity_is_within_3_percent_from_3_s_on() {
+    use sim_plant::sensors::{SensorConfig, SensorPreset};
+    let options = SimOptions {
+        sensors: SensorConfig::preset(SensorPreset::Ideal),
+        ..SimOptions::default()
+    };
+    let mut sim = airborne_with(VehicleParams::default(), options);
+    send_offboard(&mut sim, north_2_mps());
+    assert_eq!(
+        command(&mut sim, Command::SetMode(Mode::Offboard)),
+        CommandResult::Accepted
+    );
+    // The horizontal velocity's distance from the setpoint, relative to it.
+    let (mut at_2s, mut at_3s, mut worst_after_3s, mut peak) = (0.0, 0.0, 0.0f64, 0.0f64);
+    stream_offboard(&mut sim, north_2_mps(), 8.0, |s, t| {
+        let v = s.truth().vel_ned_mps;
+        let off = (v.xy() - nalgebra::Vector2::new(2.0, 0.0)).norm() / 2.0;
+        peak = peak.max(v.x);
+        if (t - 2.0).abs() < 1e-6 {
+            at_2s = off;
+        }
+        if (t - 3.0).abs() < 1e-6 {
+            at_3s = off;
+        }
+        if t >= 3.0 - 1e-6 {
+            worst_after_3s = worst_after_3s.max(off);
+        }
+    });
+    println!(
+        "offboard 2 m/s, ideal sensors: off by {:.1} % at 2 s, {:.1} % at 3 s, at most {:.1} % from 3 s to 8 s, peak {peak:.3} m/s",
+        at_2s * 100.0,
+        at_3s * 100.0,
+        worst_after_3s * 100.0
+    );
+    assert!(worst_after_3s < 0.03, "{worst_after_3s}");
+    assert!(peak < 2.0 * 1.03, "overshoot: {peak}");
 }
 
 #[test]
@@ -318,10 +382,11 @@ fn sticks_fly_posctl_and_centre_sticks_hold() {
             sim.step();
         }
     }
-    // Facing north at takeoff: half stick forward is about half of MPC_VEL_MANUAL north.
+    // Facing north at takeoff: half stick forward is about half of MPC_VEL_MANUAL north
+    // (4.74 m/s past the deadzone).
     let v = sim.truth().vel_ned_mps;
     println!("POSCTL half stick: {:.2} m/s north, {:.2} east", v.x, v.y);
-    assert!(v.x > 3.5 && v.y.abs() < 0.5, "{v:?}");
+    assert!(v.x > 4.3 && v.y.abs() < 0.5, "{v:?}");
     let t = (sim.time_s() * 1e6) as u64;
     sim.vehicle_mut()
         .expect("vehicle")
@@ -454,9 +519,8 @@ fn a_mission_paused_by_hold_stops_there_and_resumes_where_it_was() {
     let status = sim.vehicle_mut().expect("vehicle").mission_status();
     assert_eq!(status.state, MissionState::Paused);
     assert_eq!(status.current, 1);
-    // Braking from cruise speed, then settling onto the stopping point (the position loop's
-    // velocity integrator carries it about half a metre past and back, see the navigator's
-    // figures); then it holds.
+    // Braking from cruise speed, then settling onto the stopping point; then it holds (with
+    // default sensors the estimate's own wander is most of what drifts).
     sim.run_for(10.0);
     let paused_at = sim.truth().state.pos_ned_m;
     sim.run_for(5.0);
