@@ -188,7 +188,7 @@ fn ten_metre_position_step() {
             within
         );
         assert!(overshoot < 0.05);
-        assert!(within < 6.0);
+        assert!(within < 4.0);
     }
 }
 

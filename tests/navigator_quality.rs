@@ -206,11 +206,15 @@ fn twenty_metre_square_at_five_metres_a_second_stays_on_its_segments() {
     // Heading error at the middle of each leg, against the leg's bearing.
     let mut heading_err = [f64::NAN; 4];
     let mut at_rest = None;
+    // How far the vehicle runs on past the last waypoint, along the last leg.
+    let last_leg = (points[4] - points[3]).normalize();
+    let mut past_end = 0.0f64;
     while f.sim.time_s() - t0 < 60.0 && at_rest.is_none() {
         f.step();
         let p = f.truth();
         let d = distance_to_polyline(&p, &points);
         worst = worst.max(d);
+        past_end = past_end.max((p - points[4]).dot(&last_leg));
         for (i, c) in points[1..4].iter().enumerate() {
             if (p - c).norm() < 5.0 {
                 corner_worst[i] = corner_worst[i].max(d);
@@ -244,14 +248,74 @@ fn twenty_metre_square_at_five_metres_a_second_stays_on_its_segments() {
         at_rest.unwrap_or(f64::NAN)
     );
     println!("heading off the leg's bearing at mid-leg: {heading_err:.2?} °");
+    println!("ran on past the last waypoint by {past_end:.3} m");
     assert!(done.is_some(), "mission not done: {:?}", f.kinds());
     assert!(
         heading_err.iter().all(|e| *e < 3.0),
         "MIS_YAWMODE 1 faces along the leg"
     );
-    assert!(worst < 1.0, "left the segments by {worst} m");
+    // The corners now set the figure: the setpoint itself cuts each by up to
+    // CORNER_DEVIATION_M (0.5 m), and the vehicle follows it.
+    assert!(worst < 0.45, "left the segments by {worst} m");
+    assert!(
+        past_end < 0.15,
+        "overshot the last waypoint by {past_end} m"
+    );
     assert!(fastest > 4.8 && fastest < 5.3, "cruise {fastest}");
     assert!(done.unwrap() < 30.0, "slow: {done:?}");
+    assert!(
+        at_rest.is_some_and(|r| r - done.unwrap() < 3.0),
+        "settles slowly: {at_rest:?}"
+    );
+}
+
+#[test]
+fn a_hold_from_cruise_brakes_to_a_stop_and_stays_there() {
+    let mut f = Flight::airborne(NavigatorParams::default());
+    let far = f.origin.offset_ned(&Vector3::new(60.0, 0.0, 0.0));
+    f.start(Task::GoTo {
+        target: far,
+        yaw_rad: None,
+    });
+    while f.sim.truth().vel_ned_mps.norm() < 4.99 && f.sim.time_s() < 60.0 {
+        f.step();
+    }
+    let cruise = f.sim.truth().vel_ned_mps.norm();
+    f.start(Task::Loiter);
+    let t_hold = f.sim.time_s();
+    // The navigator brakes to the point the present motion can stop at and holds it.
+    let (mut stop_point, mut stopped_at) = (None, None);
+    let (mut past, mut drift, mut start) = (0.0f64, 0.0f64, None);
+    while f.sim.time_s() - t_hold < 20.0 {
+        let input = f.input();
+        let sp = f.nav.step(&input, &mut Vec::new());
+        f.sim.set_setpoint(Setpoint::Trajectory(sp));
+        f.sim.step();
+        let p = f.truth();
+        let t = f.sim.time_s();
+        if stopped_at.is_none() && sp.vel_ned_mps.norm() == 0.0 {
+            stopped_at = Some(t);
+            stop_point = Some(sp.pos_ned_m);
+        }
+        if let Some(end) = stop_point {
+            past = past.max((p - end).x);
+        }
+        // Drift: from 3 s after the setpoint stopped (the position loop's own settling),
+        // over 10 s.
+        if let Some(ts) = stopped_at
+            && t - ts >= 3.0
+            && t - ts <= 13.0
+        {
+            let p0 = *start.get_or_insert(p);
+            drift = drift.max((p - p0).norm());
+        }
+    }
+    let stopped_after = stopped_at.expect("the brake ends") - t_hold;
+    println!(
+        "hold from {cruise:.2} m/s: setpoint stopped after {stopped_after:.2} s, the vehicle ran {past:.3} m past it, then drifted {drift:.4} m over 10 s"
+    );
+    assert!(past < 0.1, "overshot the stopping point by {past} m");
+    assert!(drift < 0.03, "drifted {drift} m in the hold");
 }
 
 #[test]
@@ -312,7 +376,7 @@ fn items_are_reached_in_order_and_holds_last_their_time() {
             off_at_end[k]
         );
         assert!((held - hold).abs() <= 0.1, "item {seq} held {held} s");
-        assert!(off_at_end[k] < 1.0, "not holding there");
+        assert!(off_at_end[k] < 0.2, "not holding there");
     }
     println!(
         "mission of 4 items with holds: {:.2} s",
