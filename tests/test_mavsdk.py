@@ -11,6 +11,7 @@ is bounded in wall-clock time. Run with -s for the figures.
 """
 
 import asyncio
+import contextlib
 import math
 import statistics
 import time
@@ -174,12 +175,35 @@ def mission_item(home, north_m: float, east_m: float, alt_m: float, speed: float
                                    MissionItem.VehicleAction.NONE)
 
 
-def watch_progress(drone, rec, into: list):
-    """A task appending (simulated time, current, total) for each mission_progress."""
+@contextlib.asynccontextmanager
+async def mission_session(server):
+    """A connected, healthy drone, a recorder, and its mission progress as (simulated time,
+    current, total) from the start; yields (drone, recorder, progress, where it stands)."""
+    drone = await connect(server)
+    rec = await Recorder(drone).start()
+    progress = []
+
     async def watch():
         async for p in drone.mission.mission_progress():
-            into.append((rec.t_us, p.current, p.total))
-    return asyncio.ensure_future(watch())
+            progress.append((rec.t_us, p.current, p.total))
+    task = asyncio.ensure_future(watch())
+    try:
+        await wait_healthy(drone)
+        # Where the vehicle stands (home is set where it arms): the mission's reference.
+        home = await first(drone.telemetry.position(), lambda p: True, 5, "position")
+        yield drone, rec, progress, home
+    finally:
+        task.cancel()
+        await asyncio.gather(task, return_exceptions=True)
+        await rec.stop()
+
+
+def assert_progress_in_order(progress, total: int):
+    """Every item of `total` reported current, in order, ending at the last."""
+    currents = [c for _, c, _ in progress]
+    assert all(t == total for _, _, t in progress)
+    assert currents == sorted(currents) and currents[-1] == total
+    assert set(range(1, total + 1)) <= set(currents), f"progress skipped items: {currents}"
 
 
 def same_or_both_nan(a: float, b: float, tol: float = 1e-3) -> bool:
@@ -211,14 +235,7 @@ def test_mission_square_then_rtl(start_sitl, launch):
     alt_m, speed = 10.0, 5.0
 
     async def run():
-        drone = await connect(server)
-        rec = await Recorder(drone).start()
-        progress = []
-        progress_task = watch_progress(drone, rec, progress)
-        try:
-            await wait_healthy(drone)
-            # Where the vehicle stands (home is set where it arms): the mission's reference.
-            home = await first(drone.telemetry.position(), lambda p: True, 5, "position")
+        async with mission_session(server) as (drone, rec, progress, home):
             points, items = zip(*(mission_item(home, north, east, alt_m, speed, True)
                                   for north, east in offsets))
             plan = MissionPlan(list(items))
@@ -250,15 +267,10 @@ def test_mission_square_then_rtl(start_sitl, launch):
             return (home, points, list(progress), finished,
                     t_start, t_finished, landed, flown, flown_pv,
                     [s.value for s in rec.flight_mode], rec.texts())
-        finally:
-            progress_task.cancel()
-            await asyncio.gather(progress_task, return_exceptions=True)
-            await rec.stop()
 
     (home, points, progress, finished, t_start, t_finished,
      landed, flown, flown_pv, modes, texts) = asyncio.run(run())
 
-    currents = [c for _, c, _ in progress]
     assert len(flown) >= 10, f"only {len(flown)} positions arrived during the flight"
     dist = [[horizontal_m(lat, lon, s.value.latitude_deg, s.value.longitude_deg) for s in flown]
             for lat, lon in points]
@@ -284,9 +296,7 @@ def test_mission_square_then_rtl(start_sitl, launch):
           f"{(t_finished - t_start) / 1e6:.1f} s sim; landed "
           f"{home_dist:.2f} m from home at {landed.relative_altitude_m:.2f} m; modes "
           f"{[m.name for m in modes]}; STATUSTEXT {texts}")
-    assert all(total == 4 for _, _, total in progress)
-    assert currents == sorted(currents) and currents[-1] == 4
-    assert set(range(1, 5)) <= set(currents), f"progress skipped items: {currents}"
+    assert_progress_in_order(progress, 4)
     assert finished is True
     assert all(c <= 3.0 + 0.5 for c in closest), "a fly-through waypoint was not reached"
     assert len(legs) >= 5 and len(leg_pv) >= 5, "the legs were hardly observed"
@@ -308,13 +318,7 @@ def test_mission_with_loiter_time_gimbal_and_camera(start_sitl, launch):
     alt_m, speed, delay_s = 10.0, 5.0, 3.0
 
     async def run():
-        drone = await connect(server)
-        rec = await Recorder(drone).start()
-        progress = []
-        progress_task = watch_progress(drone, rec, progress)
-        try:
-            await wait_healthy(drone)
-            home = await first(drone.telemetry.position(), lambda p: True, 5, "position")
+        async with mission_session(server) as (drone, rec, progress, home):
             points, items = zip(
                 mission_item(home, 20.0, 0.0, alt_m, speed, False, loiter_time_s=delay_s),
                 mission_item(home, 20.0, 20.0, alt_m, speed, True, gimbal_pitch_deg=-45.0,
@@ -333,10 +337,6 @@ def test_mission_with_loiter_time_gimbal_and_camera(start_sitl, launch):
                                      "is_mission_finished")
             return (plan, downloaded, points, list(progress), finished,
                     rec.since(rec.position, t_start), rec.texts())
-        finally:
-            progress_task.cancel()
-            await asyncio.gather(progress_task, return_exceptions=True)
-            await rec.stop()
 
     plan, downloaded, points, progress, finished, flown, texts = asyncio.run(run())
 
@@ -347,14 +347,11 @@ def test_mission_with_loiter_time_gimbal_and_camera(start_sitl, launch):
     dwell_s = (near[-1] - near[0]) / 1e6 if near else 0.0
     closest = [min(horizontal_m(lat, lon, s.value.latitude_deg, s.value.longitude_deg)
                    for s in flown) for lat, lon in points]
-    currents = [c for _, c, _ in progress]
     print(f"\nmission with delay and payload: progress {progress}; finished {finished}; "
           f"{dwell_s:.2f} s sim within 1 m of the delay's waypoint ({len(near)} positions); "
           f"closest approach {[round(c, 2) for c in closest]} m; STATUSTEXT {texts}")
     assert_download_is_upload(plan, downloaded)
-    assert all(total == 3 for _, _, total in progress)
-    assert currents == sorted(currents) and currents[-1] == 3
-    assert set(range(1, 4)) <= set(currents), f"progress skipped items: {currents}"
+    assert_progress_in_order(progress, 3)
     assert finished is True
     assert delay_s + 0.5 <= dwell_s <= delay_s + 3.5, f"held {dwell_s} s at the delay"
     assert closest[0] <= 1.0 and all(c <= 3.0 + 0.5 for c in closest[1:])
