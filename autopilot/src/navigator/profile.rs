@@ -85,16 +85,39 @@ impl Profile {
         if !(length_m > 1e-9 && v_cruise > 1e-9) {
             return Profile::new(rest, Vec::new(), 0.0, 0.0);
         }
+        // From rest the slowest motion (none at all) always fits.
+        Profile::moving_to_rest(0.0, 0.0, length_m, v_cruise, accel, decel)
+            .unwrap_or_else(|| Profile::new(rest, Vec::new(), 0.0, 0.0))
+    }
+
+    /// From velocity `v0` and acceleration `a0` at 0, change speed to `v_cruise`, cruise, and
+    /// stop after `length_m`; the change obeys `accel`, the stop `decel`. The cruise speed is
+    /// lowered when the length is too short for it; None when even stopping at once (within
+    /// `accel`) runs past `length_m`.
+    pub fn moving_to_rest(
+        v0: f64,
+        a0: f64,
+        length_m: f64,
+        v_cruise: f64,
+        accel: Bounds,
+        decel: Bounds,
+    ) -> Option<Profile> {
+        if !(length_m.is_finite() && v0.is_finite() && a0.is_finite() && v_cruise > 1e-9) {
+            return None;
+        }
         let ramps = |v: f64| {
-            let up = velocity_change(0.0, 0.0, v, accel);
+            let change = velocity_change(v0, a0, v, accel);
             let down = velocity_change(v, 0.0, 0.0, decel);
-            let d = distance(&up, 0.0) + distance(&down, v);
-            (up, down, d)
+            let d = distance_from(&change, v0, a0) + distance(&down, v);
+            (change, down, d)
         };
-        let (mut up, mut down, mut d) = ramps(v_cruise);
+        if ramps(0.0).2 > length_m + 1e-9 {
+            return None;
+        }
+        let (mut change, mut down, mut d) = ramps(v_cruise);
         let mut v_peak = v_cruise;
         if d > length_m {
-            // Too short to reach the cruise speed: the distance grows with the peak speed.
+            // The distance grows with the speed cruised at; the slowest (0: stop at once) fits.
             let (mut lo, mut hi) = (0.0, v_cruise);
             for _ in 0..60 {
                 let mid = 0.5 * (lo + hi);
@@ -105,11 +128,11 @@ impl Profile {
                 }
             }
             v_peak = lo;
-            (up, down, d) = ramps(lo);
+            (change, down, d) = ramps(lo);
         }
-        let accel_s: f64 = up.iter().map(|p| p.dt_s).sum();
+        let accel_s: f64 = change.iter().map(|p| p.dt_s).sum();
         let decel_s: f64 = down.iter().map(|p| p.dt_s).sum();
-        let mut pieces = up;
+        let mut pieces = change;
         if v_peak > 1e-9 && length_m > d {
             pieces.push(Piece {
                 dt_s: (length_m - d) / v_peak,
@@ -117,7 +140,13 @@ impl Profile {
             });
         }
         pieces.extend(down);
-        Profile::new(rest, pieces, accel_s, decel_s)
+        let start = Kin {
+            s: 0.0,
+            v: v0,
+            a: a0,
+            j: 0.0,
+        };
+        Some(Profile::new(start, pieces, accel_s, decel_s))
     }
 
     /// From velocity `v0` and acceleration `a0` at 0, come to rest as fast as `bounds` allow.
@@ -182,8 +211,14 @@ impl Profile {
 
 /// Distance covered by `pieces` from velocity `v0` at zero acceleration.
 fn distance(pieces: &[Piece], v0: f64) -> f64 {
+    distance_from(pieces, v0, 0.0)
+}
+
+/// Distance covered by `pieces` from velocity `v0` and acceleration `a0`.
+fn distance_from(pieces: &[Piece], v0: f64, a0: f64) -> f64 {
     let mut k = Kin {
         v: v0,
+        a: a0,
         ..Kin::default()
     };
     for p in pieces {
