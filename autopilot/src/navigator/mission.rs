@@ -12,7 +12,7 @@ use nalgebra::Vector3;
 
 use super::land::Descent;
 use super::progress::{Ahead, Progress, Target};
-use super::trajectory::Turn;
+use super::trajectory::{Trajectory, Turn};
 use super::{Ctx, Guide, NavEvent};
 use crate::status::MissionState;
 
@@ -89,6 +89,20 @@ impl MissionRun {
             run.enter(ctx, prog, first);
         }
         run
+    }
+
+    /// Flying to a point along a leg that is the only motion under way and not slowing
+    /// down yet (not in its hold time): a new cruise speed can take over at once.
+    pub fn cruising(&self, traj: &Trajectory, t: f64) -> bool {
+        matches!(
+            self.phase,
+            Phase::Fly {
+                target: Target::Point { .. },
+                leg: Some(id),
+                inside_since: None,
+                ..
+            } if traj.cruising(id, t)
+        )
     }
 
     /// In the final descent of a land item.

@@ -40,6 +40,18 @@ enum Activity {
     Land(Descent),
 }
 
+/// How `begin` plans a task.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Begin {
+    /// A new start.
+    New,
+    /// The same task again after an interruption (an unusable input, a new current item).
+    Resume,
+    /// The same task again at a new cruise speed: a leg along the motion carries it on
+    /// without stopping.
+    ChangeSpeed,
+}
+
 /// Where an activity starts from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct StartState {
@@ -68,6 +80,8 @@ pub struct Navigator {
     last_input: Option<NavInput>,
     /// An unusable input was held through: restart the task from the hold when usable.
     restart: bool,
+    /// A cruise speed set during the mission that the leg under way has not taken yet.
+    speed_changed: bool,
     landing_announced: bool,
 }
 
@@ -88,6 +102,7 @@ impl Navigator {
             last: None,
             last_input: None,
             restart: false,
+            speed_changed: false,
             landing_announced: false,
         }
     }
@@ -104,6 +119,7 @@ impl Navigator {
     pub fn set_mission(&mut self, mission: Mission) {
         self.progress = Progress::with(mission);
         self.cruise = None;
+        self.speed_changed = false;
         if self.task == Some(Task::Mission) {
             // The next step brakes from the last setpoint and holds (a mission resumed
             // while not active only holds).
@@ -130,7 +146,7 @@ impl Navigator {
         if self.task == Some(Task::Mission)
             && let Some(input) = self.last_input
         {
-            self.begin(Task::Mission, &input, true);
+            self.begin(Task::Mission, &input, Begin::Resume);
         }
         true
     }
@@ -140,10 +156,31 @@ impl Navigator {
         self.progress.status()
     }
 
-    /// Cruise speed from the next leg on (DO_CHANGE_SPEED), m/s; None or an unusable value:
-    /// MPC_XY_CRUISE.
+    /// Cruise speed (DO_CHANGE_SPEED), m/s; None or an unusable value: MPC_XY_CRUISE. A
+    /// mission leg under way changes to it at once without stopping, as PX4 does (a leg
+    /// still rounding the corner into it, once that is done); takeoff, a hold time, a delay,
+    /// landing, RTL and a leg already slowing down for its end keep their speed and the new
+    /// one applies from the next leg on.
     pub fn set_cruise_speed(&mut self, speed_mps: Option<f64>) {
         self.cruise = speed_mps.filter(|s| s.is_finite() && *s > 0.0);
+        self.speed_changed = self.task == Some(Task::Mission);
+        if let Some(input) = self.last_input {
+            self.take_speed_change(&input);
+        }
+    }
+
+    /// Replan the mission leg under way at the cruise speed set since, if it is flown at a
+    /// steady state the speed change can start from.
+    fn take_speed_change(&mut self, input: &NavInput) {
+        if self.speed_changed
+            && self.task == Some(Task::Mission)
+            && !self.restart
+            && let Activity::Mission(run) = &self.activity
+            && run.cruising(&self.traj, seconds(input.time_us))
+        {
+            self.speed_changed = false;
+            self.begin(Task::Mission, input, Begin::ChangeSpeed);
+        }
     }
 
     /// Begin `task` from the present state.
@@ -155,7 +192,8 @@ impl Navigator {
         self.landing_announced = false;
         self.activity = Activity::Idle;
         self.restart = false;
-        self.begin(task, input, false);
+        self.speed_changed = false;
+        self.begin(task, input, Begin::New);
     }
 
     /// The task being flown.
@@ -182,7 +220,12 @@ impl Navigator {
             return self.hold(input);
         };
         if self.restart || self.activity == Activity::Idle {
-            self.begin(self.task.unwrap_or(Task::Loiter), input, true);
+            self.begin(self.task.unwrap_or(Task::Loiter), input, Begin::Resume);
+            events.append(&mut self.pending);
+        }
+        // From the last setpoint at its own time, so the plan joins it exactly.
+        if let Some(last_input) = self.last_input {
+            self.take_speed_change(&last_input);
             events.append(&mut self.pending);
         }
         let t = seconds(input.time_us);
@@ -259,10 +302,10 @@ impl Navigator {
         sp
     }
 
-    /// Plan `task` from the present state; `resume`: the same task again after an
-    /// interruption (an unusable input, a new current item), not a new start. Without a
-    /// usable state nothing changes and the next usable step tries again.
-    fn begin(&mut self, task: Task, input: &NavInput, resume: bool) {
+    /// Plan `task` from the present state, as `how` says. Without a usable state nothing
+    /// changes and the next usable step tries again.
+    fn begin(&mut self, task: Task, input: &NavInput, how: Begin) {
+        let resume = how != Begin::New;
         self.last_input = Some(*input);
         let (Some(s), Some(frame)) = (self.start_state(input), Frame::new(input)) else {
             self.restart = true;
@@ -288,6 +331,8 @@ impl Navigator {
                 s.acc.component_mul(&horizontal),
                 t,
             );
+        } else if how == Begin::ChangeSpeed {
+            self.traj.start_carrying(s.pos, s.vel, s.acc, t);
         } else {
             self.traj.start(s.pos, s.vel, s.acc, t);
         }

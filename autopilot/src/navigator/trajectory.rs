@@ -2,7 +2,8 @@
 //! its direction, summed. A leg that ends at a rounded corner overlaps the next one: the
 //! next leg's speed-up starts while this one slows down, so the sum turns without stopping.
 //! Every part starts and ends with zero velocity and acceleration, so the sum is continuous
-//! in position, velocity and acceleration whatever the overlap.
+//! in position, velocity and acceleration whatever the overlap; only the first part of a
+//! plan (a brake, a carried leg) starts moving, from the state the plan started at.
 //!
 //! Bounds of the sum: while two legs overlap, their accelerations (and jerks) add as vectors.
 //! Both use the corner's bounds, the smaller leg's divided by k = √(2 + 2|cos φ|) (φ the turn
@@ -15,6 +16,12 @@
 //! largest where r = s. The overlap is the longest that keeps that below
 //! [`CORNER_DEVIATION_M`] and keeps the passing distance to the corner inside half the
 //! waypoint's acceptance radius.
+//!
+//! Speed change: [`Trajectory::start_carrying`] plans its brake as a stand-in; a leg pushed
+//! next along the motion (within [`CARRY_COS`]) and past the stopping point replaces it with
+//! one motion from the present state: a jerk-limited change to the leg's speed, cruise, stop.
+//! One motion rather than a brake overlapped by a leg, because the sum of those two would
+//! jerk at up to twice the limit where both ramps bend the same way.
 
 use std::collections::VecDeque;
 
@@ -25,6 +32,10 @@ use super::profile::{Bounds, Profile};
 /// The most the setpoint cuts a corner, m: leaves the position loop's tracking error room
 /// within the 1 m corridor the missions are judged by.
 pub(crate) const CORNER_DEVIATION_M: f64 = 0.5;
+
+/// A leg continues a carried motion when their directions are this close (cos 1°): the
+/// velocity across the leg, dropped, is under 2 % of the speed.
+const CARRY_COS: f64 = 0.999_847_695;
 
 /// Legs shorter than this are not flown, m.
 const MIN_LEG_M: f64 = 1e-3;
@@ -88,6 +99,8 @@ struct Part {
     /// A leg (not a brake) and the corner planned at its end.
     leg: bool,
     corner: Option<Corner>,
+    /// A brake the next leg may replace by carrying on along it (`start_carrying`).
+    carry: bool,
 }
 
 impl Part {
@@ -147,6 +160,34 @@ impl Trajectory {
         self.push(t, dir, profile, end, None, false, None);
     }
 
+    /// As `start`, but a leg pushed next that runs along the motion, beyond the stopping
+    /// point, takes over at once instead of after the brake: the speed changes to the leg's
+    /// without stopping.
+    pub fn start_carrying(
+        &mut self,
+        pos: Vector3<f64>,
+        vel: Vector3<f64>,
+        acc: Vector3<f64>,
+        t: f64,
+    ) {
+        self.start(pos, vel, acc, t);
+        if let Some(brake) = self.parts.back_mut() {
+            brake.carry = true;
+        }
+    }
+
+    /// Whether leg `id` is the only part under way at `t` and its slow-down has not begun.
+    pub fn cruising(&self, id: u64, t: f64) -> bool {
+        let mut under_way = self
+            .parts
+            .iter()
+            .filter(|p| p.t_start <= t && t < p.t_end());
+        match (under_way.next(), under_way.next()) {
+            (Some(p), None) => p.id == id && p.leg && t < p.t_end() - p.profile.decel_time_s(),
+            _ => false,
+        }
+    }
+
     /// Where the sum comes to rest when the plan is done.
     pub fn end_point(&self) -> Vector3<f64> {
         self.parts.back().map_or(self.anchor, |p| p.end)
@@ -172,8 +213,8 @@ impl Trajectory {
 
     /// Fly from the end point to `to` within `speeds`, facing `yaw`; round the corner into
     /// `turn` if given. Starts when the previous part ends, or earlier when that part planned
-    /// a corner into this direction; never before `t_now`. Returns the leg's id (None: too
-    /// short to fly).
+    /// a corner into this direction; never before `t_now`; or carries on a motion at once
+    /// (`start_carrying`). Returns the leg's id (None: too short to fly).
     pub fn push_leg(
         &mut self,
         to: Vector3<f64>,
@@ -190,12 +231,6 @@ impl Trajectory {
         }
         let dir = delta / length;
         let (v, bounds) = self.along(&dir, Some(speeds));
-        let start_corner = self
-            .parts
-            .back()
-            .filter(|p| p.leg)
-            .and_then(|p| p.corner)
-            .filter(|c| c.out_dir.dot(&dir) > 1.0 - 1e-9);
         let end_corner = turn.and_then(|t| {
             let next = t.to - to;
             let l2 = next.norm();
@@ -206,17 +241,57 @@ impl Trajectory {
             let (_, b2) = self.along(&dir2, Some(t.speeds));
             Some(corner(&dir, bounds, &dir2, b2, t.radius_m))
         });
-        let profile = Profile::rest_to_rest(
-            length,
-            v,
-            start_corner.map_or(bounds, |c| c.bounds),
-            end_corner.map_or(bounds, |c| c.bounds),
-        );
+        let decel = end_corner.map_or(bounds, |c| c.bounds);
+        if let Some(id) = self.carry_into(to, v, bounds, decel, yaw, end_corner) {
+            return Some(id);
+        }
+        let start_corner = self
+            .parts
+            .back()
+            .filter(|p| p.leg)
+            .and_then(|p| p.corner)
+            .filter(|c| c.out_dir.dot(&dir) > 1.0 - 1e-9);
+        let profile =
+            Profile::rest_to_rest(length, v, start_corner.map_or(bounds, |c| c.bounds), decel);
         let t_start = match (start_corner, self.parts.back()) {
             (Some(c), Some(last)) => last.t_end() - overlap(last, &profile, &c, t_now),
             _ => self.end_time().map_or(t_now, |e| e.max(t_now)),
         };
         Some(self.push(t_start, dir, profile, to, yaw, true, end_corner))
+    }
+
+    /// Replace a carried brake (the only part) by one motion from its start to `to` when the
+    /// leg runs along it and its stopping point is short of `to`. Returns the leg's id.
+    fn carry_into(
+        &mut self,
+        to: Vector3<f64>,
+        v: f64,
+        accel: Bounds,
+        decel: Bounds,
+        yaw: Option<f64>,
+        corner: Option<Corner>,
+    ) -> Option<u64> {
+        let brake = self
+            .parts
+            .back()
+            .filter(|p| p.carry && self.parts.len() == 1)?;
+        // The brake ends short of `to` and heads for it.
+        let beyond = to - brake.end;
+        if beyond.dot(&brake.dir) <= MIN_LEG_M {
+            return None;
+        }
+        let delta = to - self.anchor;
+        let length = delta.norm();
+        let dir = delta / length;
+        let cos = dir.dot(&brake.dir);
+        if cos < CARRY_COS {
+            return None;
+        }
+        let k = brake.profile.at(0.0);
+        let profile = Profile::moving_to_rest(k.v * cos, k.a * cos, length, v, accel, decel)?;
+        let t_start = brake.t_start;
+        self.parts.clear();
+        Some(self.push(t_start, dir, profile, to, yaw, true, corner))
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -241,6 +316,7 @@ impl Trajectory {
             yaw,
             leg,
             corner,
+            carry: false,
         });
         id
     }

@@ -219,3 +219,102 @@ fn headings_follow_the_leg_under_way() {
     traj.eval(1e3);
     assert_eq!(traj.heading(1e3), Some(1.5), "kept after the leg");
 }
+
+/// Cruising north at `v_old` from `p0` at t = 10 s, the plan starts over carrying the motion
+/// into a 60 m leg at `v_new` (then, if `corner`, a turn east into a 20 m leg).
+fn speed_change(v_old: f64, v_new: f64, corner: bool) -> (Trajectory, Vec<Vector3<f64>>) {
+    let p0 = Vector3::new(3.0, -4.0, -10.0);
+    let mut points = vec![p0, p0 + Vector3::new(60.0, 0.0, 0.0)];
+    if corner {
+        points.push(points[1] + Vector3::new(0.0, 20.0, 0.0));
+    }
+    let speeds = Speeds {
+        xy: v_new,
+        ..CRUISE
+    };
+    let mut traj = Trajectory::new(LIMITS);
+    traj.start_carrying(p0, Vector3::new(v_old, 0.0, 0.0), Vector3::zeros(), 10.0);
+    let turn = points.get(2).map(|to| Turn {
+        to: *to,
+        speeds,
+        radius_m: 2.0,
+    });
+    traj.push_leg(points[1], speeds, turn, None, 10.0);
+    if let Some(to) = points.get(2) {
+        traj.push_leg(*to, speeds, None, None, 10.0);
+    }
+    (traj, points)
+}
+
+#[test]
+fn a_carried_motion_changes_speed_without_stopping_within_its_limits() {
+    for (v_old, v_new) in [(5.0, 2.0), (2.0, 5.0)] {
+        let (mut traj, points) = speed_change(v_old, v_new, false);
+        let start = traj.eval(10.0);
+        assert!((start.pos - points[0]).norm() < 1e-12);
+        assert!((start.vel - Vector3::new(v_old, 0.0, 0.0)).norm() < 1e-12);
+        let f = fly(&mut traj.clone(), 10.0, &points);
+        let cruising = traj.clone().eval(10.0 + f.duration / 2.0).vel.norm();
+        // The speed runs monotonically from v_old to v_new, holds it, then brakes to rest.
+        let toward = (v_new - v_old).signum();
+        let (mut prev, mut reached, mut monotonic, mut steady) = (v_old, None, true, true);
+        let mut t = 10.0;
+        while t < 10.0 + f.duration {
+            t += 1e-3;
+            let v = traj.eval(t).vel.norm();
+            match reached {
+                None if (v - v_new).abs() < 1e-6 => reached = Some(t - 10.0),
+                None => monotonic &= (v - prev) * toward >= -1e-12,
+                Some(_) => steady &= v <= prev + 1e-12,
+            }
+            prev = v;
+        }
+        let end = traj.eval(10.0 + f.duration + 1.0);
+        println!("{v_old} → {v_new} m/s: at {v_new} after {reached:?} s, {f:?}");
+        assert!(monotonic && steady, "{v_old} → {v_new}: not monotonic");
+        assert!(reached.is_some_and(|r| r < 2.5), "slow change: {reached:?}");
+        assert!((cruising - v_new).abs() < 1e-9, "cruising at {cruising}");
+        assert!(f.speed_xy <= v_old.max(v_new) + 0.01, "{f:?}");
+        assert!(f.acc_xy <= 3.0 + EPS && f.jerk <= 4.0 + EPS, "{f:?}");
+        assert!(
+            f.dvel <= 3.0 + 1e-2 && f.dacc <= 4.0 + 1e-2,
+            "continuous: {f:?}"
+        );
+        assert!(f.deviation < 1e-9);
+        assert!((end.pos - points[1]).norm() < 1e-6 && end.vel.norm() == 0.0);
+        assert!(end.acc.norm() == 0.0);
+    }
+}
+
+#[test]
+fn a_carried_leg_still_rounds_the_corner_into_the_next() {
+    for (v_old, v_new) in [(5.0, 2.0), (2.0, 5.0)] {
+        let (mut traj, points) = speed_change(v_old, v_new, true);
+        let f = fly(&mut traj, 10.0, &points);
+        println!("{v_old} → {v_new} m/s then a corner: {f:?}");
+        assert!(f.acc_xy <= 3.0 + EPS && f.jerk <= 4.0 + EPS);
+        assert!(f.dvel <= 3.0 + 1e-2 && f.dacc <= 4.0 + 1e-2);
+        assert!(f.deviation <= CORNER_DEVIATION_M + EPS, "{f:?}");
+        assert!(f.deviation > 0.1, "the corner is rounded: {f:?}");
+        let end = traj.eval(1e3);
+        assert!((end.pos - points[2]).norm() < 1e-6 && end.vel.norm() == 0.0);
+    }
+}
+
+#[test]
+fn a_leg_across_or_short_of_the_stopping_point_brakes_first() {
+    let p0 = Vector3::new(0.0, 0.0, -10.0);
+    // East of a northward motion; 2 m ahead, short of the 5.9 m it takes to stop.
+    for to in [
+        p0 + Vector3::new(0.0, 30.0, 0.0),
+        p0 + Vector3::new(2.0, 0.0, 0.0),
+    ] {
+        let mut traj = Trajectory::new(LIMITS);
+        traj.start_carrying(p0, Vector3::new(5.0, 0.0, 0.0), Vector3::zeros(), 0.0);
+        let stop = traj.end_point();
+        traj.push_leg(to, CRUISE, None, None, 0.0);
+        let f = fly(&mut traj, 0.0, &[p0, stop, to]);
+        assert!(f.deviation < 1e-9 && f.acc_xy <= 3.0 + EPS, "{to:?}: {f:?}");
+        assert!((traj.eval(1e3).pos - to).norm() < 1e-9);
+    }
+}
