@@ -482,9 +482,17 @@ fn a_mission_from_the_ground_takes_off_flies_its_items_lands_and_reports_each() 
     assert_eq!(status.state, MissionState::Complete);
 }
 
+/// Appends the mission items reported reached since the last call to `reached`.
+fn collect_reached(sim: &mut Sim, reached: &mut Vec<u16>) {
+    for e in sim.vehicle_mut().expect("vehicle").take_nav_events() {
+        if let autopilot::navigator::NavEvent::ItemReached(i) = e {
+            reached.push(i);
+        }
+    }
+}
+
 #[test]
 fn a_mission_paused_by_hold_stops_there_and_resumes_where_it_was() {
-    use autopilot::navigator::NavEvent;
     use autopilot::status::MissionState;
     use missions::Mission;
     let mut sim = airborne(VehicleParams::default());
@@ -498,15 +506,8 @@ fn a_mission_paused_by_hold_stops_there_and_resumes_where_it_was() {
         CommandResult::Accepted
     );
     let mut reached = Vec::new();
-    let collect = |s: &mut Sim, reached: &mut Vec<u16>| {
-        for e in s.vehicle_mut().expect("vehicle").take_nav_events() {
-            if let NavEvent::ItemReached(i) = e {
-                reached.push(i);
-            }
-        }
-    };
     run_until(&mut sim, 30.0, |s| {
-        collect(s, &mut reached);
+        collect_reached(s, &mut reached);
         reached.contains(&0)
     })
     .expect("item 0 reached");
@@ -525,7 +526,7 @@ fn a_mission_paused_by_hold_stops_there_and_resumes_where_it_was() {
     let paused_at = sim.truth().state.pos_ned_m;
     sim.run_for(5.0);
     let drift = (sim.truth().state.pos_ned_m - paused_at).norm();
-    collect(&mut sim, &mut reached);
+    collect_reached(&mut sim, &mut reached);
     println!(
         "paused: drift {drift:.3} m over 5 s from 10 s after the hold, reached so far {reached:?}"
     );
@@ -537,7 +538,7 @@ fn a_mission_paused_by_hold_stops_there_and_resumes_where_it_was() {
         CommandResult::Accepted
     );
     run_until(&mut sim, 60.0, |s| {
-        collect(s, &mut reached);
+        collect_reached(s, &mut reached);
         reached.contains(&2)
     })
     .expect("the mission completes after the resume");
@@ -642,4 +643,148 @@ fn a_delay_holds_its_time_and_gimbal_and_camera_items_pass_at_once() {
         slowest_after_corner > 1.0,
         "flown through, not stopped: {slowest_after_corner}"
     );
+}
+
+/// Figures of a DO_CHANGE_SPEED command sent halfway along a 60 m leg.
+struct SpeedChange {
+    /// From the command until the ground speed stays within 0.2 m/s of the new one, s.
+    settled_s: f64,
+    /// The slowest ground speed from the command until 10 m before the waypoint, m/s.
+    slowest_mps: f64,
+    /// The speed over the last second before that, m/s (min, max).
+    steady_mps: (f64, f64),
+    /// The farthest from the leg over the same stretch, m.
+    off_leg_m: f64,
+    reached: Vec<u16>,
+}
+
+/// A mission north 60 m at `first_mps` (MPC_XY_CRUISE if None) then 10 m east; 20 m along
+/// the long leg the cruise speed is changed to `new_mps` by command. Ideal sensors, so the
+/// truth is judged against the leg itself, not the estimate's offset from it.
+fn change_speed_mid_leg(first_mps: Option<f64>, new_mps: f64) -> SpeedChange {
+    use missions::{Mission, MissionItem};
+    use sim_plant::sensors::{SensorConfig, SensorPreset};
+    let options = SimOptions {
+        sensors: SensorConfig::preset(SensorPreset::Ideal),
+        ..SimOptions::default()
+    };
+    let mut sim = airborne_with(VehicleParams::default(), options);
+    let home = home_position(&mut sim);
+    let wp = |north_m, east_m| waypoint_5m_up(&home, north_m, east_m);
+    let mut items = Vec::new();
+    if let Some(s) = first_mps {
+        items.push(MissionItem::ChangeSpeed { speed_mps: Some(s) });
+    }
+    items.extend([wp(0.0, 0.0), wp(60.0, 0.0), wp(60.0, 10.0)]);
+    let n = items.len() as u16;
+    let first_leg = n - 2;
+    sim.vehicle_mut()
+        .expect("vehicle")
+        .set_mission(Mission { items });
+    // The leg in the plant's frame: home there is the estimator's home shifted by the origin.
+    let v = sim.vehicle_mut().expect("vehicle");
+    let home_local = v.home().expect("home").local_ned_m;
+    let home_plant = sim.origin_in_plant_ned().expect("an origin") + home_local;
+    let a = home_plant + nalgebra::Vector3::new(0.0, 0.0, -5.0);
+    let b = a + nalgebra::Vector3::new(60.0, 0.0, 0.0);
+    assert_eq!(
+        command(&mut sim, Command::MissionStart { first: None }),
+        CommandResult::Accepted
+    );
+    let mut reached = Vec::new();
+    let speed = |s: &Sim| s.truth().vel_ned_mps.xy().norm();
+    let cruise = first_mps.unwrap_or(5.0);
+    run_until(&mut sim, 60.0, |s| {
+        collect_reached(s, &mut reached);
+        reached.contains(&(first_leg - 1))
+            && (s.truth().state.pos_ned_m - a).x > 20.0
+            && (speed(s) - cruise).abs() < 0.1
+    })
+    .expect("cruising along the leg");
+    assert_eq!(
+        command(
+            &mut sim,
+            Command::ChangeSpeed {
+                speed_mps: Some(new_mps)
+            }
+        ),
+        CommandResult::Accepted
+    );
+    let t_cmd = sim.time_s();
+    let (mut slowest, mut off_leg, mut last_off) = (f64::MAX, 0.0f64, t_cmd);
+    let mut samples = Vec::new();
+    run_until(&mut sim, 60.0, |s| {
+        collect_reached(s, &mut reached);
+        let p = s.truth().state.pos_ned_m;
+        let (t, v) = (s.time_s(), speed(s));
+        if (b - p).x < 10.0 {
+            return true;
+        }
+        slowest = slowest.min(v);
+        let along = ((p - a).dot(&(b - a)) / (b - a).norm_squared()).clamp(0.0, 1.0);
+        off_leg = off_leg.max((p - (a + (b - a) * along)).norm());
+        if (v - new_mps).abs() > 0.2 {
+            last_off = t;
+        }
+        samples.push((t, v));
+        false
+    })
+    .expect("10 m before the waypoint");
+    let t_end = sim.time_s();
+    let steady = samples
+        .iter()
+        .filter(|(t, _)| *t > t_end - 1.0)
+        .fold((f64::MAX, 0.0f64), |(lo, hi), (_, v)| {
+            (lo.min(*v), hi.max(*v))
+        });
+    run_until(&mut sim, 60.0, |s| {
+        collect_reached(s, &mut reached);
+        reached.contains(&(n - 1))
+    })
+    .expect("the mission completes");
+    sim.run_for(2.0);
+    collect_reached(&mut sim, &mut reached);
+    SpeedChange {
+        settled_s: last_off - t_cmd,
+        slowest_mps: slowest,
+        steady_mps: steady,
+        off_leg_m: off_leg,
+        reached,
+    }
+}
+
+fn assert_speed_change(first_mps: Option<f64>, new_mps: f64) {
+    let f = change_speed_mid_leg(first_mps, new_mps);
+    let items = if first_mps.is_some() { 4 } else { 3 };
+    println!(
+        "change speed {:.1} → {new_mps:.1} m/s mid-leg: within 0.2 m/s after {:.2} s, slowest \
+         {:.2} m/s, {:.2}–{:.2} m/s over the last second before braking, at most {:.3} m off \
+         the leg, items reached {:?}",
+        first_mps.unwrap_or(5.0),
+        f.settled_s,
+        f.slowest_mps,
+        f.steady_mps.0,
+        f.steady_mps.1,
+        f.off_leg_m,
+        f.reached
+    );
+    assert!(f.settled_s <= 3.0, "settled after {} s", f.settled_s);
+    assert!(f.slowest_mps > 1.5, "slowed to {} m/s", f.slowest_mps);
+    assert!((f.steady_mps.0 - new_mps).abs() <= 0.2 && (f.steady_mps.1 - new_mps).abs() <= 0.2);
+    assert!(f.off_leg_m < 0.5, "{} m off the leg", f.off_leg_m);
+    assert_eq!(
+        f.reached,
+        (0..items).collect::<Vec<u16>>(),
+        "in order, once"
+    );
+}
+
+#[test]
+fn change_speed_mid_leg_slows_to_2_mps_at_once_without_stopping() {
+    assert_speed_change(None, 2.0);
+}
+
+#[test]
+fn change_speed_mid_leg_speeds_up_to_5_mps_at_once() {
+    assert_speed_change(Some(2.0), 5.0);
 }
