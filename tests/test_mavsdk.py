@@ -198,6 +198,19 @@ async def mission_session(server):
         await rec.stop()
 
 
+async def fly_mission(drone, rec, progress, total: int):
+    """Arms, starts the uploaded mission and waits until its last item is current; returns
+    (simulated time at the start, what is_mission_finished says then)."""
+    await bounded(drone.action.arm(), REQUEST_S, "arm")
+    t_start = rec.t_us
+    await bounded(drone.mission.start_mission(), REQUEST_S, "start_mission")
+    await rec.until(lambda: progress and progress[-1][1] == progress[-1][2] == total, 60,
+                    f"mission progress {total}/{total} (progress so far {progress})", sim_s=90)
+    finished = await bounded(drone.mission.is_mission_finished(), REQUEST_S,
+                             "is_mission_finished")
+    return t_start, finished
+
+
 def assert_progress_in_order(progress, total: int):
     """Every item of `total` reported current, in order, ending at the last."""
     currents = [c for _, c, _ in progress]
@@ -251,13 +264,7 @@ def test_mission_square_then_rtl(start_sitl, launch):
             assert rtl_after is True
             assert_download_is_upload(plan, downloaded)
 
-            await bounded(drone.action.arm(), REQUEST_S, "arm")
-            t_start = rec.t_us
-            await bounded(drone.mission.start_mission(), REQUEST_S, "start_mission")
-            await rec.until(lambda: progress and progress[-1][1] == progress[-1][2] == 4, 60,
-                            f"mission progress 4/4 (progress so far {progress})", sim_s=90)
-            finished = await bounded(drone.mission.is_mission_finished(), REQUEST_S,
-                                     "is_mission_finished")
+            t_start, finished = await fly_mission(drone, rec, progress, 4)
             t_finished = rec.t_us
             await first(drone.telemetry.in_air(), lambda a: not a, 60, "landed after RTL")
             await first(drone.telemetry.armed(), lambda a: not a, 30, "disarmed after RTL")
@@ -328,13 +335,7 @@ def test_mission_with_loiter_time_gimbal_and_camera(start_sitl, launch):
             await bounded(drone.mission.upload_mission(plan), REQUEST_S, "upload_mission")
             downloaded = await bounded(drone.mission.download_mission(), REQUEST_S,
                                        "download_mission")
-            await bounded(drone.action.arm(), REQUEST_S, "arm")
-            t_start = rec.t_us
-            await bounded(drone.mission.start_mission(), REQUEST_S, "start_mission")
-            await rec.until(lambda: progress and progress[-1][1] == progress[-1][2] == 3, 60,
-                            f"mission progress 3/3 (progress so far {progress})", sim_s=90)
-            finished = await bounded(drone.mission.is_mission_finished(), REQUEST_S,
-                                     "is_mission_finished")
+            t_start, finished = await fly_mission(drone, rec, progress, 3)
             return (plan, downloaded, points, list(progress), finished,
                     rec.since(rec.position, t_start), rec.texts())
 

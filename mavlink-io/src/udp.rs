@@ -150,11 +150,7 @@ impl UdpLink {
 
     /// Sends `msg` to `to` (e.g. the sender of a command being answered).
     pub fn send_to(&mut self, to: SocketAddr, msg: &Message) -> Result<(), LinkError> {
-        let bytes = self.wire.frame(msg);
-        let len = bytes.len();
-        let sent = send_datagram(&self.socket, self.connected, to, bytes)?;
-        self.wire.count_sent(sent, len);
-        Ok(())
+        self.send_batch_to(to, std::slice::from_ref(msg))
     }
 
     /// Sends `msgs` to the partner (or the configured remote), packed into as few datagrams
@@ -186,12 +182,7 @@ impl UdpLink {
             self.read_timeout = Some(wait);
         }
         for _ in 0..MAX_DATAGRAMS_PER_POLL {
-            // A connected socket hears only its peer: no source address to copy out.
-            let received = match self.connected {
-                Some(peer) => raw::recv(&self.socket, &mut self.rx, dontwait).map(|n| (n, peer)),
-                None => raw::recv_from(&self.socket, &mut self.rx, dontwait),
-            };
-            match received {
+            match raw::recv_from(&self.socket, &mut self.rx, dontwait, self.connected) {
                 Ok((len, from)) => {
                     let accepted = self.wire.decode_datagram(from, &self.rx[..len], out);
                     if accepted > 0 && self.partner.is_none() {
@@ -225,12 +216,8 @@ fn send_datagram(
     to: SocketAddr,
     bytes: &[u8],
 ) -> Result<bool, LinkError> {
-    let result = if connected == Some(to) {
-        raw::send(socket, bytes)
-    } else {
-        raw::send_to(socket, bytes, to)
-    };
-    match result {
+    let to = (connected != Some(to)).then_some(to);
+    match raw::send_to(socket, bytes, to) {
         Ok(_) => Ok(true),
         Err(err) if err.kind() == io::ErrorKind::WouldBlock || is_unreachable(&err) => Ok(false),
         Err(err) => Err(err.into()),

@@ -57,14 +57,6 @@ impl Wire {
         }
     }
 
-    /// Frames `msg` with the next header into the reused buffer.
-    pub(crate) fn frame(&mut self, msg: &Message) -> &[u8] {
-        self.tx.clear();
-        let header = self.seq.next_header();
-        encode_with(header, msg, self.signing.as_ref(), &mut self.tx);
-        &self.tx
-    }
-
     /// Frames `msgs` back to back and hands them to `send` in runs of at most `max_bytes`
     /// (one datagram or one stream write each; a frame longer than `max_bytes` goes alone).
     /// `send` answers whether the OS took the bytes.

@@ -56,6 +56,24 @@ fn first_writer_becomes_partner_and_stays() {
 }
 
 #[test]
+fn a_connected_link_hears_only_its_remote_and_names_it() {
+    let (mut plant, plant_addr) = link(1);
+    let (autopilot, autopilot_addr) = link(2);
+    let (mut stranger, _) = link(3);
+    let mut autopilot = autopilot.with_remote(plant_addr).connect_remote().unwrap();
+    autopilot.send(&heartbeat()).unwrap();
+    let (from, _, _) = plant.recv(WAIT).unwrap().expect("the connected send");
+    assert_eq!(from, autopilot_addr);
+
+    // A stranger's datagram is dropped by the kernel; the plant's comes through, named.
+    stranger.send_to(autopilot_addr, &command_long()).unwrap();
+    plant.send(&hil_sensor(4000, 0)).unwrap();
+    let (from, _, m) = autopilot.recv(WAIT).unwrap().expect("the plant's frame");
+    assert_eq!((from, m), (plant_addr, hil_sensor(4000, 0)));
+    assert!(autopilot.recv(Duration::from_millis(50)).unwrap().is_none());
+}
+
+#[test]
 fn garbage_does_not_make_a_partner() {
     let (mut l, addr) = link(1);
     let raw = UdpSocket::bind("127.0.0.1:0").unwrap();

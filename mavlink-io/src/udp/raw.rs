@@ -8,83 +8,66 @@ use std::net::{Ipv4Addr, Ipv6Addr, SocketAddr, SocketAddrV4, SocketAddrV6, UdpSo
 use std::os::fd::AsRawFd;
 
 /// Receives one datagram into `buf`; with `dontwait`, fails with `WouldBlock` at once when
-/// none is waiting, else blocks up to the socket's `SO_RCVTIMEO`.
+/// none is waiting, else blocks up to the socket's `SO_RCVTIMEO`. On a socket `connected`
+/// to a peer the source is that peer, and the kernel is not asked to copy it out.
 pub(super) fn recv_from(
     socket: &UdpSocket,
     buf: &mut [u8],
     dontwait: bool,
+    connected: Option<SocketAddr>,
 ) -> io::Result<(usize, SocketAddr)> {
     let flags = if dontwait { libc::MSG_DONTWAIT } else { 0 };
     // SAFETY: all-zero bytes are a valid `sockaddr_storage` (plain integers and arrays).
     let mut storage: libc::sockaddr_storage = unsafe { mem::zeroed() };
     let mut len = socklen_of::<libc::sockaddr_storage>();
-    // SAFETY: `buf` is valid for writes of `buf.len()` bytes and `storage` for `len` bytes,
-    // both borrowed mutably for the whole call; the fd stays open while `socket` is borrowed.
+    let (addr, addr_len): (*mut libc::sockaddr, *mut libc::socklen_t) = match connected {
+        Some(_) => (std::ptr::null_mut(), std::ptr::null_mut()),
+        None => ((&raw mut storage).cast(), &raw mut len),
+    };
+    // SAFETY: `buf` is valid for writes of `buf.len()` bytes and `storage` (when passed) for
+    // `len` bytes, all borrowed mutably for the whole call; null asks for no address. The fd
+    // stays open while `socket` is borrowed.
     let ret = unsafe {
         libc::recvfrom(
             socket.as_raw_fd(),
             buf.as_mut_ptr().cast(),
             buf.len(),
             flags,
-            (&raw mut storage).cast(),
-            &mut len,
+            addr,
+            addr_len,
         )
     };
     // A negative count (only ever -1) is the error; any other fits in a usize.
     let Ok(n) = usize::try_from(ret) else {
         return Err(io::Error::last_os_error());
     };
+    let from = match connected {
+        Some(peer) => peer,
+        None => socket_addr_from(&storage, len)?,
+    };
     // Without MSG_TRUNC the count never exceeds the buffer; clamp anyway, it is cheap.
-    Ok((n.min(buf.len()), socket_addr_from(&storage, len)?))
+    Ok((n.min(buf.len()), from))
 }
 
-/// Receives one datagram from the socket's connected peer into `buf`, as [`recv_from`] does
-/// but without the source address.
-pub(super) fn recv(socket: &UdpSocket, buf: &mut [u8], dontwait: bool) -> io::Result<usize> {
-    let flags = if dontwait { libc::MSG_DONTWAIT } else { 0 };
-    // SAFETY: `buf` is valid for writes of `buf.len()` bytes, borrowed mutably for the whole
-    // call; the fd stays open while `socket` is borrowed.
-    let ret = unsafe {
-        libc::recv(
-            socket.as_raw_fd(),
-            buf.as_mut_ptr().cast(),
-            buf.len(),
-            flags,
-        )
+/// Sends one datagram without ever blocking (a full send buffer is `WouldBlock`): to `to`,
+/// or with `None` to the socket's connected peer, whose route the kernel keeps.
+pub(super) fn send_to(socket: &UdpSocket, buf: &[u8], to: Option<SocketAddr>) -> io::Result<usize> {
+    let target = to.map(sockaddr_from);
+    let (addr, len): (*const libc::sockaddr, libc::socklen_t) = match &target {
+        Some((storage, len)) => ((&raw const *storage).cast(), *len),
+        None => (std::ptr::null(), 0),
     };
-    let Ok(n) = usize::try_from(ret) else {
-        return Err(io::Error::last_os_error());
-    };
-    Ok(n.min(buf.len()))
-}
-
-/// Sends one datagram to `to` without ever blocking: a full send buffer is `WouldBlock`.
-pub(super) fn send_to(socket: &UdpSocket, buf: &[u8], to: SocketAddr) -> io::Result<usize> {
-    let (storage, len) = sockaddr_from(to);
-    // SAFETY: `buf` is valid for reads of `buf.len()` bytes and `storage` holds an
-    // initialised address of `len` bytes (`len` ≤ its size); the kernel only reads them.
+    // SAFETY: `buf` is valid for reads of `buf.len()` bytes and `addr`, when not null, points
+    // at an initialised address of `len` bytes (`len` ≤ its size) that outlives the call;
+    // the kernel only reads them.
     let ret = unsafe {
         libc::sendto(
             socket.as_raw_fd(),
             buf.as_ptr().cast(),
             buf.len(),
             libc::MSG_DONTWAIT,
-            (&raw const storage).cast(),
+            addr,
             len,
-        )
-    };
-    usize::try_from(ret).map_err(|_| io::Error::last_os_error())
-}
-
-/// Sends one datagram to the socket's connected peer without ever blocking.
-pub(super) fn send(socket: &UdpSocket, buf: &[u8]) -> io::Result<usize> {
-    // SAFETY: `buf` is valid for reads of `buf.len()` bytes; the kernel only reads it.
-    let ret = unsafe {
-        libc::send(
-            socket.as_raw_fd(),
-            buf.as_ptr().cast(),
-            buf.len(),
-            libc::MSG_DONTWAIT,
         )
     };
     usize::try_from(ret).map_err(|_| io::Error::last_os_error())
@@ -223,12 +206,15 @@ mod tests {
         let a = UdpSocket::bind("127.0.0.1:0").unwrap();
         let b = UdpSocket::bind("127.0.0.1:0").unwrap();
         let mut buf = [0u8; 16];
-        let err = recv_from(&b, &mut buf, true).unwrap_err();
+        let err = recv_from(&b, &mut buf, true, None).unwrap_err();
         assert_eq!(err.kind(), io::ErrorKind::WouldBlock);
-        assert_eq!(send_to(&a, b"ping", b.local_addr().unwrap()).unwrap(), 4);
+        assert_eq!(
+            send_to(&a, b"ping", Some(b.local_addr().unwrap())).unwrap(),
+            4
+        );
         b.set_read_timeout(Some(std::time::Duration::from_secs(2)))
             .unwrap();
-        let (n, from) = recv_from(&b, &mut buf, false).unwrap();
+        let (n, from) = recv_from(&b, &mut buf, false, None).unwrap();
         assert_eq!((&buf[..n], from), (&b"ping"[..], a.local_addr().unwrap()));
     }
 }
