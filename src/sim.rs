@@ -251,19 +251,20 @@ impl Sim {
             .map(|o| self.plant.home().ned_to(&o))
     }
 
-    /// The estimated position in the plant's NED frame, for judging the estimate:
+    /// Where the autopilot's local frame (its positions' zero) lies in the plant's NED frame:
     /// horizontally through the origin's latitude and longitude (so the first fix's GPS
-    /// error counts, as it does for any GPS-referenced position), vertically from where the
+    /// error counts, as it does for any GPS-referenced position), vertically where the
     /// vehicle truly was when the origin was set (the estimator's local z is zero there; the
     /// origin's altitude itself carries that fix's GPS error).
-    pub fn estimated_pos_in_plant_ned(&self) -> Option<Vector3<f64>> {
+    pub fn local_origin_in_plant_ned(&self) -> Option<Vector3<f64>> {
         let origin = self.origin_in_plant_ned()?;
-        let est = self.pilot.core().estimate().pos_ned_m;
-        Some(Vector3::new(
-            origin.x + est.x,
-            origin.y + est.y,
-            self.origin_truth_pd_m? + est.z,
-        ))
+        Some(Vector3::new(origin.x, origin.y, self.origin_truth_pd_m?))
+    }
+
+    /// The estimated position in the plant's NED frame, for judging the estimate: from the
+    /// local frame's zero, [`Sim::local_origin_in_plant_ned`].
+    pub fn estimated_pos_in_plant_ned(&self) -> Option<Vector3<f64>> {
+        Some(self.local_origin_in_plant_ned()? + self.pilot.core().estimate().pos_ned_m)
     }
 
     /// The GPS fix the autopilot received on the latest frame (as it got it), if any.
@@ -276,6 +277,16 @@ impl Sim {
     pub fn set_setpoint(&mut self, setpoint: Setpoint) {
         if let Pilot::Setpoint { setpoint: sp, .. } = &mut self.pilot {
             *sp = setpoint;
+        }
+    }
+
+    /// Tell a bare flight core whether it is airborne, as the land detector tells a whole
+    /// vehicle's: a test that takes a bare core off the ground says when it has left it (the
+    /// estimator's wind and drag fusion run only in the air). A whole vehicle's own land
+    /// detector decides, so there this does nothing.
+    pub fn set_in_air(&mut self, in_air: bool) {
+        if let Pilot::Setpoint { core, .. } = &mut self.pilot {
+            core.set_in_air(in_air);
         }
     }
 
