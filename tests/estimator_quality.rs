@@ -1,9 +1,12 @@
 //! The estimator against ground truth in the closed loop (issue 3 §1): default sensors,
 //! a fixed seed, hovering at 10 m for 60 s after convergence. Each test prints its figures.
 
+mod common;
+
 use airframe::frames::Euler;
 use autopilot::control::TrajectorySetpoint;
 use autopilot::flight::{FlightParams, Setpoint};
+use common::judge::GpsError;
 use nalgebra::Vector3;
 use quadsitl::sim::{Sim, SimOptions};
 use sim_plant::sensors::{SensorConfig, SensorPreset};
@@ -44,10 +47,9 @@ fn hover_errors(sensors: SensorConfig, seed: u64) -> Errors {
     sim.run_for(10.0);
     let (mut rp, mut yaw, mut vel, mut alt, mut horiz) = (vec![], vec![], vec![], vec![], vec![]);
     let (mut gps_err, mut gps_fixes, mut est_at_fix) = (vec![], vec![], vec![]);
-    let delay_s = 0.1;
-    let mut truth_history: std::collections::VecDeque<(f64, Vector3<f64>)> = Default::default();
+    let mut gps = GpsError::new(sensors.gps.latency_us as f64 * 1e-6);
     for _ in 0..(60 * 250) {
-        sim.step();
+        gps.step(&mut sim);
         let t = sim.truth();
         let e = sim.estimate();
         let (te, ee) = (t.euler, Euler::from_quaternion(&e.attitude));
@@ -58,28 +60,10 @@ fn hover_errors(sensors: SensorConfig, seed: u64) -> Errors {
         let est_pos = sim.estimated_pos_in_plant_ned().expect("origin");
         alt.push(est_pos.z - t.state.pos_ned_m.z);
         horiz.push((est_pos - t.state.pos_ned_m).xy().norm());
-        truth_history.push_back((sim.time_s(), t.state.pos_ned_m));
-        while truth_history.len() > 100 {
-            truth_history.pop_front();
-        }
         // Raw fixes as the autopilot got them, each against the truth they describe.
-        if let Some(fix) = sim.last_gps_fix() {
-            let fix_ned = sim.plant_mut().home().ned_to(&airframe::frames::Geodetic {
-                lat_deg: fix.lat_deg,
-                lon_deg: fix.lon_deg,
-                alt_amsl_m: fix.alt_amsl_m,
-            });
-            let described = truth_history
-                .iter()
-                .min_by(|x, y| {
-                    (x.0 - (sim.time_s() - delay_s))
-                        .abs()
-                        .total_cmp(&(y.0 - (sim.time_s() - delay_s)).abs())
-                })
-                .map(|s| s.1)
-                .unwrap();
-            gps_err.push((fix_ned - described).xy().norm());
-            gps_fixes.push(fix_ned);
+        if sim.last_gps_fix().is_some() {
+            gps_err.push(gps.last_m().expect("a fix this frame").norm());
+            gps_fixes.push(gps.last_fix_m().expect("a fix this frame"));
             est_at_fix.push(est_pos);
         }
     }
@@ -100,30 +84,58 @@ fn hover_errors(sensors: SensorConfig, seed: u64) -> Errors {
     }
 }
 
+/// Five seeds of a 60 s hover with default sensors. Targets (issue 3): roll and pitch 0.5°,
+/// yaw 2°, velocity 0.2 m/s, altitude 0.3 m RMS, the horizontal error no larger than the
+/// GPS's own, the estimate at least 3× smoother than the fixes. The measurements sit 2-18×
+/// inside them, so each has a guard at 1.5× the worst of the five seeds as well (worst
+/// measured: 0.044°, 0.112°, 0.036 m/s, 0.137 m; 45.9× smoother).
 #[test]
 fn default_sensors_hover_meets_the_estimator_targets() {
-    let e = hover_errors(SensorConfig::preset(SensorPreset::Default), 11);
-    println!(
-        "estimator, default sensors, 60 s hover: roll/pitch {:.3}°, yaw {:.3}°, velocity {:.3} m/s, altitude {:.3} m, \
-         horizontal {:.3} m (raw GPS {:.3} m), successive-difference RMS {:.3} m vs GPS {:.3} m ({:.1}× smoother)",
-        e.roll_pitch_deg,
-        e.yaw_deg,
-        e.vel_mps,
-        e.alt_m,
-        e.horiz_m,
-        e.gps_horiz_m,
-        e.est_step_m,
-        e.gps_step_m,
-        e.gps_step_m / e.est_step_m
-    );
-    assert!(e.roll_pitch_deg < 0.5);
-    assert!(e.yaw_deg < 2.0);
-    assert!(e.vel_mps < 0.2);
-    assert!(e.alt_m < 0.3);
-    assert!(e.horiz_m <= e.gps_horiz_m, "adds to the GPS error");
+    let mut worst = [0.0f64; 4];
+    let mut least_smoothing = f64::INFINITY;
+    for seed in 11..16 {
+        let e = hover_errors(SensorConfig::preset(SensorPreset::Default), seed);
+        println!(
+            "estimator, default sensors, 60 s hover, seed {seed}: roll/pitch {:.3}°, yaw {:.3}°, \
+             velocity {:.3} m/s, altitude {:.3} m, horizontal {:.3} m (raw GPS {:.3} m), \
+             successive-difference RMS {:.3} m vs GPS {:.3} m ({:.1}× smoother)",
+            e.roll_pitch_deg,
+            e.yaw_deg,
+            e.vel_mps,
+            e.alt_m,
+            e.horiz_m,
+            e.gps_horiz_m,
+            e.est_step_m,
+            e.gps_step_m,
+            e.gps_step_m / e.est_step_m
+        );
+        assert!(
+            e.horiz_m <= e.gps_horiz_m,
+            "seed {seed}: adds to the GPS error"
+        );
+        let figures = [e.roll_pitch_deg, e.yaw_deg, e.vel_mps, e.alt_m];
+        for (w, f) in worst.iter_mut().zip(figures) {
+            *w = w.max(f);
+        }
+        least_smoothing = least_smoothing.min(e.gps_step_m / e.est_step_m);
+    }
+    // (name, worst, target, guard)
+    for (name, worst, target, guard) in [
+        ("roll/pitch, °", worst[0], 0.5, 0.07),
+        ("yaw, °", worst[1], 2.0, 0.17),
+        ("velocity, m/s", worst[2], 0.2, 0.055),
+        ("altitude, m", worst[3], 0.3, 0.21),
+    ] {
+        println!(
+            "estimator, worst of five seeds: {name} {worst:.3} (target {target}, guard {guard})"
+        );
+        assert!(worst < target, "{name}: {worst}");
+        assert!(worst < guard, "{name}: {worst}, past its guard");
+    }
+    assert!(least_smoothing >= 3.0, "not smoother than the fixes");
     assert!(
-        e.gps_step_m / e.est_step_m >= 3.0,
-        "not smoother than the fixes"
+        least_smoothing >= 30.0,
+        "{least_smoothing}× smoother, under its guard"
     );
 }
 
