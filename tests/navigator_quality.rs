@@ -12,6 +12,7 @@ use autopilot::status::Home;
 use missions::{Altitude, GlobalPosition, Mission, MissionItem, Waypoint};
 use nalgebra::Vector3;
 use quadsitl::sim::{Sim, SimOptions};
+use sim_plant::environment::{Gusts, WindConfig};
 use sim_plant::sensors::{SensorConfig, SensorPreset};
 use sim_plant::{Plant, PlantConfig};
 
@@ -30,9 +31,14 @@ struct Flight {
 }
 
 impl Flight {
-    /// Hovering 10 m up, settled for 5 s on the origin.
+    /// Hovering 10 m up in calm air, settled for 5 s on the origin.
     fn airborne(params: NavigatorParams) -> Flight {
-        let mut sim = sim(Some(10.0));
+        Flight::airborne_in(params, WindConfig::default())
+    }
+
+    /// Hovering 10 m up in `wind`, settled for 5 s on the origin.
+    fn airborne_in(params: NavigatorParams, wind: WindConfig) -> Flight {
+        let mut sim = sim(Some(10.0), wind);
         sim.set_setpoint(Setpoint::Trajectory(TrajectorySetpoint::position(
             Vector3::zeros(),
             0.0,
@@ -43,7 +49,7 @@ impl Flight {
 
     /// Disarmed on the ground until the estimator has its origin.
     fn on_the_ground(params: NavigatorParams) -> Flight {
-        let mut sim = sim(None);
+        let mut sim = sim(None, WindConfig::default());
         for _ in 0..30 {
             sim.run_for(1.0);
             let f = sim.estimate().flags;
@@ -145,11 +151,12 @@ impl Flight {
     }
 }
 
-fn sim(start_altitude_m: Option<f64>) -> Sim {
+fn sim(start_altitude_m: Option<f64>, wind: WindConfig) -> Sim {
     let a = airframe::quad_x();
     let options = SimOptions {
         sensors: SensorConfig::preset(SensorPreset::Ideal),
         start_altitude_m,
+        wind,
         ..SimOptions::default()
     };
     Sim::with_options(&a, &a, FlightParams::default(), 7, options)
@@ -180,9 +187,24 @@ fn figure(points: &[Vector3<f64>], path: &[Vector3<f64>]) -> String {
         .join("\n")
 }
 
-#[test]
-fn twenty_metre_square_at_five_metres_a_second_stays_on_its_segments() {
-    let mut f = Flight::airborne(NavigatorParams::default());
+/// What a 20 m square measured.
+struct Square {
+    /// Largest distance from the segments, m (printed near each inner corner too).
+    worst_m: f64,
+    fastest_mps: f64,
+    /// Heading off each leg's bearing at mid-leg, deg.
+    heading_err_deg: [f64; 4],
+    /// How far the vehicle ran on past the last waypoint, along the last leg, m.
+    past_end_m: f64,
+    /// When the mission was done, and when the vehicle was at rest on its last waypoint,
+    /// s from the start.
+    done_s: Option<f64>,
+    at_rest_s: Option<f64>,
+}
+
+/// A 20 m square at 5 m/s (the default cruise) from a hover at its first corner, in `wind`.
+fn fly_square(wind: WindConfig, name: &str) -> Square {
+    let mut f = Flight::airborne_in(NavigatorParams::default(), wind);
     let corners = [(20.0, 0.0), (20.0, 20.0), (0.0, 20.0), (0.0, 0.0)];
     let items = corners.iter().map(|c| f.waypoint(c.0, c.1, 0.0)).collect();
     f.nav.set_mission(Mission { items });
@@ -192,12 +214,16 @@ fn twenty_metre_square_at_five_metres_a_second_stays_on_its_segments() {
     f.start(Task::Mission);
     let (mut path, mut worst, mut fastest) = (Vec::new(), 0.0f64, 0.0f64);
     let mut corner_worst = [0.0f64; 3];
-    // Heading error at the middle of each leg, against the leg's bearing.
     let mut heading_err = [f64::NAN; 4];
     let mut at_rest = None;
-    // How far the vehicle runs on past the last waypoint, along the last leg.
     let last_leg = (points[4] - points[3]).normalize();
     let mut past_end = 0.0f64;
+    // At rest: within 0.1 m of the last waypoint at under 0.05 m/s; in gusts, which never
+    // let it be still, within 0.5 m at under 0.5 m/s.
+    let (rest_m, rest_mps) = match wind.gusts {
+        Gusts::None => (0.1, 0.05),
+        _ => (0.5, 0.5),
+    };
     while f.sim.time_s() - t0 < 60.0 && at_rest.is_none() {
         f.step();
         let p = f.truth();
@@ -220,41 +246,85 @@ fn twenty_metre_square_at_five_metres_a_second_stays_on_its_segments() {
         }
         path.push(p);
         if f.when(NavEvent::MissionDone).is_some()
-            && p.norm() < 0.1
-            && f.sim.truth().vel_ned_mps.norm() < 0.05
+            && p.norm() < rest_m
+            && f.sim.truth().vel_ned_mps.norm() < rest_mps
         {
             at_rest = Some(f.sim.time_s() - t0);
         }
     }
-    let done = f.when(NavEvent::MissionDone).map(|t| t - t0);
+    let sq = Square {
+        worst_m: worst,
+        fastest_mps: fastest,
+        heading_err_deg: heading_err,
+        past_end_m: past_end,
+        done_s: f.when(NavEvent::MissionDone).map(|t| t - t0),
+        at_rest_s: at_rest,
+    };
     println!("{}", figure(&points, &path));
     println!(
-        "20 m square at 5 m/s: max distance from the segments {worst:.3} m (corners {:.3} / {:.3} / {:.3} m), top speed {fastest:.2} m/s, mission done after {:.2} s, at rest on the last waypoint after {:.2} s",
+        "20 m square at 5 m/s, {name}: max distance from the segments {worst:.3} m (corners {:.3} / {:.3} / {:.3} m), top speed {fastest:.2} m/s, mission done after {:.2} s, at rest on the last waypoint after {:.2} s",
         corner_worst[0],
         corner_worst[1],
         corner_worst[2],
-        done.unwrap_or(f64::NAN),
+        sq.done_s.unwrap_or(f64::NAN),
         at_rest.unwrap_or(f64::NAN)
     );
-    println!("heading off the leg's bearing at mid-leg: {heading_err:.2?} °");
-    println!("ran on past the last waypoint by {past_end:.3} m");
-    assert!(done.is_some(), "mission not done: {:?}", f.kinds());
+    println!("{name}: heading off the leg's bearing at mid-leg: {heading_err:.2?} °");
+    println!("{name}: ran on past the last waypoint by {past_end:.3} m");
     assert!(
-        heading_err.iter().all(|e| *e < 3.0),
+        sq.done_s.is_some(),
+        "{name}: mission not done: {:?}",
+        f.kinds()
+    );
+    sq
+}
+
+#[test]
+fn twenty_metre_square_at_five_metres_a_second_stays_on_its_segments() {
+    let sq = fly_square(WindConfig::default(), "calm");
+    let done = sq.done_s.unwrap();
+    assert!(
+        sq.heading_err_deg.iter().all(|e| *e < 3.0),
         "MIS_YAWMODE 1 faces along the leg"
     );
     // The corners now set the figure: the setpoint itself cuts each by up to
     // CORNER_DEVIATION_M (0.5 m), and the vehicle follows it.
-    assert!(worst < 0.45, "left the segments by {worst} m");
+    assert!(sq.worst_m < 0.45, "left the segments by {} m", sq.worst_m);
     assert!(
-        past_end < 0.15,
-        "overshot the last waypoint by {past_end} m"
+        sq.past_end_m < 0.15,
+        "overshot the last waypoint by {} m",
+        sq.past_end_m
     );
-    assert!(fastest > 4.8 && fastest < 5.3, "cruise {fastest}");
-    assert!(done.unwrap() < 30.0, "slow: {done:?}");
     assert!(
-        at_rest.is_some_and(|r| r - done.unwrap() < 3.0),
-        "settles slowly: {at_rest:?}"
+        sq.fastest_mps > 4.8 && sq.fastest_mps < 5.3,
+        "cruise {}",
+        sq.fastest_mps
+    );
+    assert!(done < 30.0, "slow: {done}");
+    assert!(
+        sq.at_rest_s.is_some_and(|r| r - done < 3.0),
+        "settles slowly: {:?}",
+        sq.at_rest_s
+    );
+}
+
+/// The same square in 5 m/s of wind toward the east with moderate gusts: within 1.5 m of its
+/// segments (the windy squares' target, tests/wind.rs; 1.08 m measured), done within 30 s
+/// (20.75 s), facing along each leg within 10° (6.9°).
+#[test]
+fn twenty_metre_square_in_gusty_wind_stays_near_its_segments() {
+    let wind = WindConfig {
+        mean_ned_mps: Vector3::new(0.0, 5.0, 0.0),
+        gusts: Gusts::Moderate,
+    };
+    let sq = fly_square(wind, "windy");
+    let done = sq.done_s.unwrap();
+    assert!(sq.worst_m < 1.5, "left the segments by {} m", sq.worst_m);
+    assert!(done < 30.0, "slow: {done}");
+    assert!(
+        sq.heading_err_deg.iter().all(|e| *e < 10.0),
+        "faces along the leg: {:?}",
+        sq.heading_err_deg
     );
 }
 
@@ -274,7 +344,7 @@ fn a_hold_from_cruise_brakes_to_a_stop_and_stays_there() {
     let t_hold = f.sim.time_s();
     // The navigator brakes to the point the present motion can stop at and holds it.
     let (mut stop_point, mut stopped_at) = (None, None);
-    let (mut past, mut drift, mut start) = (0.0f64, 0.0f64, None);
+    let (mut past, mut drift, mut start, mut drift_frames) = (0.0f64, 0.0f64, None, 0);
     while f.sim.time_s() - t_hold < 20.0 {
         let input = f.input();
         let sp = f.nav.step(&input, &mut Vec::new());
@@ -297,6 +367,7 @@ fn a_hold_from_cruise_brakes_to_a_stop_and_stays_there() {
         {
             let p0 = *start.get_or_insert(p);
             drift = drift.max((p - p0).norm());
+            drift_frames += 1;
         }
     }
     let stopped_after = stopped_at.expect("the brake ends") - t_hold;
@@ -304,6 +375,11 @@ fn a_hold_from_cruise_brakes_to_a_stop_and_stays_there() {
         "hold from {cruise:.2} m/s: setpoint stopped after {stopped_after:.2} s, the vehicle ran {past:.3} m past it, then drifted {drift:.4} m over 10 s"
     );
     assert!(past < 0.1, "overshot the stopping point by {past} m");
+    // The whole 10 s window ran (250 frames a second), so the drift was watched over it.
+    assert!(
+        drift_frames >= 10 * 250,
+        "drift watched over {drift_frames} frames"
+    );
     assert!(drift < 0.03, "drifted {drift} m in the hold");
 }
 
