@@ -3,6 +3,9 @@
 //! Scales (altitude h in feet AGL, floored at 10 ft and capped at 1000 ft):
 //! σ_w = 0.1·W20, σ_u = σ_v = σ_w / (0.177 + 0.000823·h)^0.4,
 //! L_w = h, L_u = L_v = h / (0.177 + 0.000823·h)^1.2.
+//! The floor is PX4's and MATLAB's. Above the cap the 1000 ft values hold (σ_u = σ_v = σ_w,
+//! L = 1000 ft) in place of the standard's medium/high-altitude model (L = 1750 ft, σ from its
+//! exceedance chart), which a low-flying multicopter does not reach.
 //! Spectra: H_u = σ_u·√(2L_u/πV) / (1 + τ_u s) and
 //! H_v = σ_v·√(L_v/πV)·(1 + √3·τ_v s) / (1 + τ_v s)² (H_w likewise), τ = L/V.
 //!
@@ -362,6 +365,55 @@ mod tests {
                 (rho - rho_expect).abs() < 0.08,
                 "dt {dt_s}: ρ {rho} vs {rho_expect}"
             );
+        }
+    }
+
+    #[test]
+    fn scales_are_mil_f_8785c_low_altitude_ones() {
+        // The standard's formulas worked here in feet (h floored at 10 ft, as PX4's and
+        // MATLAB's Dryden models clamp it, and held at the low-altitude model's top of
+        // 1000 ft above it), against the scales the model steps with: its σ as stored, its L
+        // read back from its lag coefficient e^{−dt·V/L}. The statistics and spectra these
+        // give are checked from outside in tests/dryden.rs.
+        let (dt_s, v_mps) = (0.01, 10.0);
+        for (gusts, w20_kt) in [
+            (Gusts::Light, 15.0),
+            (Gusts::Moderate, 30.0),
+            (Gusts::Severe, 45.0),
+        ] {
+            for alt_m in [0.5, 2.0, 10.0, 50.0, 200.0, 400.0] {
+                let h_ft = (alt_m / 0.3048_f64).clamp(10.0, 1000.0);
+                let sigma_w = 0.1 * w20_kt * 1852.0 / 3600.0;
+                let sigma_uv = sigma_w / (0.177 + 0.000_823 * h_ft).powf(0.4);
+                let l_uv_m = 0.3048 * h_ft / (0.177 + 0.000_823 * h_ft).powf(1.2);
+                let l_w_m = 0.3048 * h_ft;
+                let mut wind = Wind::new(
+                    WindConfig {
+                        mean_ned_mps: MEAN,
+                        gusts,
+                    },
+                    1,
+                );
+                wind.step(dt_s, alt_m, v_mps);
+                let s = wind.scales;
+                let length_m = |lag: Lag| s.key[0] * s.key[2] / -lag.a.ln();
+                let got = [
+                    s.sigma_uv_mps,
+                    s.sigma_w_mps,
+                    length_m(s.lag_uv),
+                    length_m(s.lag_w),
+                ];
+                let want = [sigma_uv, sigma_w, l_uv_m, l_w_m];
+                println!(
+                    "{gusts:?} {alt_m} m: σ_uv, σ_w, L_uv, L_w {got:.4?}, standard {want:.4?}"
+                );
+                for (g, w) in got.iter().zip(want) {
+                    assert!(
+                        (g / w - 1.0).abs() < 1e-9,
+                        "{gusts:?} at {alt_m} m: {got:?} against {want:?}"
+                    );
+                }
+            }
         }
     }
 
