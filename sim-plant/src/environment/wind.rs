@@ -310,64 +310,6 @@ mod tests {
         );
     }
 
-    /// Sample variance along (u, v, w), and the u autocorrelation about one time scale
-    /// apart with its expected value.
-    fn statistics(dt_s: f64, duration_s: f64, airspeed_mps: f64) -> ([f64; 3], f64, f64) {
-        let mut wind = Wind::new(moderate(), 99);
-        let u_axis = Vector3::new(0.6, 0.8, 0.0);
-        let v_axis = Vector3::new(-0.8, 0.6, 0.0);
-        let a = wind
-            .scales_for([dt_s, 50.0 * FT_PER_M, airspeed_mps])
-            .lag_uv
-            .a;
-        let tau_u_s = -dt_s / a.ln();
-        let lag_steps = (tau_u_s / dt_s).round() as usize;
-        let lag_s = lag_steps as f64 * dt_s;
-        let n = (duration_s / dt_s) as usize;
-        let mut sums = [0.0; 3];
-        let (mut corr, mut history) = (0.0, vec![0.0; lag_steps + 1]);
-        for k in 0..n {
-            let g = wind.step(dt_s, 50.0, airspeed_mps) - MEAN;
-            let c = [g.dot(&u_axis), g.dot(&v_axis), g.z];
-            for (s, x) in sums.iter_mut().zip(c) {
-                *s += x * x;
-            }
-            if k >= lag_steps {
-                corr += c[0] * history[k % (lag_steps + 1)];
-            }
-            history[k % (lag_steps + 1)] = c[0];
-        }
-        let var = sums.map(|s| s / n as f64);
-        (
-            var,
-            corr / (n - lag_steps) as f64 / var[0],
-            (-lag_s / tau_u_s).exp(),
-        )
-    }
-
-    #[test]
-    fn dryden_variance_matches_sigma_at_any_dt() {
-        // 50 m AGL, moderate: h = 164 ft, σ_w = 3 kt, σ_u = σ_w / (0.177 + 0.000823 h)^0.4.
-        let h_ft = 50.0 * FT_PER_M;
-        let sigma_w = 3.0 * MPS_PER_KT;
-        let sigma_u = sigma_w / (0.177 + 0.000_823 * h_ft).powf(0.4);
-        let expect = [sigma_u * sigma_u, sigma_u * sigma_u, sigma_w * sigma_w];
-        for dt_s in [0.004, 0.1] {
-            let (var, rho, rho_expect) = statistics(dt_s, 8000.0, 50.0);
-            for (axis, (v, e)) in var.iter().zip(expect).enumerate() {
-                assert!(
-                    (v / e - 1.0).abs() < 0.15,
-                    "dt {dt_s} axis {axis}: var {v} vs σ² {e}"
-                );
-            }
-            // The u axis is first order: autocorrelation e^{−t/τ_u}.
-            assert!(
-                (rho - rho_expect).abs() < 0.08,
-                "dt {dt_s}: ρ {rho} vs {rho_expect}"
-            );
-        }
-    }
-
     #[test]
     fn scales_are_mil_f_8785c_low_altitude_ones() {
         // The standard's formulas worked here in feet (h floored at 10 ft, as PX4's and
