@@ -3,6 +3,9 @@
 //! Scales (altitude h in feet AGL, floored at 10 ft and capped at 1000 ft):
 //! σ_w = 0.1·W20, σ_u = σ_v = σ_w / (0.177 + 0.000823·h)^0.4,
 //! L_w = h, L_u = L_v = h / (0.177 + 0.000823·h)^1.2.
+//! The floor is PX4's and MATLAB's. Above the cap the 1000 ft values hold (σ_u = σ_v = σ_w,
+//! L = 1000 ft) in place of the standard's medium/high-altitude model (L = 1750 ft, σ from its
+//! exceedance chart), which a low-flying multicopter does not reach.
 //! Spectra: H_u = σ_u·√(2L_u/πV) / (1 + τ_u s) and
 //! H_v = σ_v·√(L_v/πV)·(1 + √3·τ_v s) / (1 + τ_v s)² (H_w likewise), τ = L/V.
 //!
@@ -307,61 +310,52 @@ mod tests {
         );
     }
 
-    /// Sample variance along (u, v, w), and the u autocorrelation about one time scale
-    /// apart with its expected value.
-    fn statistics(dt_s: f64, duration_s: f64, airspeed_mps: f64) -> ([f64; 3], f64, f64) {
-        let mut wind = Wind::new(moderate(), 99);
-        let u_axis = Vector3::new(0.6, 0.8, 0.0);
-        let v_axis = Vector3::new(-0.8, 0.6, 0.0);
-        let a = wind
-            .scales_for([dt_s, 50.0 * FT_PER_M, airspeed_mps])
-            .lag_uv
-            .a;
-        let tau_u_s = -dt_s / a.ln();
-        let lag_steps = (tau_u_s / dt_s).round() as usize;
-        let lag_s = lag_steps as f64 * dt_s;
-        let n = (duration_s / dt_s) as usize;
-        let mut sums = [0.0; 3];
-        let (mut corr, mut history) = (0.0, vec![0.0; lag_steps + 1]);
-        for k in 0..n {
-            let g = wind.step(dt_s, 50.0, airspeed_mps) - MEAN;
-            let c = [g.dot(&u_axis), g.dot(&v_axis), g.z];
-            for (s, x) in sums.iter_mut().zip(c) {
-                *s += x * x;
-            }
-            if k >= lag_steps {
-                corr += c[0] * history[k % (lag_steps + 1)];
-            }
-            history[k % (lag_steps + 1)] = c[0];
-        }
-        let var = sums.map(|s| s / n as f64);
-        (
-            var,
-            corr / (n - lag_steps) as f64 / var[0],
-            (-lag_s / tau_u_s).exp(),
-        )
-    }
-
     #[test]
-    fn dryden_variance_matches_sigma_at_any_dt() {
-        // 50 m AGL, moderate: h = 164 ft, σ_w = 3 kt, σ_u = σ_w / (0.177 + 0.000823 h)^0.4.
-        let h_ft = 50.0 * FT_PER_M;
-        let sigma_w = 3.0 * MPS_PER_KT;
-        let sigma_u = sigma_w / (0.177 + 0.000_823 * h_ft).powf(0.4);
-        let expect = [sigma_u * sigma_u, sigma_u * sigma_u, sigma_w * sigma_w];
-        for dt_s in [0.004, 0.1] {
-            let (var, rho, rho_expect) = statistics(dt_s, 8000.0, 50.0);
-            for (axis, (v, e)) in var.iter().zip(expect).enumerate() {
-                assert!(
-                    (v / e - 1.0).abs() < 0.15,
-                    "dt {dt_s} axis {axis}: var {v} vs σ² {e}"
+    fn scales_are_mil_f_8785c_low_altitude_ones() {
+        // The standard's formulas worked here in feet (h floored at 10 ft, as PX4's and
+        // MATLAB's Dryden models clamp it, and held at the low-altitude model's top of
+        // 1000 ft above it), against the scales the model steps with: its σ as stored, its L
+        // read back from its lag coefficient e^{−dt·V/L}. The statistics and spectra these
+        // give are checked from outside in tests/dryden.rs.
+        let (dt_s, v_mps) = (0.01, 10.0);
+        for (gusts, w20_kt) in [
+            (Gusts::Light, 15.0),
+            (Gusts::Moderate, 30.0),
+            (Gusts::Severe, 45.0),
+        ] {
+            for alt_m in [0.5, 2.0, 10.0, 50.0, 200.0, 400.0] {
+                let h_ft = (alt_m / 0.3048_f64).clamp(10.0, 1000.0);
+                let sigma_w = 0.1 * w20_kt * 1852.0 / 3600.0;
+                let sigma_uv = sigma_w / (0.177 + 0.000_823 * h_ft).powf(0.4);
+                let l_uv_m = 0.3048 * h_ft / (0.177 + 0.000_823 * h_ft).powf(1.2);
+                let l_w_m = 0.3048 * h_ft;
+                let mut wind = Wind::new(
+                    WindConfig {
+                        mean_ned_mps: MEAN,
+                        gusts,
+                    },
+                    1,
                 );
+                wind.step(dt_s, alt_m, v_mps);
+                let s = wind.scales;
+                let length_m = |lag: Lag| s.key[0] * s.key[2] / -lag.a.ln();
+                let got = [
+                    s.sigma_uv_mps,
+                    s.sigma_w_mps,
+                    length_m(s.lag_uv),
+                    length_m(s.lag_w),
+                ];
+                let want = [sigma_uv, sigma_w, l_uv_m, l_w_m];
+                println!(
+                    "{gusts:?} {alt_m} m: σ_uv, σ_w, L_uv, L_w {got:.4?}, standard {want:.4?}"
+                );
+                for (g, w) in got.iter().zip(want) {
+                    assert!(
+                        (g / w - 1.0).abs() < 1e-9,
+                        "{gusts:?} at {alt_m} m: {got:?} against {want:?}"
+                    );
+                }
             }
-            // The u axis is first order: autocorrelation e^{−t/τ_u}.
-            assert!(
-                (rho - rho_expect).abs() < 0.08,
-                "dt {dt_s}: ρ {rho} vs {rho_expect}"
-            );
         }
     }
 
