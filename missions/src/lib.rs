@@ -1,9 +1,14 @@
 //! The mission model in its own types (not MAVLink's): what the mission protocol fills, what
-//! the navigator executes, and (later) what `.plan` and WPL files read and write. Positions
-//! are geodetic degrees; altitudes say what they are measured from; speeds m/s, times s.
+//! the navigator executes, and what `.plan` and WPL files read and write — the mission, its
+//! geofence and its rally points. Positions are geodetic degrees; altitudes say what they
+//! are measured from; speeds m/s, times s.
 
+pub mod fence;
 mod item;
+mod plan;
 mod validate;
 
+pub use fence::{Fence, FenceError, FenceRegion, FenceShape, LatLon, RegionError};
 pub use item::{Altitude, GlobalPosition, Mission, MissionItem, PayloadCommand, Waypoint};
+pub use plan::Plan;
 pub use validate::{ItemError, MAX_ITEMS, validate_item};
