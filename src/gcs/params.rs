@@ -123,9 +123,9 @@ fn set(
             let code = match e {
                 ParamError::Unknown(_) => MavParamError::MAV_PARAM_ERROR_DOES_NOT_EXIST,
                 ParamError::NotInteger { .. } => MavParamError::MAV_PARAM_ERROR_TYPE_MISMATCH,
-                ParamError::NotFinite { .. } | ParamError::OutOfRange { .. } => {
-                    MavParamError::MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE
-                }
+                ParamError::NotFinite { .. }
+                | ParamError::OutOfRange { .. }
+                | ParamError::NotAValue { .. } => MavParamError::MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE,
             };
             (code, e.to_string())
         }),

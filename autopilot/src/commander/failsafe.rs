@@ -108,7 +108,9 @@ pub fn failsafe_action(
         let action = match p.com_obl_rc_act {
             3 => FailsafeAction::Return,
             4 => FailsafeAction::Land,
-            // Position, altitude and hold all mean "stop and hold" without a pilot's sticks.
+            // Position, altitude and stabilized are PX4's manual modes; where one cannot run
+            // PX4 falls back through the others to hold, and this vehicle hands none of them
+            // to a pilot's sticks: all three hold, as 5 does.
             _ => FailsafeAction::Hold,
         };
         consider(action, FailsafeReason::OffboardLost);
@@ -324,6 +326,89 @@ mod tests {
             ..act(3)
         };
         assert_eq!(failsafe_action(&lost(0.0, true), &p), motor(Return));
+    }
+
+    /// Every value the parameter table takes for NAV_DLL_ACT, COM_OBL_RC_ACT and
+    /// COM_LOW_BAT_ACT, and what each asks for.
+    #[test]
+    fn each_value_of_each_action_parameter() {
+        use FailsafeAction::{Hold, Land, Return};
+        use FailsafeReason::*;
+        let link = FailsafeFlags {
+            data_link_lost: true,
+            ..flying(Mode::Mission)
+        };
+        for (v, want) in [
+            (0, None),
+            (1, Some(Hold)),
+            (2, Some(Return)),
+            (3, Some(Land)),
+        ] {
+            let p = CommanderParams {
+                nav_dll_act: v,
+                ..CommanderParams::default()
+            };
+            let got = failsafe_action(&link, &p);
+            assert_eq!(got, want.map(|a| (a, DataLinkLost)), "NAV_DLL_ACT {v}");
+        }
+        let offboard = FailsafeFlags {
+            offboard_lost: true,
+            ..flying(Mode::Offboard)
+        };
+        for (v, want) in [
+            (0, Hold),
+            (1, Hold),
+            (2, Hold),
+            (3, Return),
+            (4, Land),
+            (5, Hold),
+        ] {
+            let p = CommanderParams {
+                com_obl_rc_act: v,
+                ..CommanderParams::default()
+            };
+            let got = failsafe_action(&offboard, &p);
+            assert_eq!(got, Some((want, OffboardLost)), "COM_OBL_RC_ACT {v}");
+        }
+        // COM_LOW_BAT_ACT: what low, critical and emergency ask for.
+        let low_bat = |v: i32, battery: BatteryLevel| {
+            let p = CommanderParams {
+                com_low_bat_act: v,
+                ..CommanderParams::default()
+            };
+            let f = FailsafeFlags {
+                battery,
+                ..flying(Mode::Loiter)
+            };
+            failsafe_action(&f, &p)
+        };
+        use BatteryLevel::{Critical, Emergency, Low};
+        let cases = [
+            (0, None, None),
+            (
+                2,
+                Some((Land, BatteryCritical)),
+                Some((Land, BatteryEmergency)),
+            ),
+            (
+                3,
+                Some((Return, BatteryCritical)),
+                Some((Land, BatteryEmergency)),
+            ),
+        ];
+        for (v, critical, emergency) in cases {
+            assert_eq!(low_bat(v, Low), None, "COM_LOW_BAT_ACT {v}, low");
+            assert_eq!(
+                low_bat(v, Critical),
+                critical,
+                "COM_LOW_BAT_ACT {v}, critical"
+            );
+            assert_eq!(
+                low_bat(v, Emergency),
+                emergency,
+                "COM_LOW_BAT_ACT {v}, emergency"
+            );
+        }
     }
 
     #[test]

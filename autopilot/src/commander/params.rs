@@ -32,7 +32,8 @@ pub struct CommanderParams {
     pub nav_dll_act: i32,
     /// `COM_OF_LOSS_T`: offboard setpoints counted lost after this long, s (wall clock).
     pub com_of_loss_t: f64,
-    /// `COM_OBL_RC_ACT`: action on offboard loss: 0 position, 1 altitude, 3 return, 4 land,
+    /// `COM_OBL_RC_ACT`: action on offboard loss: 0 position, 1 altitude, 2 stabilized (all
+    /// three hold: PX4's fallback when no pilot flies the manual mode), 3 return, 4 land,
     /// 5 hold.
     pub com_obl_rc_act: i32,
     /// `COM_POS_FS_DELAY`: position counted lost after this long invalid, s.
@@ -44,7 +45,7 @@ pub struct CommanderParams {
     /// `BAT_EMERGEN_THR`: emergency battery at this remaining fraction.
     pub bat_emergen_thr: f64,
     /// `COM_LOW_BAT_ACT`: 0 warning, 2 land at critical, 3 return at critical and land at
-    /// emergency.
+    /// emergency (PX4's retired 1 is refused by the parameter table).
     pub com_low_bat_act: i32,
     /// `SYS_FAILURE_EN`: 1 lets INJECT_FAILURE through.
     pub sys_failure_en: i32,

@@ -74,18 +74,26 @@ impl Field for HeightRef {
 }
 
 /// A row: `param!(Type, "NAME", "unit", min, max, path.to.field, "description")`, the field
-/// read and written as it is; or, where the parameter's unit is not the field's,
+/// read and written as it is; an enum with gaps in its numbering names the values it takes,
+/// `param!(Type, "NAME", "unit", min, max, only [a, b, …], path.to.field, "description")`; or,
+/// where the parameter's unit is not the field's,
 /// `param!(Type, "NAME", "unit", min, max, get |p| …, set |p, v| …, "description")`.
 macro_rules! param {
-    ($ty:ident, $name:literal, $unit:literal, $min:expr, $max:expr, $($field:ident).+, $desc:literal) => {
+    ($ty:ident, $name:literal, $unit:literal, $min:expr, $max:expr, only [$($value:expr),*], $($field:ident).+, $desc:literal) => {
         param!(
-            $ty, $name, $unit, $min, $max,
+            @row $ty, $name, $unit, $min, $max, &[$($value),*],
             get |p| $crate::params::def::Field::to_param(p.$($field).+),
             set |p, v| p.$($field).+ = $crate::params::def::Field::from_param(v),
             $desc
         )
     };
+    ($ty:ident, $name:literal, $unit:literal, $min:expr, $max:expr, $($field:ident).+, $desc:literal) => {
+        param!($ty, $name, $unit, $min, $max, only [], $($field).+, $desc)
+    };
     ($ty:ident, $name:literal, $unit:literal, $min:expr, $max:expr, get $get:expr, set $set:expr, $desc:literal) => {
+        param!(@row $ty, $name, $unit, $min, $max, &[], get $get, set $set, $desc)
+    };
+    (@row $ty:ident, $name:literal, $unit:literal, $min:expr, $max:expr, $values:expr, get $get:expr, set $set:expr, $desc:literal) => {
         $crate::params::def::ParamDef {
             info: $crate::params::ParamInfo {
                 name: $name,
@@ -93,6 +101,7 @@ macro_rules! param {
                 unit: $unit,
                 min: $min,
                 max: $max,
+                values: $values,
                 description: $desc,
             },
             get: $get,

@@ -22,6 +22,13 @@ pub enum ParamError {
     /// A fraction for an integer parameter.
     #[error("{name}: {} is not a whole number", Num(*.value))]
     NotInteger { name: &'static str, value: f64 },
+    /// In range but not one of the values an enum with gaps takes.
+    #[error("{name}: {} is not one of {}", Num(*.value), Values(values))]
+    NotAValue {
+        name: &'static str,
+        value: f64,
+        values: &'static [f64],
+    },
 }
 
 impl ParamError {
@@ -31,7 +38,8 @@ impl ParamError {
             ParamError::Unknown(name) => name,
             ParamError::NotFinite { name }
             | ParamError::OutOfRange { name, .. }
-            | ParamError::NotInteger { name, .. } => name,
+            | ParamError::NotInteger { name, .. }
+            | ParamError::NotAValue { name, .. } => name,
         }
     }
 }
@@ -49,5 +57,20 @@ impl fmt::Display for Num {
         } else {
             write!(f, "{v:e}")
         }
+    }
+}
+
+/// An enum's values as a person lists them: "0, 2, 3".
+struct Values<'a>(&'a [f64]);
+
+impl fmt::Display for Values<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, v) in self.0.iter().enumerate() {
+            if i > 0 {
+                f.write_str(", ")?;
+            }
+            Num(*v).fmt(f)?;
+        }
+        Ok(())
     }
 }

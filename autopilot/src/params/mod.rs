@@ -48,6 +48,9 @@ pub struct ParamInfo {
     pub min: f64,
     /// Largest accepted value.
     pub max: f64,
+    /// For an enum whose numbering has gaps (PX4 retired a value, or this build lacks one),
+    /// the only values accepted; empty: every value from `min` to `max`.
+    pub values: &'static [f64],
     /// One line: what the parameter does.
     pub description: &'static str,
 }

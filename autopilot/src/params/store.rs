@@ -113,7 +113,8 @@ impl ParamStore {
     }
 
     /// Sets parameter `name` and returns the value now stored. A value that is not finite,
-    /// out of range or (for an integer parameter) not whole is refused, the old value kept.
+    /// out of range, (for an integer parameter) not whole or (for an enum with gaps) not one of
+    /// its values is refused, the old value kept.
     pub fn set(&mut self, name: &str, value: f64) -> Result<f64, ParamError> {
         let index = self
             .index_of(name)
@@ -169,6 +170,13 @@ impl ParamStore {
                 value,
                 min: i.min,
                 max: i.max,
+            });
+        }
+        if !i.values.is_empty() && !i.values.contains(&value) {
+            return Err(ParamError::NotAValue {
+                name: i.name,
+                value,
+                values: i.values,
             });
         }
         (d.set)(&mut self.params, value);

@@ -7,8 +7,12 @@ fn store() -> ParamStore {
     ParamStore::default()
 }
 
-/// A value in range, different from `v`, whole for an integer parameter.
+/// A value in range, different from `v`, whole for an integer parameter, one of its values
+/// for an enum with gaps.
 fn other_value(info: &ParamInfo, v: f64) -> f64 {
+    if let Some(&other) = info.values.iter().find(|&&x| x != v) {
+        return other;
+    }
     let step = match info.ty {
         ParamType::Int32 => 1.0,
         ParamType::Float => ((info.max - info.min) * 0.25).min(1.0),
@@ -58,6 +62,16 @@ fn defaults_come_from_the_structs_and_lie_in_range() {
             info.min,
             info.max
         );
+        if !info.values.is_empty() {
+            let n = info.name;
+            assert!(
+                info.values.contains(&v),
+                "{n} default {v} is not one of its values"
+            );
+            assert!(info.values.is_sorted() && info.values.len() > 1, "{n}");
+            assert_eq!(info.values.first(), Some(&info.min), "{n}");
+            assert_eq!(info.values.last(), Some(&info.max), "{n}");
+        }
         if info.ty == ParamType::Int32 {
             assert_eq!(v.fract(), 0.0, "{} default {v} is not whole", info.name);
             assert!(info.min >= f64::from(i32::MIN) && info.max <= f64::from(i32::MAX));
@@ -158,6 +172,13 @@ fn refusals_keep_the_old_value() {
     let e = s.set("NAV_DLL_ACT", 1.5).unwrap_err();
     assert_eq!(e.to_string(), "NAV_DLL_ACT: 1.5 is not a whole number");
     assert_eq!(s.params().commander.nav_dll_act, 0);
+    // PX4 retired COM_LOW_BAT_ACT 1 (return mode); the values either side are taken.
+    let e = s.set("COM_LOW_BAT_ACT", 1.0).unwrap_err();
+    assert_eq!(e.to_string(), "COM_LOW_BAT_ACT: 1 is not one of 0, 2, 3");
+    assert_eq!(s.params().commander.com_low_bat_act, 3);
+    for v in [0.0, 2.0, 3.0] {
+        assert_eq!(s.set("COM_LOW_BAT_ACT", v), Ok(v));
+    }
 }
 
 #[test]
