@@ -6,30 +6,20 @@ use autopilot::params::VehicleParams;
 use autopilot::status::LandedState;
 use quadsitl::sim::{Sim, SimOptions};
 
+mod common;
+use common::flight::{
+    collect_reached, command, home_position, north_2_mps, notices_contain, run_until,
+    send_offboard, stream_offboard, waypoint,
+};
+
 fn sim() -> Sim {
     let af = airframe::resolve("quad-x").expect("built-in").airframe;
     Sim::with_vehicle(&af, &af, VehicleParams::default(), 7, SimOptions::default())
 }
 
-fn run_until(sim: &mut Sim, limit_s: f64, mut done: impl FnMut(&mut Sim) -> bool) -> Option<f64> {
-    let end = sim.time_s() + limit_s;
-    while sim.time_s() < end {
-        sim.step();
-        if done(sim) {
-            return Some(sim.time_s());
-        }
-    }
-    None
-}
-
 /// True height above where the vehicle stood at start, m.
 fn height(sim: &Sim, ground_d_m: f64) -> f64 {
     ground_d_m - sim.truth().state.pos_ned_m.z
-}
-
-fn command(sim: &mut Sim, cmd: Command) -> CommandResult {
-    let t = (sim.time_s() * 1e6) as u64;
-    sim.vehicle_mut().expect("vehicle").command(cmd, t)
 }
 
 #[test]
@@ -104,35 +94,6 @@ fn take_off(sim: &mut Sim) {
     .expect("takeoff completes");
 }
 
-/// Where the vehicle set its home (the waypoints below are placed from it).
-fn home_position(sim: &mut Sim) -> airframe::frames::Geodetic {
-    sim.vehicle_mut()
-        .expect("vehicle")
-        .home()
-        .expect("home")
-        .position
-}
-
-/// A fly-through waypoint 5 m above home, `north_m` and `east_m` from it.
-fn waypoint_5m_up(
-    home: &airframe::frames::Geodetic,
-    north_m: f64,
-    east_m: f64,
-) -> missions::MissionItem {
-    use missions::{Altitude, GlobalPosition, MissionItem, Waypoint};
-    let p = home.offset_ned(&nalgebra::Vector3::new(north_m, east_m, 0.0));
-    MissionItem::Waypoint(Waypoint {
-        position: GlobalPosition {
-            lat_deg: p.lat_deg,
-            lon_deg: p.lon_deg,
-            alt: Altitude::AboveHome(5.0),
-        },
-        hold_s: 0.0,
-        acceptance_radius_m: None,
-        yaw_deg: None,
-    })
-}
-
 /// Armed and hovering at the takeoff altitude, in AUTO.LOITER.
 fn airborne(params: VehicleParams) -> Sim {
     airborne_with(params, SimOptions::default())
@@ -145,14 +106,6 @@ fn airborne_with(params: VehicleParams, options: SimOptions) -> Sim {
     wait_ready(&mut sim);
     take_off(&mut sim);
     sim
-}
-
-fn notices_contain(sim: &mut Sim, text: &str) -> bool {
-    sim.vehicle_mut()
-        .expect("vehicle")
-        .take_notices()
-        .iter()
-        .any(|n| n.text.contains(text))
 }
 
 #[test]
@@ -179,41 +132,6 @@ fn data_link_loss_returns_after_com_dl_loss_t() {
     assert!(disarmed.is_some(), "RTL ends landed and disarmed");
 }
 
-/// 2 m/s north at the takeoff altitude, velocity only, as MAVSDK's set_velocity_ned sends it.
-fn north_2_mps() -> autopilot::flight::Setpoint {
-    use autopilot::control::TrajectorySetpoint;
-    use nalgebra::Vector3;
-    autopilot::flight::Setpoint::Trajectory(TrajectorySetpoint {
-        vel_ned_mps: Vector3::new(2.0, 0.0, 0.0),
-        pos_ned_m: Vector3::new(f64::NAN, f64::NAN, -2.5),
-        ..TrajectorySetpoint::default()
-    })
-}
-
-/// Hands the vehicle one offboard setpoint, stamped now.
-fn send_offboard(sim: &mut Sim, setpoint: autopilot::flight::Setpoint) {
-    let t = (sim.time_s() * 1e6) as u64;
-    sim.vehicle_mut().expect("vehicle").on_offboard(setpoint, t);
-}
-
-/// Streams `setpoint` at 50 Hz for `seconds`, calling `probe` with the time since the start
-/// after each 20 ms.
-fn stream_offboard(
-    sim: &mut Sim,
-    setpoint: autopilot::flight::Setpoint,
-    seconds: f64,
-    mut probe: impl FnMut(&Sim, f64),
-) {
-    let t0 = sim.time_s();
-    for _ in 0..(seconds / 0.02).round() as usize {
-        send_offboard(sim, setpoint);
-        for _ in 0..5 {
-            sim.step();
-        }
-        probe(sim, sim.time_s() - t0);
-    }
-}
-
 #[test]
 fn offboard_needs_a_stream_first_and_holds_when_it_stops() {
     let mut sim = airborne(VehicleParams::default());
@@ -222,12 +140,12 @@ fn offboard_needs_a_stream_first_and_holds_when_it_stops() {
         matches!(refused, CommandResult::TemporarilyRejected(_)),
         "{refused:?}"
     );
-    send_offboard(&mut sim, north_2_mps());
+    send_offboard(&mut sim, north_2_mps(2.5));
     assert_eq!(
         command(&mut sim, Command::SetMode(Mode::Offboard)),
         CommandResult::Accepted
     );
-    stream_offboard(&mut sim, north_2_mps(), 3.0, |_, _| {});
+    stream_offboard(&mut sim, north_2_mps(2.5), 3.0, |_, _| {});
     let vn = sim.truth().vel_ned_mps.x;
     // Default sensors: the truth is the estimate's few cm/s off (the ideal-sensor test
     // below judges the controller).
@@ -252,14 +170,14 @@ fn offboard_velocity_is_within_3_percent_from_3_s_on() {
         ..SimOptions::default()
     };
     let mut sim = airborne_with(VehicleParams::default(), options);
-    send_offboard(&mut sim, north_2_mps());
+    send_offboard(&mut sim, north_2_mps(2.5));
     assert_eq!(
         command(&mut sim, Command::SetMode(Mode::Offboard)),
         CommandResult::Accepted
     );
     // The horizontal velocity's distance from the setpoint, relative to it.
     let (mut at_2s, mut at_3s, mut worst_after_3s, mut peak) = (0.0, 0.0, 0.0f64, 0.0f64);
-    stream_offboard(&mut sim, north_2_mps(), 8.0, |s, t| {
+    stream_offboard(&mut sim, north_2_mps(2.5), 8.0, |s, t| {
         let v = s.truth().vel_ned_mps;
         let off = (v.xy() - nalgebra::Vector2::new(2.0, 0.0)).norm() / 2.0;
         peak = peak.max(v.x);
@@ -436,7 +354,7 @@ fn a_mission_from_the_ground_takes_off_flies_its_items_lands_and_reports_each() 
     );
     wait_ready(&mut sim);
     let home = home_position(&mut sim);
-    let wp = |north_m, east_m| waypoint_5m_up(&home, north_m, east_m);
+    let wp = |north_m, east_m| waypoint(&home, north_m, east_m, 5.0);
     let mission = Mission {
         items: vec![
             wp(10.0, 0.0),
@@ -478,22 +396,13 @@ fn a_mission_from_the_ground_takes_off_flies_its_items_lands_and_reports_each() 
     assert_eq!(status.state, MissionState::Complete);
 }
 
-/// Appends the mission items reported reached since the last call to `reached`.
-fn collect_reached(sim: &mut Sim, reached: &mut Vec<u16>) {
-    for e in sim.vehicle_mut().expect("vehicle").take_nav_events() {
-        if let autopilot::navigator::NavEvent::ItemReached(i) = e {
-            reached.push(i);
-        }
-    }
-}
-
 #[test]
 fn a_mission_paused_by_hold_stops_there_and_resumes_where_it_was() {
     use autopilot::status::MissionState;
     use missions::Mission;
     let mut sim = airborne(VehicleParams::default());
     let home = home_position(&mut sim);
-    let wp = |north_m, east_m| waypoint_5m_up(&home, north_m, east_m);
+    let wp = |north_m, east_m| waypoint(&home, north_m, east_m, 5.0);
     sim.vehicle_mut().expect("vehicle").set_mission(Mission {
         items: vec![wp(10.0, 0.0), wp(30.0, 0.0), wp(30.0, 20.0)],
     });
@@ -548,7 +457,7 @@ fn a_delay_holds_its_time_and_gimbal_and_camera_items_pass_at_once() {
     use missions::{Mission, MissionItem, PayloadCommand};
     let mut sim = airborne(VehicleParams::default());
     let home = home_position(&mut sim);
-    let wp = |north_m, east_m| waypoint_5m_up(&home, north_m, east_m);
+    let wp = |north_m, east_m| waypoint(&home, north_m, east_m, 5.0);
     // A stop-at waypoint and a 3 s delay, then a gimbal pitch and a photo on a fly-through
     // waypoint, with the gimbal released at the end, as MAVSDK sends its items. The waypoint
     // holds 2 s (MAVSDK's 0.5 s leaves the vehicle still creeping in, about 0.45 m, when the
@@ -666,7 +575,7 @@ fn change_speed_mid_leg(first_mps: Option<f64>, new_mps: f64) -> SpeedChange {
     };
     let mut sim = airborne_with(VehicleParams::default(), options);
     let home = home_position(&mut sim);
-    let wp = |north_m, east_m| waypoint_5m_up(&home, north_m, east_m);
+    let wp = |north_m, east_m| waypoint(&home, north_m, east_m, 5.0);
     let mut items = Vec::new();
     if let Some(s) = first_mps {
         items.push(MissionItem::ChangeSpeed { speed_mps: Some(s) });

@@ -125,3 +125,81 @@ pub fn thrust_axis_tilt_deg(sim: &Sim) -> f64 {
     let z = sim.truth().state.attitude() * Vector3::z();
     z.z.clamp(-1.0, 1.0).acos().to_degrees()
 }
+
+/// Steps `sim` until `done` or `limit_s` of simulated time; the time it came true, s.
+pub fn run_until(
+    sim: &mut Sim,
+    limit_s: f64,
+    mut done: impl FnMut(&mut Sim) -> bool,
+) -> Option<f64> {
+    let end = sim.time_s() + limit_s;
+    while sim.time_s() < end {
+        sim.step();
+        if done(sim) {
+            return Some(sim.time_s());
+        }
+    }
+    None
+}
+
+/// Whether a notice since the last call says `text` (the notices are taken).
+pub fn notices_contain(sim: &mut Sim, text: &str) -> bool {
+    sim.vehicle_mut()
+        .expect("vehicle")
+        .take_notices()
+        .iter()
+        .any(|n| n.text.contains(text))
+}
+
+/// Where the vehicle set its home.
+pub fn home_position(sim: &mut Sim) -> airframe::frames::Geodetic {
+    sim.vehicle_mut()
+        .expect("vehicle")
+        .home()
+        .expect("home")
+        .position
+}
+
+/// Appends the mission items reported reached since the last call to `reached`.
+pub fn collect_reached(sim: &mut Sim, reached: &mut Vec<u16>) {
+    for e in sim.vehicle_mut().expect("vehicle").take_nav_events() {
+        if let autopilot::navigator::NavEvent::ItemReached(i) = e {
+            reached.push(i);
+        }
+    }
+}
+
+/// Hands the vehicle one offboard setpoint, stamped now.
+pub fn send_offboard(sim: &mut Sim, setpoint: autopilot::flight::Setpoint) {
+    let t = (sim.time_s() * 1e6) as u64;
+    sim.vehicle_mut().expect("vehicle").on_offboard(setpoint, t);
+}
+
+/// Streams `setpoint` at 50 Hz for `seconds`, calling `probe` with the time since the start
+/// after each 20 ms.
+pub fn stream_offboard(
+    sim: &mut Sim,
+    setpoint: autopilot::flight::Setpoint,
+    seconds: f64,
+    mut probe: impl FnMut(&Sim, f64),
+) {
+    let t0 = sim.time_s();
+    for _ in 0..(seconds / 0.02).round() as usize {
+        send_offboard(sim, setpoint);
+        for _ in 0..5 {
+            sim.step();
+        }
+        probe(sim, sim.time_s() - t0);
+    }
+}
+
+/// 2 m/s north `height_m` above the estimator's origin, velocity only in the horizontal, as
+/// MAVSDK's set_velocity_ned sends it.
+pub fn north_2_mps(height_m: f64) -> autopilot::flight::Setpoint {
+    use autopilot::control::TrajectorySetpoint;
+    autopilot::flight::Setpoint::Trajectory(TrajectorySetpoint {
+        vel_ned_mps: Vector3::new(2.0, 0.0, 0.0),
+        pos_ned_m: Vector3::new(f64::NAN, f64::NAN, -height_m),
+        ..TrajectorySetpoint::default()
+    })
+}
