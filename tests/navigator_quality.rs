@@ -449,8 +449,10 @@ fn takeoff_from_the_ground_reaches_its_altitude() {
     assert!(climb < params.mpc_tko_speed + 0.3 && drift < 0.5);
 }
 
-#[test]
-fn rtl_climbs_returns_home_and_lands() {
+/// RTL from `north_m`, `east_m` at 10 m: the highest it climbed, when the landing began (s
+/// after the RTL), where it came to rest from home (m, truth), when (s after the RTL), and
+/// its height after 2 s at rest.
+fn rtl_from(north_m: f64, east_m: f64) -> (f64, Option<f64>, f64, Option<f64>, f64) {
     let params = NavigatorParams {
         rtl_return_alt: 20.0,
         rtl_descend_alt: 8.0,
@@ -458,8 +460,8 @@ fn rtl_climbs_returns_home_and_lands() {
         ..NavigatorParams::default()
     };
     let mut f = Flight::airborne(params);
-    // Away first: 25 m north, 15 m east at the present altitude.
-    let away = f.origin.offset_ned(&Vector3::new(25.0, 15.0, 0.0));
+    // Away first, at the present altitude.
+    let away = f.origin.offset_ned(&Vector3::new(north_m, east_m, 0.0));
     f.start(Task::GoTo {
         target: away,
         yaw_rad: None,
@@ -488,14 +490,46 @@ fn rtl_climbs_returns_home_and_lands() {
         }
     }
     let landing = f.when(NavEvent::LandingStarted).map(|t| t - t0);
-    println!(
-        "RTL from 29 m away at 10 m: top {top:.2} m (RTL_RETURN_ALT 20), landing started after {:.1} s, touched down {touchdown_off:.3} m from home at {:.1} s, height now {:.3} m",
-        landing.unwrap_or(f64::NAN),
-        still_since.map_or(f64::NAN, |s| s - t0),
-        f.height()
-    );
-    assert!((top - 20.0).abs() < 0.5, "top {top}");
-    assert!(landing.is_some() && f.nav.is_landing());
-    assert!(touchdown_off < 1.0, "{touchdown_off} m from home");
-    assert!(f.height() < 0.2 && still_since.is_some());
+    assert_eq!(landing.is_some(), f.nav.is_landing());
+    (
+        top,
+        landing,
+        touchdown_off,
+        still_since.map(|s| s - t0),
+        f.height(),
+    )
+}
+
+/// From 29 m away in five directions. The plant's seed reaches only the sensor noise and
+/// the gusts, both off here (ideal sensors, calm air): seeds 1 to 4 fly seed 7's flight to
+/// the bit, so the cases vary where the return starts instead.
+#[test]
+fn rtl_climbs_returns_home_and_lands() {
+    let mut worst = 0.0f64;
+    for (north_m, east_m) in [
+        (25.0, 15.0),
+        (25.0, -15.0),
+        (-25.0, 15.0),
+        (-25.0, -15.0),
+        (0.0, 29.0),
+    ] {
+        let (top, landing, touchdown_off, rest_s, height) = rtl_from(north_m, east_m);
+        let case = format!("RTL from {north_m} m north, {east_m} m east at 10 m");
+        println!(
+            "{case}: top {top:.2} m (RTL_RETURN_ALT 20), landing started after {:.1} s, touched down {touchdown_off:.4} m from home at {:.1} s, height now {height:.3} m",
+            landing.unwrap_or(f64::NAN),
+            rest_s.unwrap_or(f64::NAN),
+        );
+        assert!((top - 20.0).abs() < 0.5, "{case}: top {top}");
+        assert!(landing.is_some(), "{case}");
+        // The target: within 1 m of home.
+        assert!(touchdown_off < 1.0, "{case}: {touchdown_off} m from home");
+        assert!(height < 0.2 && rest_s.is_some(), "{case}");
+        worst = worst.max(touchdown_off);
+    }
+    // A regression guard, not a target: 1.5 times the worst of the five when the guard was
+    // set (0.0069 m, from 25 m north and 15 m west; the others 0.0004 to 0.0044 m; the
+    // original case, 25 m north and 15 m east, 0.0008 m).
+    println!("RTL touchdown: worst {worst:.4} m from home over the five");
+    assert!(worst < 1.5 * 0.0069, "{worst} m from home");
 }
