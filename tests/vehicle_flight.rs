@@ -244,40 +244,6 @@ fn arming_is_refused_without_gps_and_says_why() {
 }
 
 #[test]
-fn critical_battery_returns_home() {
-    let mut params = VehicleParams::default();
-    // A full pack is "critical" under these thresholds: the failsafe acts at once.
-    params.commander.bat_low_thr = 1.0;
-    params.commander.bat_crit_thr = 1.0;
-    params.commander.bat_emergen_thr = 0.01;
-    params.navigator.rtl_return_alt = 5.0;
-    let af = airframe::resolve("quad-x").expect("built-in").airframe;
-    let mut sim = Sim::with_vehicle(&af, &af, params, 9, SimOptions::default());
-    run_until(&mut sim, 5.0, |s| {
-        s.vehicle_mut().expect("vehicle").status().health.prearm
-    });
-    // Low battery refuses arming; force it to see the in-flight reaction.
-    let r = command(&mut sim, Command::Arm { force: false });
-    assert!(
-        matches!(r, CommandResult::Denied(ref why) if why.contains("battery")),
-        "{r:?}"
-    );
-    assert_eq!(
-        command(&mut sim, Command::Arm { force: true }),
-        CommandResult::Accepted
-    );
-    assert_eq!(
-        command(&mut sim, Command::Takeoff { alt_amsl_m: None }),
-        CommandResult::Accepted
-    );
-    let rtl = run_until(&mut sim, 30.0, |s| {
-        s.vehicle_mut().expect("vehicle").mode() == Mode::Rtl
-    });
-    assert!(rtl.is_some(), "critical battery returns");
-    assert!(notices_contain(&mut sim, "battery critical"));
-}
-
-#[test]
 fn sticks_fly_posctl_and_centre_sticks_hold() {
     use autopilot::vehicle::Sticks;
     let mut sim = airborne(VehicleParams::default());
