@@ -71,7 +71,13 @@ pub struct EscReading {
     pub current_a: f64,
 }
 
-/// The moment the vehicle last touched down.
+/// How long the vehicle must have been off the ground for its next contact to be a landing,
+/// µs: a bounce's re-contact, or a gear point lifting and settling as the vehicle tips on
+/// the ground, comes sooner and is not the touchdown.
+const LANDING_AFTER_AIRBORNE_US: u64 = 500_000;
+
+/// The moment the vehicle last landed: its first contact after at least 0.5 s off the
+/// ground, with the velocity it had then.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Touchdown {
     pub time_us: u64,
@@ -120,6 +126,8 @@ pub struct Plant {
     /// The schedule's changes since the edge last took them.
     fired: Vec<FiredFault>,
     in_contact: bool,
+    /// When the vehicle last left the ground (`None` while it has never been off it).
+    left_ground_us: Option<u64>,
     last_touchdown: Option<Touchdown>,
     /// When the accelerometers last sampled, with the velocity and attitude then: they
     /// report the mean specific force since, as a MEMS part's delta velocity does.
@@ -159,11 +167,16 @@ impl Plant {
             schedule: config.faults,
             fired: Vec::new(),
             in_contact: false,
+            left_ground_us: None,
             last_touchdown: None,
             last_accel_sample: None,
         };
         plant.update_density();
         plant.in_contact = plant.touching();
+        if !plant.in_contact {
+            // Started in the air: off the ground since time 0.
+            plant.left_ground_us = Some(0);
+        }
         // What is due at time 0 holds from the first step and the first sensor frame.
         plant.fire_due_faults();
         plant
@@ -373,7 +386,13 @@ impl Plant {
         }
         self.time_us += self.physics_dt_us;
         let in_contact = self.touching();
-        if in_contact && !self.in_contact {
+        if !in_contact && self.in_contact {
+            self.left_ground_us = Some(self.time_us);
+        }
+        let landing = self
+            .left_ground_us
+            .is_some_and(|t| self.time_us - t >= LANDING_AFTER_AIRBORNE_US);
+        if in_contact && !self.in_contact && landing {
             self.last_touchdown = Some(Touchdown {
                 time_us: self.time_us,
                 vel_ned_mps: self.state.vel_ned_mps(),

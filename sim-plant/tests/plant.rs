@@ -95,6 +95,59 @@ fn idles_armed_then_lifts_off_and_lands_recording_touchdown() {
 }
 
 #[test]
+fn a_hop_after_a_landing_is_not_a_new_touchdown_but_a_flight_is() {
+    // Dropped from 2 m, disarmed: the landing is its first contact, at over 4 m/s (6.3 m/s
+    // less the drag of the fall). A hop of
+    // 0.2 s (lifted 0.2 m, as a bounce or a tipping gear point lifts) comes down slowly and is
+    // not the touchdown; a 5 m fall (about a second) is.
+    let c = config(SensorPreset::Ideal);
+    let mut x = Plant::resting_state(&c.airframe, c.effects);
+    let rest_pd = x.pos_ned_m.z;
+    x.pos_ned_m.z -= 2.0;
+    let mut p = Plant::new(c, x);
+    let mut t = 0;
+    let mut run_until = |p: &mut Plant, t: &mut u64, until: &dyn Fn(&Plant) -> bool| {
+        while !until(p) && *t < 30_000_000 {
+            *t += 1000;
+            p.advance_to(*t);
+        }
+    };
+    run_until(&mut p, &mut t, &|p| p.truth().in_contact);
+    let landing = p.truth().last_touchdown.expect("landed");
+    println!("dropped 2 m: touchdown {:.2} m/s", landing.vel_ned_mps.z);
+    assert!(landing.vel_ned_mps.z > 4.0);
+    // Lifted `up_m` at rest, and one step taken off the ground.
+    let lift = |p: &mut Plant, t: &mut u64, up_m: f64| {
+        let mut s = *p.state();
+        s.pos_ned_m.z = rest_pd - up_m;
+        s.vel_body_mps = Vector3::zeros();
+        s.rate_body_radps = Vector3::zeros();
+        p.set_state(s);
+        *t += 1000;
+        p.advance_to(*t);
+        assert!(!p.truth().in_contact);
+    };
+    // Settled, then a 0.2 m hop: about 0.2 s off the ground.
+    t += 2_000_000;
+    p.advance_to(t);
+    lift(&mut p, &mut t, 0.2);
+    run_until(&mut p, &mut t, &|p| p.truth().in_contact);
+    assert_eq!(
+        p.truth().last_touchdown,
+        Some(landing),
+        "a hop is no landing"
+    );
+    // A 5 m drop: a second off the ground, so its contact is the new touchdown.
+    t += 2_000_000;
+    p.advance_to(t);
+    lift(&mut p, &mut t, 5.0);
+    run_until(&mut p, &mut t, &|p| p.truth().in_contact);
+    let second = p.truth().last_touchdown.expect("landed again");
+    println!("dropped 5 m: touchdown {:.2} m/s", second.vel_ned_mps.z);
+    assert!(second.time_us > landing.time_us + 2_000_000 && second.vel_ned_mps.z > 1.0);
+}
+
+#[test]
 fn ideal_accelerometer_reads_specific_force() {
     let c = config(SensorPreset::Ideal);
     let hover = Plant::hovering_state(&c, Vector3::new(0.0, 0.0, -10.0));
