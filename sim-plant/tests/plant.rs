@@ -106,7 +106,7 @@ fn a_hop_after_a_landing_is_not_a_new_touchdown_but_a_flight_is() {
     x.pos_ned_m.z -= 2.0;
     let mut p = Plant::new(c, x);
     let mut t = 0;
-    let mut run_until = |p: &mut Plant, t: &mut u64, until: &dyn Fn(&Plant) -> bool| {
+    let run_until = |p: &mut Plant, t: &mut u64, until: &dyn Fn(&Plant) -> bool| {
         while !until(p) && *t < 30_000_000 {
             *t += 1000;
             p.advance_to(*t);
