@@ -1,6 +1,11 @@
 //! Autopilot and closed-loop cost: one flight-core step at 250 Hz (estimator, controllers,
 //! allocation) averaged over a recorded hover, and one simulated second of the in-process
 //! closed loop with default sensor noise and the EKF.
+//!
+//! The hover is recorded from the closed loop itself: armed, holding 10 m above home with
+//! default sensors in a 2.5 m/s wind with light gusts. The timed steps replay its sensor
+//! frames into the flight core as it was when the recording began, so they are that
+//! flight's steps exactly; the setup panics if the recording is not a hover.
 
 use std::hint::black_box;
 
@@ -9,57 +14,115 @@ use autopilot::flight::{FlightCore, FlightParams, Setpoint};
 use autopilot::sensors::SensorInput;
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Vector3;
-use quadsitl::autopilot_edge::FrameAssembler;
-use quadsitl::plant_edge::FrameBuilder;
+use quadsitl::feed::{AutopilotFrame, FrameSink, PlantFrame};
 use quadsitl::sim::{Sim, SimOptions};
-use sim_plant::{Plant, PlantConfig};
+use sim_plant::environment::{Gusts, WindConfig};
+
+/// The recorded hover's height above home, m, and how far from it it may stray.
+const HOVER_M: f64 = 10.0;
+const HOVER_BAND_M: f64 = 1.0;
+/// Mean wind (toward, NED) the hover holds against, m/s: 2.5 m/s, blowing toward 037°.
+const WIND_NED_MPS: [f64; 3] = [2.0, 1.5, 0.0];
+/// Simulated time the loop flies before the recording (the EKF aligned, wind learnt), s.
+const SETTLE_S: f64 = 10.0;
+/// Frames recorded and timed: 10 s at 250 Hz.
+const RECORDED_FRAMES: usize = 2500;
 
 fn hold() -> Setpoint {
     Setpoint::Trajectory(TrajectorySetpoint::position(Vector3::zeros(), 0.0))
 }
 
-/// Ten seconds of default-noise sensor frames from a hovering plant, as the autopilot edge
-/// delivers them.
-fn recorded_inputs() -> Vec<SensorInput> {
-    let config = PlantConfig::new(airframe::quad_x());
-    let x = Plant::hovering_state(&config, Vector3::new(0.0, 0.0, -10.0));
-    let mut plant = Plant::new(config, x);
-    let (mut builder, mut assembler, mut messages) = (
-        FrameBuilder::default(),
-        FrameAssembler::default(),
-        Vec::new(),
+/// The autopilot's sensor frames of a hover, and what was true while it flew them.
+#[derive(Default)]
+struct Recorder {
+    inputs: Vec<SensorInput>,
+    /// Frames on which the flight core commanded its rotors (it allocates only when armed).
+    armed: usize,
+    /// Frames with the gear on the ground.
+    in_contact: usize,
+    /// The lowest and highest true height above home, m.
+    range_m: Option<(f64, f64)>,
+}
+
+impl FrameSink for Recorder {
+    fn plant_frame(&mut self, frame: &PlantFrame) {
+        let truth = frame.plant.truth();
+        let h = -truth.state.pos_ned_m.z;
+        let (lo, hi) = self.range_m.get_or_insert((h, h));
+        (*lo, *hi) = (lo.min(h), hi.max(h));
+        self.in_contact += usize::from(truth.in_contact);
+    }
+
+    fn autopilot_frame(&mut self, frame: &AutopilotFrame) {
+        self.inputs.push(*frame.input);
+        self.armed += usize::from(frame.core.trace().allocation.is_some());
+    }
+}
+
+/// The flight core as the hover's recording began, and the sensor frames it then flew.
+fn recorded_hover() -> (FlightCore, Vec<SensorInput>) {
+    let a = airframe::quad_x();
+    let options = SimOptions {
+        start_altitude_m: Some(HOVER_M),
+        wind: WindConfig {
+            mean_ned_mps: Vector3::from(WIND_NED_MPS),
+            gusts: Gusts::Light,
+        },
+        ..SimOptions::default()
+    };
+    let mut sim = Sim::with_options(&a, &a, FlightParams::default(), 1, options);
+    sim.set_setpoint(hold());
+    sim.run_for(SETTLE_S);
+    let start = sim.core().clone();
+    let mut rec = Recorder::default();
+    for _ in 0..RECORDED_FRAMES {
+        sim.step_with(&mut rec);
+    }
+    let (lo, hi) = rec.range_m.expect("frames were recorded");
+    assert!(
+        rec.armed == RECORDED_FRAMES && rec.in_contact == 0,
+        "not a hover: armed on {} and on the ground on {} of {RECORDED_FRAMES} frames",
+        rec.armed,
+        rec.in_contact
     );
-    (0..2500u64)
-        .map(|k| {
-            plant.advance_to(k * 4000);
-            builder.build(&mut plant, &mut messages);
-            let frame = assembler.assemble(&messages);
-            frame.expect("a frame ends with HIL_SENSOR").input
-        })
-        .collect()
+    assert!(
+        (lo - HOVER_M).abs() <= HOVER_BAND_M && (hi - HOVER_M).abs() <= HOVER_BAND_M,
+        "not a hover at {HOVER_M} m: heights {lo:.2} to {hi:.2} m"
+    );
+    // The replay is the recorded flight: the same core on the same frames ends commanding
+    // the rotors as the flight did, bit for bit.
+    let mut replay = start.clone();
+    for i in &rec.inputs {
+        replay.step(i, &hold());
+    }
+    let controls = |core: &FlightCore| core.last_allocation().map(|a| a.controls);
+    assert_eq!(
+        controls(&replay),
+        controls(sim.core()),
+        "the replay is the flight"
+    );
+    eprintln!(
+        "autopilot_step_250hz_average: {RECORDED_FRAMES} frames of an armed hover at \
+         {lo:.2} to {hi:.2} m, gear never on the ground"
+    );
+    (start, rec.inputs)
 }
 
 fn autopilot_step(c: &mut Criterion) {
-    let inputs = recorded_inputs();
-    let a = airframe::quad_x();
-    // Past alignment and the first fixes, so every loop runs.
-    let mut warm = FlightCore::new(&a, FlightParams::default());
-    for i in &inputs[..500] {
-        warm.step(i, &hold());
-    }
+    let (first, inputs) = recorded_hover();
     let sp = hold();
     c.bench_function("autopilot_step_250hz_average", |b| {
         b.iter_custom(|iters| {
             let mut total = std::time::Duration::ZERO;
             let mut done = 0;
             while done < iters {
-                let mut core = warm.clone();
+                let mut core = first.clone();
                 let start = std::time::Instant::now();
-                for i in &inputs[500..] {
+                for i in &inputs {
                     black_box(core.step(black_box(i), &sp));
                 }
                 total += start.elapsed();
-                done += (inputs.len() - 500) as u64;
+                done += inputs.len() as u64;
             }
             total.mul_f64(iters as f64 / done as f64)
         })
