@@ -7,8 +7,11 @@
 //! Measured per flight: simulated seconds (telemetry `time_boot_ms` in process two, the
 //! plant's clock in process), wall seconds over the same window, the real-time factor
 //! (their ratio), and CPU — both children's user + system time from `/proc`, or this
-//! process's own — per simulated second. The figures are reported, not asserted: exit code
-//! 0 when every flight completed, 1 with a message when one did not.
+//! process's own — per simulated second. The two-process total is the plant's and the
+//! autopilot's, split by process as the median flight split it; this process's own CPU over
+//! the window (the client, and the launcher of the two children) is printed beside it and
+//! not counted. The figures are reported, not asserted: exit code 0 when every flight
+//! completed, 1 with a message when one did not.
 
 mod client;
 mod cpu;

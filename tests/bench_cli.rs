@@ -38,6 +38,26 @@ fn one_short_flight_of_each_kind_completes_and_reports_its_figures() {
     ));
     assert!(rtf.is_finite() && rtf > 0.0, "{rtf}");
     assert!(cpu.is_finite() && cpu > 0.0, "{cpu}");
+    // The total split by process: the median flight's plant and autopilot add up to it.
+    let split = line("  split of the median flight (per simulated second): plant ");
+    let ms: Vec<f64> = split
+        .split(" ms")
+        .filter_map(|s| s.rsplit(' ').next()?.parse().ok())
+        .collect();
+    let [plant, autopilot, total, bench] = ms[..] else {
+        panic!("plant, autopilot, total and the bench's own in {split:?}");
+    };
+    assert!(plant > 0.0 && autopilot > 0.0 && bench >= 0.0, "{split}");
+    assert!(
+        (total - cpu).abs() < 1e-9,
+        "{total} in the split, {cpu} above"
+    );
+    // Each printed to 0.01 ms: within two half-units of rounding.
+    assert!((plant + autopilot - total).abs() <= 0.01 + 1e-9, "{split}");
+    assert!(
+        split.contains("; not counted: the bench's own process"),
+        "{split}"
+    );
     line("in process, the same flight (median of 1): real-time factor ");
     // The flight was flown through: the hold and the landing took simulated time.
     let sim_s: f64 = line("     1 ")

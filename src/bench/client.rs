@@ -94,6 +94,8 @@ pub struct Mark {
     pub sim_ms: u32,
     /// CPU seconds of each process then.
     pub cpu_s: [f64; 2],
+    /// CPU seconds of this process then: the client and the children's launcher.
+    pub bench_cpu_s: f64,
     /// Messages received by then on the API link and the GCS link.
     pub messages: [u64; 2],
 }
@@ -294,6 +296,7 @@ impl Client<'_> {
             wall: Instant::now(),
             sim_ms: self.seen.sim_ms.unwrap_or(0),
             cpu_s: procs.cpu_s()?,
+            bench_cpu_s: super::cpu::self_cpu_s(),
             messages: [self.seen.api_messages, self.seen.gcs_messages],
         })
     }

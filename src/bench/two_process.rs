@@ -26,6 +26,9 @@ pub struct Run {
     pub wall_s: f64,
     pub plant_cpu_s: f64,
     pub autopilot_cpu_s: f64,
+    /// The bench's own process over the same window (its client, and the launcher of the
+    /// two children), not counted in [`Run::cpu_s`].
+    pub bench_cpu_s: f64,
     /// Messages received on the API and the GCS link.
     pub messages: [u64; 2],
 }
@@ -38,6 +41,7 @@ impl Run {
             wall_s: (f.end.wall - f.start.wall).as_secs_f64(),
             plant_cpu_s: d(0),
             autopilot_cpu_s: d(1),
+            bench_cpu_s: f.end.bench_cpu_s - f.start.bench_cpu_s,
             messages: [
                 f.end.messages[0] - f.start.messages[0],
                 f.end.messages[1] - f.start.messages[1],
