@@ -10,6 +10,7 @@ the measured figures.
 import math
 import random
 import statistics
+import time
 
 from hil_client import MavPeer, HilClient, mavlink
 from physics import G, euler_deg, isa
@@ -48,7 +49,9 @@ def _payload(msg):
 def test_armed_hover_holds_altitude_level_and_still(hil, quad_x):
     u = quad_x.hover_command(START_ALT_M)
     plant, c = _start_with_truth(hil, controls=[u] * 4, armed=True)
+    wall0 = time.monotonic()
     frames = c.fly(3.0, [u] * 4, armed=True)
+    wall_s = time.monotonic() - wall0
     c.pump(0.05)  # ground truth still in flight for the last frames
     t0, t_end = frames[0].time_usec, frames[-1].time_usec
     truth = _truth_between(c, t0, t_end)
@@ -69,6 +72,10 @@ def test_armed_hover_holds_altitude_level_and_still(hil, quad_x):
           f"max |dalt| {dalt_max * 1000:.0f} mm, max |v| {speed_max:.3f} m/s, "
           f"max tilt {tilt_max:.3f} deg, zacc {zacc:.4f} (|x,y| <= {xy_acc:.4f}) m/s^2, "
           f"baro {baro.abs_pressure:.2f} hPa (ISA {p_hpa:.2f})")
+    # Reported, not asserted (the machine is noisy): the wall time of a lockstep frame with
+    # this Python client answering, ground truth asked every frame.
+    print(f"python HIL client: {len(frames)} frames in {wall_s:.3f} s wall, "
+          f"{wall_s / len(frames) * 1e6:.1f} µs a frame")
     assert abs(alt0 - START_ALT_M) < 0.01, "--init pd=-10 over home 488 m should start at 498 m"
     assert dalt_max < 0.05
     assert speed_max < 0.05
