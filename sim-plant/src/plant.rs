@@ -156,10 +156,11 @@ impl Plant {
             battery_min_soc: config.battery_min_soc.clamp(0.0, 1.0),
             time_us: 0,
             state: initial,
-            command: RotorCommand::Normalized {
-                armed: false,
-                controls: [0.0; MAX_CHANNELS],
-            },
+            // Until something commands them, the rotors keep the speeds the initial state
+            // gives them: stopped at rest on the ground, at hover for a start in the air (a
+            // plant runs free until its autopilot first answers, SPEC §3, and must not drop
+            // meanwhile).
+            command: RotorCommand::Speed(initial.rotor_radps),
             battery,
             density_ratio: 1.0,
             density_alt_m: f64::NAN,
