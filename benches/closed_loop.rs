@@ -1,6 +1,7 @@
 //! Autopilot and closed-loop cost: one flight-core step at 250 Hz (estimator, controllers,
-//! allocation) averaged over a recorded hover, and one simulated second of the in-process
-//! closed loop with default sensor noise and the EKF.
+//! allocation) averaged over a recorded hover, the estimators alone on the same frames (the
+//! EKF, and the complementary filter it replaced as the attitude source), and one simulated
+//! second of the in-process closed loop with default sensor noise and the EKF.
 //!
 //! The hover is recorded from the closed loop itself: armed, holding 10 m above home with
 //! default sensors in a 2.5 m/s wind with light gusts. The timed steps replay its sensor
@@ -10,6 +11,7 @@
 use std::hint::black_box;
 
 use autopilot::control::TrajectorySetpoint;
+use autopilot::estimator::{ComplementaryFilter, ComplementaryParams};
 use autopilot::flight::{FlightCore, FlightParams, Setpoint};
 use autopilot::sensors::SensorInput;
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -108,24 +110,48 @@ fn recorded_hover() -> (FlightCore, Vec<SensorInput>) {
     (start, rec.inputs)
 }
 
-fn autopilot_step(c: &mut Criterion) {
-    let (first, inputs) = recorded_hover();
-    let sp = hold();
-    c.bench_function("autopilot_step_250hz_average", |b| {
+/// Time `step` over every recorded frame, from a fresh copy of `first` each pass, averaged
+/// per frame.
+fn per_frame<T: Clone>(
+    c: &mut Criterion,
+    name: &str,
+    first: &T,
+    inputs: &[SensorInput],
+    step: impl Fn(&mut T, &SensorInput),
+) {
+    c.bench_function(name, |b| {
         b.iter_custom(|iters| {
             let mut total = std::time::Duration::ZERO;
             let mut done = 0;
             while done < iters {
-                let mut core = first.clone();
+                let mut state = first.clone();
                 let start = std::time::Instant::now();
-                for i in &inputs {
-                    black_box(core.step(black_box(i), &sp));
+                for i in inputs {
+                    step(&mut state, black_box(i));
                 }
                 total += start.elapsed();
                 done += inputs.len() as u64;
             }
             total.mul_f64(iters as f64 / done as f64)
         })
+    });
+}
+
+/// The flight core's step, and the estimators alone, on the recorded hover's frames.
+fn on_the_recorded_hover(c: &mut Criterion) {
+    let (first, inputs) = recorded_hover();
+    let sp = hold();
+    per_frame(c, "autopilot_step_250hz_average", &first, &inputs, |core, i| {
+        black_box(core.step(i, &sp));
+    });
+    per_frame(c, "ekf_update_250hz_average", first.ekf(), &inputs, |ekf, i| {
+        ekf.update(i);
+        black_box(ekf.estimate());
+    });
+    let cf = ComplementaryFilter::new(ComplementaryParams::default());
+    per_frame(c, "complementary_update_250hz_average", &cf, &inputs, |cf, i| {
+        cf.update(i);
+        black_box(cf.attitude());
     });
 }
 
@@ -147,5 +173,5 @@ fn closed_loop_second(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, autopilot_step, closed_loop_second);
+criterion_group!(benches, on_the_recorded_hover, closed_loop_second);
 criterion_main!(benches);

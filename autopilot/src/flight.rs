@@ -187,6 +187,11 @@ impl FlightCore {
         self.estimate
     }
 
+    /// The estimator itself, for benches and logs.
+    pub fn ekf(&self) -> &Ekf {
+        &self.ekf
+    }
+
     /// What each loop was asked and gave on the latest frame.
     pub fn trace(&self) -> &FlightTrace {
         &self.trace

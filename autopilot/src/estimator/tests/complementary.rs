@@ -1,4 +1,5 @@
-//! The complementary filter's convergence, and the cost of both filters per frame.
+//! The complementary filter's convergence (the cost of both filters per frame is a bench:
+//! `cargo bench --bench closed_loop -- update_250hz`).
 
 use super::*;
 
@@ -34,47 +35,4 @@ fn complementary_filter_converges_from_30_degrees() {
         );
         assert!(converged_s.is_some_and(|t| t < 5.0));
     }
-}
-
-#[test]
-#[cfg_attr(debug_assertions, ignore = "timing: run with --release")]
-fn cost_per_frame() {
-    // 100 s of frames timed as a whole, best of 7 runs from the same warm state: the
-    // machine is shared, and the best run is the one least disturbed by others.
-    let mut synth = Synth::new(Motion::YawRate(0.2), Noise::default(), 21);
-    let inputs: Vec<SensorInput> = (0..250 * 120).map(|_| synth.step().0).collect();
-    let (warm, timed) = inputs.split_at(250 * 20);
-    let mut warm_ekf = Ekf::new(EkfParams::default());
-    for input in warm {
-        warm_ekf.update(input);
-    }
-    let best_of = |f: &mut dyn FnMut()| {
-        let mut times: Vec<f64> = (0..7)
-            .map(|_| {
-                let start = std::time::Instant::now();
-                f();
-                start.elapsed().as_secs_f64() * 1e6 / timed.len() as f64
-            })
-            .collect();
-        times.sort_by(f64::total_cmp);
-        (times[0], times[3])
-    };
-    let (ekf_best, ekf_median) = best_of(&mut || {
-        let mut ekf = warm_ekf.clone();
-        for input in timed {
-            ekf.update(std::hint::black_box(input));
-            std::hint::black_box(ekf.estimate());
-        }
-    });
-    let (cf_best, cf_median) = best_of(&mut || {
-        let mut cf = ComplementaryFilter::new(ComplementaryParams::default());
-        for input in timed {
-            cf.update(std::hint::black_box(input));
-        }
-    });
-    println!(
-        "cost per 250 Hz frame, averaged over 100 s: EKF + estimate() {ekf_best:.3} µs best, \
-         {ekf_median:.3} µs median of 7; complementary {cf_best:.3} / {cf_median:.3} µs"
-    );
-    assert!(ekf_best < 2.0);
 }
