@@ -4,8 +4,13 @@
 //!
 //! Geometry is on the local tangent plane at the point judged, which is exact to
 //! centimetres over the few kilometres a fence spans.
+//!
+//! A straight leg is judged exactly rather than sampled ([`Fence::first_outside_along`]):
+//! whether a point is allowed changes only where the leg crosses a region's boundary, so the
+//! leg is cut at every such crossing and each piece judged by its middle.
 
 use airframe::frames::Geodetic;
+use nalgebra::Vector3;
 
 /// A point's latitude and longitude, degrees.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -27,6 +32,17 @@ impl LatLon {
     pub fn ne_from(&self, origin: &LatLon) -> (f64, f64) {
         let d = origin.geodetic().ned_to(&self.geodetic());
         (d.x, d.y)
+    }
+
+    /// The point `north_m`, `east_m` from this one (the inverse of [`LatLon::ne_from`]).
+    pub fn offset(&self, north_m: f64, east_m: f64) -> LatLon {
+        let g = self
+            .geodetic()
+            .offset_ned(&Vector3::new(north_m, east_m, 0.0));
+        LatLon {
+            lat_deg: g.lat_deg,
+            lon_deg: g.lon_deg,
+        }
     }
 }
 
@@ -92,6 +108,20 @@ fn segments_cross(a: (f64, f64), b: (f64, f64), c: (f64, f64), d: (f64, f64)) ->
     let (d1, d2) = (orient(c, d, a), orient(c, d, b));
     let (d3, d4) = (orient(a, b, c), orient(a, b, d));
     d1 * d2 < 0.0 && d3 * d4 < 0.0
+}
+
+/// The fractions `t` in 0..=1 at which the leg from the plane's origin to `b` meets the
+/// segment pq (none when they are parallel: a leg along an edge crosses nothing there).
+fn leg_meets_segment(b: (f64, f64), p: (f64, f64), q: (f64, f64)) -> Option<f64> {
+    let cross = |u: (f64, f64), v: (f64, f64)| u.0 * v.1 - u.1 * v.0;
+    let e = (q.0 - p.0, q.1 - p.1);
+    let denom = cross(b, e);
+    if denom.abs() < 1e-12 {
+        return None;
+    }
+    let t = cross(p, e) / denom;
+    let u = cross(p, b) / denom;
+    ((0.0..=1.0).contains(&t) && (0.0..=1.0).contains(&u)).then_some(t)
 }
 
 impl FenceRegion {
@@ -163,6 +193,37 @@ impl FenceRegion {
             }
         }
     }
+
+    /// Pushes to `ts` the fractions along the leg from `a` to `b` (`b_ne`: b north and east
+    /// of a) at which it crosses this region's boundary.
+    fn crossings(&self, a: &LatLon, b_ne: (f64, f64), ts: &mut Vec<f64>) {
+        match &self.shape {
+            FenceShape::Circle { center, radius_m } => {
+                // |t·b − c|² = r²: a quadratic in t.
+                let c = center.ne_from(a);
+                let qa = b_ne.0 * b_ne.0 + b_ne.1 * b_ne.1;
+                let qb = -2.0 * (b_ne.0 * c.0 + b_ne.1 * c.1);
+                let qc = c.0 * c.0 + c.1 * c.1 - radius_m * radius_m;
+                let disc = qb * qb - 4.0 * qa * qc;
+                if qa > 0.0 && disc >= 0.0 {
+                    for sign in [-1.0, 1.0] {
+                        let t = (-qb + sign * disc.sqrt()) / (2.0 * qa);
+                        if (0.0..=1.0).contains(&t) {
+                            ts.push(t);
+                        }
+                    }
+                }
+            }
+            FenceShape::Polygon(vertices) => {
+                let ne: Vec<(f64, f64)> = vertices.iter().map(|v| v.ne_from(a)).collect();
+                for i in 0..ne.len() {
+                    if let Some(t) = leg_meets_segment(b_ne, ne[i], ne[(i + 1) % ne.len()]) {
+                        ts.push(t);
+                    }
+                }
+            }
+        }
+    }
 }
 
 impl Fence {
@@ -184,6 +245,30 @@ impl Fence {
 
     pub fn is_empty(&self) -> bool {
         self.regions.is_empty()
+    }
+
+    /// How far along the straight leg from `a` to `b` it first leaves what the fence allows,
+    /// m (0 when `a` itself is not allowed); `None` when the whole leg stays allowed. Exact up
+    /// to single points where the leg only touches a boundary.
+    pub fn first_outside_along(&self, a: &LatLon, b: &LatLon) -> Option<f64> {
+        let b_ne = b.ne_from(a);
+        let length_m = b_ne.0.hypot(b_ne.1);
+        let mut ts = vec![0.0, 1.0];
+        for r in &self.regions {
+            r.crossings(a, b_ne, &mut ts);
+        }
+        ts.sort_by(f64::total_cmp);
+        ts.dedup();
+        let at = |t: f64| a.offset(t * b_ne.0, t * b_ne.1);
+        if !self.allows(a) {
+            return Some(0.0);
+        }
+        for w in ts.windows(2) {
+            if !self.allows(&at(0.5 * (w[0] + w[1]))) {
+                return Some(w[0] * length_m);
+            }
+        }
+        (!self.allows(b)).then_some(length_m)
     }
 }
 
@@ -241,6 +326,106 @@ mod tests {
         };
         assert!(only_exclusion.allows(&at(500.0, 0.0)));
         assert!(Fence::default().allows(&at(1e4, 0.0)));
+    }
+
+    #[test]
+    fn a_leg_is_judged_along_its_whole_length() {
+        let close = |got: Option<f64>, want_m: f64| got.is_some_and(|d| (d - want_m).abs() < 0.01);
+        let boxed = Fence {
+            regions: vec![square(true, 50.0)],
+        };
+        assert_eq!(
+            boxed.first_outside_along(&at(0.0, 0.0), &at(40.0, 40.0)),
+            None
+        );
+        let out = boxed.first_outside_along(&at(0.0, 0.0), &at(80.0, 0.0));
+        assert!(close(out, 50.0), "{out:?}");
+        // Starting outside: at once.
+        assert_eq!(
+            boxed.first_outside_along(&at(60.0, 0.0), &at(0.0, 0.0)),
+            Some(0.0)
+        );
+        // Both ends allowed, the middle in an exclusion.
+        let holed = Fence {
+            regions: vec![
+                square(true, 100.0),
+                FenceRegion {
+                    inclusion: false,
+                    shape: FenceShape::Circle {
+                        center: at(0.0, 0.0),
+                        radius_m: 10.0,
+                    },
+                },
+            ],
+        };
+        let through = holed.first_outside_along(&at(-50.0, 0.0), &at(50.0, 0.0));
+        assert!(close(through, 40.0), "{through:?}");
+        // Passing 10.5 m from the centre misses it.
+        assert_eq!(
+            holed.first_outside_along(&at(-50.0, 10.5), &at(50.0, 10.5)),
+            None
+        );
+        // A U: both ends in the arms, the leg across the gap between them.
+        let u = Fence {
+            regions: vec![FenceRegion {
+                inclusion: true,
+                shape: FenceShape::Polygon(vec![
+                    at(0.0, 0.0),
+                    at(30.0, 0.0),
+                    at(30.0, 10.0),
+                    at(10.0, 10.0),
+                    at(10.0, 20.0),
+                    at(30.0, 20.0),
+                    at(30.0, 30.0),
+                    at(0.0, 30.0),
+                ]),
+            }],
+        };
+        assert!(u.allows(&at(20.0, 5.0)) && u.allows(&at(20.0, 25.0)));
+        let gap = u.first_outside_along(&at(20.0, 5.0), &at(20.0, 25.0));
+        assert!(close(gap, 5.0), "{gap:?}");
+        assert_eq!(u.first_outside_along(&at(5.0, 5.0), &at(5.0, 25.0)), None);
+        // Two overlapping inclusions: leaving one inside the other is no exit.
+        let two = Fence {
+            regions: vec![
+                FenceRegion {
+                    inclusion: true,
+                    shape: FenceShape::Circle {
+                        center: at(0.0, 0.0),
+                        radius_m: 30.0,
+                    },
+                },
+                FenceRegion {
+                    inclusion: true,
+                    shape: FenceShape::Circle {
+                        center: at(0.0, 40.0),
+                        radius_m: 30.0,
+                    },
+                },
+            ],
+        };
+        assert_eq!(
+            two.first_outside_along(&at(0.0, -20.0), &at(0.0, 60.0)),
+            None
+        );
+        let past = two.first_outside_along(&at(0.0, -20.0), &at(0.0, 80.0));
+        assert!(close(past, 90.0), "{past:?}");
+        // No fence allows every leg.
+        assert_eq!(
+            Fence::default().first_outside_along(&at(0.0, 0.0), &at(1e4, 0.0)),
+            None
+        );
+    }
+
+    #[test]
+    fn offset_inverts_ne_from() {
+        let origin = at(0.0, 0.0);
+        let p = origin.offset(123.4, -56.7);
+        let (n, e) = p.ne_from(&origin);
+        assert!(
+            (n - 123.4).abs() < 1e-6 && (e + 56.7).abs() < 1e-6,
+            "{n} {e}"
+        );
     }
 
     #[test]

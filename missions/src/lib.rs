@@ -11,4 +11,4 @@ mod validate;
 pub use fence::{Fence, FenceError, FenceRegion, FenceShape, LatLon, RegionError};
 pub use item::{Altitude, GlobalPosition, Mission, MissionItem, PayloadCommand, Waypoint};
 pub use plan::Plan;
-pub use validate::{ItemError, MAX_ITEMS, validate_item};
+pub use validate::{ItemError, MAX_ITEMS, validate_item, validate_position};

@@ -45,7 +45,8 @@ fn check_alt(alt: &Altitude) -> Result<(), ItemError> {
     }
 }
 
-fn check_position(p: &GlobalPosition) -> Result<(), ItemError> {
+/// Checks a position's latitude, longitude and altitude (a waypoint's, a rally point's).
+pub fn validate_position(p: &GlobalPosition) -> Result<(), ItemError> {
     check_lat_lon(p.lat_deg, p.lon_deg)?;
     check_alt(&p.alt)
 }
@@ -69,7 +70,7 @@ fn check_yaw(yaw: Option<f64>) -> Result<(), ItemError> {
 pub fn validate_item(item: &MissionItem, count: usize) -> Result<(), ItemError> {
     match item {
         MissionItem::Waypoint(w) => {
-            check_position(&w.position)?;
+            validate_position(&w.position)?;
             check_param("hold", w.hold_s, 0.0, 3600.0)?;
             if let Some(r) = w.acceptance_radius_m {
                 check_param("acceptance radius", r, 0.0, 1000.0)?;
@@ -92,7 +93,7 @@ pub fn validate_item(item: &MissionItem, count: usize) -> Result<(), ItemError> 
             time_s,
             yaw_deg,
         } => {
-            check_position(position)?;
+            validate_position(position)?;
             check_param("loiter time", *time_s, 0.0, MAX_WAIT_S)?;
             check_yaw(*yaw_deg)
         }
