@@ -62,6 +62,14 @@ pub struct CommanderParams {
     /// refused, m (not PX4's; ArduPilot refuses far homes too): a bad command must not move
     /// home to the other side of the planet.
     pub com_home_max_d: f64,
+    /// `GF_ACTION`: what a geofence breach does, PX4's numbering: 0 none (not even
+    /// checked), 1 warn, 2 hold, 3 return, 4 terminate, 5 land.
+    pub gf_action: i32,
+    /// `GF_MAX_HOR_DIST`: the vehicle may be at most this far from home horizontally, m
+    /// (0: no limit).
+    pub gf_max_hor_dist: f64,
+    /// `GF_MAX_VER_DIST`: the vehicle may be at most this high above home, m (0: no limit).
+    pub gf_max_ver_dist: f64,
 }
 
 impl Default for CommanderParams {
@@ -83,6 +91,10 @@ impl Default for CommanderParams {
             com_act_fail_act: 3,
             com_fail_act_t: 5.0,
             com_home_max_d: 50_000.0,
+            // PX4's defaults: hold on a breach; no cylinder around home.
+            gf_action: 2,
+            gf_max_hor_dist: 0.0,
+            gf_max_ver_dist: 0.0,
         }
     }
 }
@@ -96,6 +108,19 @@ impl FailsafeAction {
             3 => FailsafeAction::Return,
             4 => FailsafeAction::Terminate,
             _ => FailsafeAction::None,
+        }
+    }
+
+    /// GF_ACTION's numbering: `None` for 0 (the fence is not watched), `Some(None)` for 1
+    /// (warn only), else the action.
+    pub fn from_gf_action(v: i32) -> Option<FailsafeAction> {
+        match v {
+            0 => None,
+            2 => Some(FailsafeAction::Hold),
+            3 => Some(FailsafeAction::Return),
+            4 => Some(FailsafeAction::Terminate),
+            5 => Some(FailsafeAction::Land),
+            _ => Some(FailsafeAction::None),
         }
     }
 

@@ -25,6 +25,7 @@ mod trajectory;
 pub use corridor::distance_to_polyline;
 pub use navigate::Navigator;
 pub use params::NavigatorParams;
+pub use rtl::{ReturnTo, return_destination};
 
 use airframe::frames::Geodetic;
 use nalgebra::Vector3;
@@ -64,7 +65,8 @@ pub enum Task {
     Loiter,
     /// Fly the mission from its current item (taking off first when landed).
     Mission,
-    /// Climb to RTL_RETURN_ALT if lower, fly home, descend, land.
+    /// Climb to RTL_RETURN_ALT if lower, fly home or to a rally point (RTL_TYPE), descend,
+    /// land.
     Rtl,
     /// Land where the vehicle is.
     Land,

@@ -1,14 +1,14 @@
 //! The navigator itself: the mission's progress, the task being flown as an activity, the
 //! trajectory they share and the heading follower; `step` turns them into one setpoint.
 
-use missions::Mission;
+use missions::{GlobalPosition, Mission};
 use nalgebra::Vector3;
 
 use super::frame::Frame;
 use super::land::Descent;
 use super::mission::MissionRun;
 use super::progress::Progress;
-use super::rtl::Rtl;
+use super::rtl::{ReturnTo, Rtl, return_destination};
 use super::smooth::{Follower, wrap};
 use super::trajectory::{Limits, Trajectory};
 use super::{Ctx, Guide, NavEvent, NavInput, NavigatorParams, Task};
@@ -65,6 +65,8 @@ struct StartState {
 pub struct Navigator {
     params: NavigatorParams,
     progress: Progress,
+    /// Rally points: where a return may go instead of home (RTL_TYPE).
+    rally: Vec<GlobalPosition>,
     cruise: Option<f64>,
     task: Option<Task>,
     activity: Activity,
@@ -91,6 +93,7 @@ impl Navigator {
             traj: Trajectory::new(limits(&params)),
             params,
             progress: Progress::new(),
+            rally: Vec::new(),
             cruise: None,
             task: None,
             activity: Activity::Idle,
@@ -129,6 +132,23 @@ impl Navigator {
     /// The mission.
     pub fn mission(&self) -> &Mission {
         &self.progress.mission
+    }
+
+    /// Replace the rally points; a return under way keeps the destination it chose.
+    pub fn set_rally(&mut self, rally: Vec<GlobalPosition>) {
+        self.rally = rally;
+    }
+
+    /// The rally points.
+    pub fn rally(&self) -> &[GlobalPosition] {
+        &self.rally
+    }
+
+    /// Where a return starting now would go (RTL_TYPE).
+    pub fn return_destination(&self, input: &NavInput) -> ReturnTo {
+        let here = input.origin.offset_ned(&input.pos_ned_m);
+        let home = input.home.map(|h| h.position);
+        return_destination(self.params.rtl_type, &here, home.as_ref(), &self.rally)
     }
 
     /// Make item `seq` current (false if there is no such item); a mission being flown
@@ -356,6 +376,13 @@ impl Navigator {
         // Hold the heading the present yaw rate can stop at.
         let yaw_acc = self.params.mpc_yawrauto_acc.to_radians();
         self.yaw_target = s.yaw + s.yaw_rate * s.yaw_rate.abs() / (2.0 * yaw_acc);
+        let return_to = match task {
+            Task::Rtl => match self.return_destination(input) {
+                ReturnTo::Rally(i) => self.rally.get(i).and_then(|r| frame.position(r)),
+                ReturnTo::Home => None,
+            },
+            _ => None,
+        };
         let horizontal = Vector3::new(1.0, 1.0, 0.0);
         if task == Task::Land {
             self.traj.start(
@@ -394,7 +421,7 @@ impl Navigator {
             Task::Loiter => Activity::Hold,
             Task::Mission if hold_mission => Activity::Mission(MissionRun::holding()),
             Task::Mission => Activity::Mission(MissionRun::start(&mut ctx, &mut self.progress)),
-            Task::Rtl => Activity::Rtl(Rtl::start(&mut ctx)),
+            Task::Rtl => Activity::Rtl(Rtl::start(&mut ctx, return_to.unwrap_or(frame.home()))),
             Task::Land => Activity::Land(Descent::new(s.vel.z, s.acc.z)),
             Task::GoTo { target, yaw_rad } => {
                 if let Some(to) = frame.geodetic(&target) {

@@ -46,7 +46,18 @@ pub struct NavigatorParams {
     pub rtl_descend_alt: f64,
     /// `RTL_LAND_DELAY`: hover this long at RTL_DESCEND_ALT before landing, s (< 0: stay).
     pub rtl_land_delay: f64,
+    /// `RTL_TYPE`: where a return goes: 0 the closest of home and the rally points, 1 the
+    /// closest rally point (home when there is none). PX4's 1 also counts a mission's
+    /// landing; its 2 and up fly mission paths: not built here, so out of range.
+    pub rtl_type: i32,
+    /// `GF_MAX_VER_DIST` (declared with the commander's): a return climbs no higher above
+    /// home, less [`RTL_BELOW_FENCE_M`], so it does not breach the fence it returns inside
+    /// (0: no limit).
+    pub gf_max_ver_dist: f64,
 }
+
+/// How far below GF_MAX_VER_DIST a return's climb stops, m.
+pub const RTL_BELOW_FENCE_M: f64 = 1.0;
 
 impl Default for NavigatorParams {
     fn default() -> Self {
@@ -74,6 +85,8 @@ impl Default for NavigatorParams {
             rtl_return_alt: 60.0,
             rtl_descend_alt: 30.0,
             rtl_land_delay: 0.0,
+            rtl_type: 0,
+            gf_max_ver_dist: 0.0,
         }
     }
 }
@@ -108,6 +121,8 @@ impl NavigatorParams {
             rtl_return_alt: finite(self.rtl_return_alt, d.rtl_return_alt),
             rtl_descend_alt: finite(self.rtl_descend_alt, d.rtl_descend_alt),
             rtl_land_delay: finite(self.rtl_land_delay, d.rtl_land_delay),
+            rtl_type: self.rtl_type,
+            gf_max_ver_dist: non_neg(self.gf_max_ver_dist, d.gf_max_ver_dist),
         }
     }
 }

@@ -309,6 +309,66 @@ fn rtl_climbs_returns_descends_waits_and_lands() {
 }
 
 #[test]
+fn rtl_goes_where_rtl_type_says_and_climbs_below_the_fence_ceiling() {
+    // Rally points 20 m east and 60 m south; the vehicle 30 m east of home, 10 m up.
+    let rally = vec![at(0.0, 20.0, 0.0), at(-60.0, 0.0, 0.0)];
+    let cases = [
+        // RTL_TYPE 0: the closest of home (30 m) and the rally points (10 m, 67 m).
+        (0, Vector3::new(0.0, 30.0, -10.0), ReturnTo::Rally(0)),
+        // Nearer home than any rally point: home.
+        (0, Vector3::new(0.0, 2.0, -10.0), ReturnTo::Home),
+        // RTL_TYPE 1: the closest rally point, though home is nearer.
+        (1, Vector3::new(0.0, 2.0, -10.0), ReturnTo::Rally(0)),
+        (1, Vector3::new(-40.0, 0.0, -10.0), ReturnTo::Rally(1)),
+    ];
+    for (rtl_type, from, want) in cases {
+        let params = NavigatorParams {
+            rtl_type,
+            rtl_return_alt: 15.0,
+            rtl_descend_alt: 5.0,
+            gf_max_ver_dist: 12.0,
+            ..NavigatorParams::default()
+        };
+        let mut f = Flight::new(params, from);
+        f.nav.set_rally(rally.clone());
+        assert_eq!(
+            f.nav.return_destination(&f.input),
+            want,
+            "{rtl_type} {from}"
+        );
+        f.start(Task::Rtl);
+        let mut top = 0.0f64;
+        while !f.input.landed && f.t() < 200.0 {
+            f.step(20_000);
+            top = top.max(-f.input.pos_ned_m.z);
+        }
+        let dest = match want {
+            ReturnTo::Home => Vector3::zeros(),
+            ReturnTo::Rally(0) => Vector3::new(0.0, 20.0, 0.0),
+            ReturnTo::Rally(_) => Vector3::new(-60.0, 0.0, 0.0),
+        };
+        assert!(f.input.landed, "{rtl_type} {from}: not landed");
+        let off = (f.input.pos_ned_m - dest).xy().norm();
+        assert!(
+            off < 1e-6,
+            "{rtl_type} {from}: landed {off} m from {want:?}"
+        );
+        // RTL_RETURN_ALT is 15 m, but GF_MAX_VER_DIST 12 m: no higher than 11 m.
+        assert!(
+            (top - 11.0).abs() < 1e-6,
+            "{rtl_type} {from}: climbed to {top}"
+        );
+    }
+    // Without rally points RTL_TYPE 1 returns home.
+    let params = NavigatorParams {
+        rtl_type: 1,
+        ..NavigatorParams::default()
+    };
+    let f = Flight::new(params, Vector3::new(0.0, 30.0, -10.0));
+    assert_eq!(f.nav.return_destination(&f.input), ReturnTo::Home);
+}
+
+#[test]
 fn land_descends_on_the_schedule_and_reports_once() {
     let mut f = Flight::new(NavigatorParams::default(), Vector3::new(3.0, 4.0, -20.0));
     f.input.vel_ned_mps = Vector3::new(2.0, 0.0, 0.0);

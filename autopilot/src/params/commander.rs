@@ -1,4 +1,5 @@
-//! The commander's parameters (`CommanderParams`): all PX4's. COM_DL_LOSS_T and
+//! The commander's parameters (`CommanderParams`): all PX4's (GF_* are the navigator's
+//! geofence parameters in PX4; here the commander watches the fence). COM_DL_LOSS_T and
 //! COM_POS_FS_DELAY are integers in PX4, so they are here, though the fields hold seconds as
 //! f64. Enum ranges stop at the last value this build implements.
 
@@ -23,4 +24,14 @@ pub(super) static DEFS: &[ParamDef] = &[
     param!(Int32, "COM_ACT_FAIL_ACT", "",      0.0, 4.0,   commander.com_act_fail_act, "Motor failure action: 0 warn, 1 hold, 2 land, 3 return, 4 terminate"),
     param!(Float, "COM_FAIL_ACT_T",   "s",     0.0, 25.0,  commander.com_fail_act_t, "Hold this long after a motor loss before its land or return"),
     param!(Float, "COM_HOME_MAX_D",   "m",     1.0, 1.0e7, commander.com_home_max_d, "A home set by command farther than this from the vehicle is refused"),
+    param!(Int32, "GF_ACTION",        "",      0.0, 5.0,   commander.gf_action, "Geofence violation action: 0 none, 1 warning, 2 hold, 3 return, 4 terminate, 5 land"),
+    param!(Float, "GF_MAX_HOR_DIST",  "m",     0.0, 10000.0, commander.gf_max_hor_dist, "Max horizontal distance from home (0: disabled)"),
+    // The return climbs no higher than this either (navigator.gf_max_ver_dist).
+    param!(Float, "GF_MAX_VER_DIST",  "m",     0.0, 10000.0,
+        get |p| p.commander.gf_max_ver_dist,
+        set |p, v| {
+            p.commander.gf_max_ver_dist = v;
+            p.navigator.gf_max_ver_dist = v;
+        },
+        "Max vertical distance above home (0: disabled)"),
 ];

@@ -25,4 +25,6 @@ pub(super) static DEFS: &[ParamDef] = &[
     param!(Float, "RTL_RETURN_ALT",   "m",     0.0, 1000.0, navigator.rtl_return_alt, "Return mode return altitude above home"),
     param!(Float, "RTL_DESCEND_ALT",  "m",     0.0, 1000.0, navigator.rtl_descend_alt, "Return mode loiter altitude above home"),
     param!(Float, "RTL_LAND_DELAY",   "s",    -1.0, 3600.0, navigator.rtl_land_delay, "Return mode delay before landing (-1: stay)"),
+    // PX4's 2 and up (mission paths, battery-aware choices) are not built: out of range.
+    param!(Int32, "RTL_TYPE",         "",      0.0, 1.0,    navigator.rtl_type, "Return type: 0 closest of home and rally points, 1 closest rally point (home if none)"),
 ];
