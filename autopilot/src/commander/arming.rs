@@ -1,6 +1,7 @@
 //! Pre-arm checks: one pure function of what the vehicle knows about itself, answering the
 //! first reason it may not arm, in the words a pilot reads (PX4 says "Preflight Fail: …").
 
+use super::geofence::Breach;
 use super::mode::Mode;
 use super::params::CommanderParams;
 
@@ -28,6 +29,8 @@ pub struct PrearmFacts {
     /// Remaining battery 0..1, if a battery is measured.
     pub battery_remaining: Option<f64>,
     pub failsafe_active: bool,
+    /// What the geofence watch finds breached (it watches only with GF_ACTION set).
+    pub geofence_breach: Option<Breach>,
     /// The mode the vehicle would arm into.
     pub mode: Mode,
 }
@@ -105,6 +108,10 @@ pub fn prearm_check(f: &PrearmFacts, p: &CommanderParams) -> Result<(), PrearmFa
     if f.failsafe_active {
         return denied("Preflight Fail: a failsafe is active".into());
     }
+    // PX4's geofence arming check: no arming outside until back inside.
+    if let Some(b) = f.geofence_breach {
+        return denied(format!("Preflight Fail: geofence breached: {b}"));
+    }
     if !f.mode.allows_arming() {
         return denied(format!("Arming denied: not in {}", f.mode.name()));
     }
@@ -132,6 +139,7 @@ mod tests {
             mag_ok: true,
             battery_remaining: Some(0.9),
             failsafe_active: false,
+            geofence_breach: None,
             mode: Mode::Loiter,
         }
     }
@@ -182,6 +190,13 @@ mod tests {
                     ..ready()
                 },
                 Some((false, "failsafe")),
+            ),
+            (
+                PrearmFacts {
+                    geofence_breach: Some(Breach::Fence),
+                    ..ready()
+                },
+                Some((false, "geofence breached: outside the geofence")),
             ),
             (
                 PrearmFacts {

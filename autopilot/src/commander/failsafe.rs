@@ -45,6 +45,8 @@ pub enum FailsafeReason {
     MotorLost,
     /// No gyro or no accelerometer left: flying on the airframe's model of it.
     ImuLost,
+    /// Outside the geofence, or beyond GF_MAX_HOR_DIST or GF_MAX_VER_DIST.
+    GeofenceBreached,
 }
 
 impl FailsafeReason {
@@ -58,6 +60,7 @@ impl FailsafeReason {
             FailsafeReason::PositionLost => "position estimate lost",
             FailsafeReason::MotorLost => "motor lost",
             FailsafeReason::ImuLost => "no IMU left",
+            FailsafeReason::GeofenceBreached => "geofence breached",
         }
     }
 }
@@ -82,6 +85,8 @@ pub struct FailsafeFlags {
     pub can_hold: bool,
     /// No gyro or no accelerometer left (the flight core flies on its model of it).
     pub imu_lost: bool,
+    /// The geofence watch finds the vehicle outside (GF_ACTION says what that does).
+    pub geofence_breached: bool,
 }
 
 /// The most severe action the flags call for, with its reason (`None` when nothing acts).
@@ -144,6 +149,12 @@ pub fn failsafe_action(
         // A model stands in for the sensor: down gently, here, whatever else is asked.
         consider(FailsafeAction::Land, FailsafeReason::ImuLost);
     }
+    // GF_ACTION 1 (warn) is the breach's own notice and nothing more.
+    if f.geofence_breached
+        && let Some(action) = FailsafeAction::from_gf_action(p.gf_action)
+    {
+        consider(action, FailsafeReason::GeofenceBreached);
+    }
     // Returning needs somewhere to return to and a position to get there.
     worst.map(|(action, reason)| {
         let needs_position = matches!(action, FailsafeAction::Return | FailsafeAction::Hold);
@@ -173,6 +184,7 @@ mod tests {
             motor_lost_s: None,
             can_hold: true,
             imu_lost: false,
+            geofence_breached: false,
         }
     }
 
@@ -324,6 +336,68 @@ mod tests {
             ..act(3)
         };
         assert_eq!(failsafe_action(&lost(0.0, true), &p), motor(Return));
+    }
+
+    #[test]
+    fn a_geofence_breach_does_what_gf_action_says() {
+        use FailsafeAction::{Hold, Land, Return, Terminate};
+        let breached = |mode| FailsafeFlags {
+            geofence_breached: true,
+            ..flying(mode)
+        };
+        let gf = |gf_action| CommanderParams {
+            gf_action,
+            ..CommanderParams::default()
+        };
+        let fence = |a| Some((a, FailsafeReason::GeofenceBreached));
+        // PX4's GF_ACTION: 0 none, 1 warning, 2 hold, 3 return, 4 terminate, 5 land.
+        let cases = [
+            (0, None),
+            (1, None),
+            (2, fence(Hold)),
+            (3, fence(Return)),
+            (4, fence(Terminate)),
+            (5, fence(Land)),
+        ];
+        for (v, want) in cases {
+            for mode in [Mode::PosCtl, Mode::Offboard, Mode::Mission, Mode::Loiter] {
+                assert_eq!(
+                    failsafe_action(&breached(mode), &gf(v)),
+                    want,
+                    "{v} {mode:?}"
+                );
+            }
+        }
+        // No home to return to: land instead; no position: land instead of holding.
+        let no_home = FailsafeFlags {
+            has_home: false,
+            ..breached(Mode::PosCtl)
+        };
+        assert_eq!(failsafe_action(&no_home, &gf(3)), fence(Land));
+        let lost = FailsafeFlags {
+            position_lost: true,
+            ..breached(Mode::AltCtl)
+        };
+        assert_eq!(failsafe_action(&lost, &gf(2)), fence(Land));
+        // The worst wins: a return for the link over the fence's hold.
+        let both = FailsafeFlags {
+            data_link_lost: true,
+            ..breached(Mode::Mission)
+        };
+        let p = CommanderParams {
+            nav_dll_act: 2,
+            ..gf(2)
+        };
+        assert_eq!(
+            failsafe_action(&both, &p),
+            Some((Return, FailsafeReason::DataLinkLost))
+        );
+        // On the ground a breach does nothing (arming is refused instead).
+        let landed = FailsafeFlags {
+            landed: true,
+            ..breached(Mode::Loiter)
+        };
+        assert_eq!(failsafe_action(&landed, &gf(4)), None);
     }
 
     #[test]

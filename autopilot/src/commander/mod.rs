@@ -1,9 +1,11 @@
-//! The commander: arming, the mode state machine, the land detector and the failsafes.
+//! The commander: arming, the mode state machine, the land detector, the geofence watch and
+//! the failsafes.
 //! Pure: commands and client inputs arrive as values with the clocks they were read at;
 //! the simulated clock comes with each sensor frame.
 
 mod arming;
 mod failsafe;
+mod geofence;
 mod health;
 mod land_detector;
 mod mode;
@@ -12,6 +14,10 @@ mod rotor_monitor;
 
 pub use arming::{PrearmFacts, PrearmFailure, prearm_check};
 pub use failsafe::{BatteryLevel, FailsafeFlags, FailsafeReason, failsafe_action};
+pub use geofence::{
+    Breach, CHECK_PERIOD_US, CLEAR_AFTER_US, FenceLimits, GeofenceChange, GeofenceMonitor,
+    breach_at,
+};
 pub use health::{HealthChanges, HealthMonitor};
 pub use land_detector::{LandDetector, LandDetectorParams, LandInput};
 pub use mode::{FlownBy, Liftoff, Mode};

@@ -10,6 +10,7 @@
 //! estimated position and velocity, braking first.
 
 mod corridor;
+mod feasibility;
 mod frame;
 mod land;
 mod mission;
@@ -23,6 +24,7 @@ mod trajectory;
 
 #[doc(hidden)]
 pub use corridor::distance_to_polyline;
+pub use feasibility::{FenceContext, Infeasible, InfeasibleWhy, check_mission};
 pub use navigate::Navigator;
 pub use params::NavigatorParams;
 pub use rtl::{ReturnTo, return_destination};

@@ -27,6 +27,7 @@ pub(super) fn prearm_facts(v: &Vehicle, est: &Estimate, h: &Health) -> Option<Pr
         mag_ok: h.mag,
         battery_remaining: v.battery.map(|b| b.remaining),
         failsafe_active: v.failsafe.is_some(),
+        geofence_breach: v.geofence.breach(),
         mode: v.mode,
     })
 }
@@ -166,6 +167,12 @@ fn set_mode(v: &mut Vehicle, mode: Mode) -> CommandResult {
     if mode == Mode::Mission && v.navigator.mission().items.is_empty() {
         return CommandResult::Denied("Mission denied: no mission uploaded".into());
     }
+    // PX4 flies no mission its feasibility check fails (a fence or a limit set since).
+    if mode == Mode::Mission
+        && let Err(e) = v.check_mission(v.navigator.mission())
+    {
+        return CommandResult::Denied(format!("Mission denied: item {}: {e}", e.seq));
+    }
     if mode == Mode::Takeoff && v.armed && !v.land.landed() {
         return CommandResult::Denied("Takeoff denied: already flying".into());
     }
@@ -206,6 +213,9 @@ fn reposition(
         lon_deg,
         alt_amsl_m: alt_amsl_m.unwrap_or(here.alt_amsl_m),
     };
+    if let Some(b) = v.target_breach(&target) {
+        return CommandResult::Denied(format!("Reposition denied: the target is {b}"));
+    }
     v.mode = Mode::Loiter;
     v.nav_setpoint = None;
     v.navigator.start(Task::GoTo { target, yaw_rad }, &input);

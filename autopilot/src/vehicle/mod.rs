@@ -4,19 +4,21 @@
 //! in-process) comes with every call that waits on a person or a client.
 
 mod commands;
+mod geofence;
 mod manual;
 mod modes;
 mod supervise;
 
+pub use geofence::FenceRefusal;
 pub use manual::{ManualControl, ManualParams, StickScale, Sticks};
 
 use airframe::frames::{Euler, Geodetic};
 use airframe::{Airframe, MAX_ROTORS};
-use missions::Mission;
+use missions::{Fence, Mission};
 
 use crate::commander::{
-    BatteryLevel, Command, CommandResult, EscSample, FailsafeAction, HealthMonitor, LandDetector,
-    LandDetectorParams, Mode, Notice, RotorMonitor, Severity,
+    BatteryLevel, Command, CommandResult, EscSample, FailsafeAction, GeofenceMonitor,
+    HealthMonitor, LandDetector, LandDetectorParams, Mode, Notice, RotorMonitor, Severity,
 };
 use crate::control::TrajectorySetpoint;
 use crate::estimator::{Estimate, Resets};
@@ -64,6 +66,9 @@ pub struct Vehicle {
     landed_after_flight: Sustained,
     /// The failsafe acting now, if any.
     failsafe: Option<FailsafeAction>,
+    /// The geofence (uploaded with mission_type FENCE) and its watch.
+    fence: Fence,
+    geofence: GeofenceMonitor,
     battery_level: BatteryLevel,
     /// Client time of the latest GCS heartbeat (the data link is watched once one came).
     gcs_heartbeat_client_us: Option<u64>,
@@ -113,6 +118,8 @@ impl Vehicle {
             flown_since_arm: false,
             landed_after_flight: Sustained::default(),
             failsafe: None,
+            fence: Fence::default(),
+            geofence: GeofenceMonitor::default(),
             battery_level: BatteryLevel::Ok,
             gcs_heartbeat_client_us: None,
             data_link_lost: false,

@@ -3,6 +3,7 @@
 //! core flies. Which pilot and when it lifts off are the mode's own data (`Mode::flown_by`,
 //! `Mode::liftoff`).
 
+use airframe::frames::Geodetic;
 use nalgebra::Vector3;
 
 use super::manual::{self, StickScale, Sticks};
@@ -10,7 +11,7 @@ use super::{NAV_PERIOD_US, Stamped, Vehicle};
 use crate::commander::{FlownBy, Liftoff, Mode, Severity};
 use crate::control::TrajectorySetpoint;
 use crate::flight::Setpoint;
-use crate::navigator::{NavEvent, Task};
+use crate::navigator::{NavEvent, ReturnTo, Task};
 
 impl Vehicle {
     /// Switches mode and starts what the mode flies.
@@ -26,6 +27,31 @@ impl Vehicle {
         }
         if changed {
             self.notice(Severity::Info, format!("Mode: {}", mode.name()));
+        }
+        if mode == Mode::Rtl && self.armed {
+            self.say_return_destination();
+        }
+    }
+
+    /// Where the return just started goes, when it is not home.
+    fn say_return_destination(&mut self) {
+        let Some(input) = self.nav_input() else {
+            return;
+        };
+        if let ReturnTo::Rally(i) = self.navigator.return_destination(&input)
+            && let Some(r) = self.navigator.rally().get(i)
+        {
+            let here = input.origin.offset_ned(&input.pos_ned_m);
+            let to = Geodetic {
+                lat_deg: r.lat_deg,
+                lon_deg: r.lon_deg,
+                alt_amsl_m: here.alt_amsl_m,
+            };
+            let away_m = here.ned_to(&to).xy().norm();
+            self.notice(
+                Severity::Info,
+                format!("Returning to rally point {i}, {away_m:.0} m away"),
+            );
         }
     }
 

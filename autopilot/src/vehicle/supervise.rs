@@ -34,6 +34,7 @@ pub(super) fn flags(v: &Vehicle) -> FailsafeFlags {
             .map(|(_, at)| secs(v.time_us.saturating_sub(at))),
         can_hold: v.motor_count > 4,
         imu_lost: v.core.on_imu_model(),
+        geofence_breached: v.geofence.breach().is_some(),
     }
 }
 
@@ -113,6 +114,7 @@ impl Vehicle {
         }
         self.watch_battery();
         self.watch_data_link();
+        self.watch_geofence();
         self.apply_failsafes();
     }
 
