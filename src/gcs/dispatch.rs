@@ -11,16 +11,16 @@ use std::net::SocketAddr;
 use autopilot::commander::{Command, CommandResult, Notice, Severity};
 use autopilot::flight::Setpoint;
 use autopilot::params::ParamStore;
-use autopilot::vehicle::Vehicle;
+use autopilot::vehicle::{FenceRefusal, Vehicle};
 use mavlink_io::mavlink::MessageData;
 use mavlink_io::mavlink::dialects::common::{
     AUTOPILOT_VERSION_DATA, AVAILABLE_MODES_DATA, CURRENT_MODE_DATA, HOME_POSITION_DATA,
-    MESSAGE_INTERVAL_DATA, MavResult, MavType,
+    MESSAGE_INTERVAL_DATA, MavMissionResult, MavResult, MavType,
 };
 use mavlink_io::{Message, Received};
 
 use crate::gcs::commands::{self, CommandRequest, Refusal, Request};
-use crate::gcs::mission_transfer::MissionEvent;
+use crate::gcs::mission_transfer::{MissionEvent, Onboard, Part, Refused, Uploaded};
 use crate::gcs::offboard::{self, FrameContext};
 use crate::gcs::side::{AUTOPILOT_COMPONENT_ID, Effects, FailureForward, Gcs, WallTime};
 use crate::gcs::{params, px4_mode, service};
@@ -167,24 +167,49 @@ impl Gcs {
     }
 
     /// The mission protocol on the link the message came by; what it completes reaches the
-    /// vehicle.
+    /// vehicle, judged by it first.
     fn on_mission(&mut self, at: Origin, msg: &Message, vehicle: &mut Vehicle, wall: u64) {
         let mut out = Vec::new();
-        let event =
-            self.links[at.link]
-                .missions
-                .handle(at.sender, msg, vehicle.mission(), wall, &mut out);
+        let judge = |u: &Uploaded| judge_upload(vehicle, u);
+        let onboard = Onboard {
+            mission: vehicle.mission(),
+            fence: vehicle.fence(),
+            rally: vehicle.rally(),
+            judge: &judge,
+        };
+        let event = self.links[at.link]
+            .missions
+            .handle(at.sender, msg, &onboard, wall, &mut out);
         for m in &out {
             self.links[at.link].send_to(at.from, m);
         }
+        let cleared = |part: Option<Part>, p: Part| part.is_none_or(|q| q == p);
         match event {
-            Some(MissionEvent::Uploaded(mission)) => vehicle.set_mission(mission),
-            Some(MissionEvent::Cleared) => vehicle.set_mission(Default::default()),
+            Some(MissionEvent::Uploaded(Uploaded::Mission(mission))) => {
+                vehicle.set_mission(mission)
+            }
+            Some(MissionEvent::Uploaded(Uploaded::Fence(f))) => vehicle.set_fence(f.fence),
+            Some(MissionEvent::Uploaded(Uploaded::Rally(rally))) => vehicle.set_rally(rally),
+            Some(MissionEvent::Cleared(part)) => {
+                if cleared(part, Part::Mission) {
+                    vehicle.set_mission(Default::default());
+                }
+                if cleared(part, Part::Fence) {
+                    vehicle.set_fence(Default::default());
+                }
+                if cleared(part, Part::Rally) {
+                    vehicle.set_rally(Vec::new());
+                }
+            }
             Some(MissionEvent::SetCurrent(seq)) => {
                 vehicle.set_mission_current(seq);
             }
-            Some(MissionEvent::Refused { seq, why }) => {
-                self.say(Severity::Warning, format!("Mission item {seq}: {why}"));
+            Some(MissionEvent::Refused { part, refused }) => {
+                let Refused { seq, why, .. } = refused;
+                self.say(
+                    Severity::Warning,
+                    format!("{} {seq}: {why}", part.item_name()),
+                );
             }
             None => {}
         }
@@ -318,6 +343,35 @@ impl Gcs {
             self.links[at.link].send_to(at.from, m);
         }
         MavResult::MAV_RESULT_ACCEPTED
+    }
+}
+
+/// The vehicle's judgement of a complete upload, as PX4 checks what it loads: a mission
+/// against the fence on board (its feasibility check), a fence against home and the
+/// vehicle's position. Both are refused with MAV_MISSION_DENIED: the items are valid, the
+/// vehicle will not take them.
+fn judge_upload(vehicle: &Vehicle, uploaded: &Uploaded) -> Result<(), Refused> {
+    let denied = |seq: u16, why: String| Refused {
+        seq,
+        result: MavMissionResult::MAV_MISSION_DENIED,
+        why,
+    };
+    match uploaded {
+        Uploaded::Mission(m) => vehicle
+            .check_mission(m)
+            .map_err(|e| denied(e.seq, e.to_string())),
+        Uploaded::Fence(f) => vehicle.check_fence(&f.fence).map_err(|e| {
+            let result = match e {
+                // The region's own shape: as invalid as a bad parameter.
+                FenceRefusal::Region(_) => MavMissionResult::MAV_MISSION_INVALID,
+                _ => MavMissionResult::MAV_MISSION_DENIED,
+            };
+            Refused {
+                result,
+                ..denied(f.item_of(e.region()), e.to_string())
+            }
+        }),
+        Uploaded::Rally(_) => Ok(()),
     }
 }
 

@@ -1,7 +1,12 @@
-//! The MAVLink mission protocol on one GCS/API link (SPEC §4): upload, download, clear and
-//! set-current for mission_type MISSION, with fence and rally answered as empty. Pure: the
-//! caller passes the wall clock in (transfer time-outs wait on a client, so they count wall
-//! time) and sends what lands in `out` to the peer that spoke.
+//! The MAVLink mission protocol on one GCS/API link (SPEC §4): upload, download and clear
+//! for each mission_type — MISSION, FENCE and RALLY, each stored apart (an upload of one never
+//! touches another) — and set-current for the mission. Pure: the caller passes the wall
+//! clock in (transfer time-outs wait on a client, so they count wall time) and sends what
+//! lands in `out` to the peer that spoke.
+//!
+//! A complete upload is judged before it is acknowledged ([`Onboard::judge`]: the vehicle's
+//! geofence and feasibility checks), so a refused one gets its MISSION_ACK and the vehicle
+//! keeps what it had.
 //!
 //! Time-outs and retries are the protocol's recommended ones (mavlink.io, "Mission Protocol —
 //! Timeouts and Retries"): an item not arriving within 250 ms is requested again, up to 5
@@ -16,13 +21,17 @@ use autopilot::status::{MissionState as VehicleMissionState, MissionStatus};
 use mavlink_io::Message;
 use mavlink_io::mavlink::Message as _;
 use mavlink_io::mavlink::dialects::common::{
-    MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_CURRENT_DATA, MISSION_ITEM_REACHED_DATA,
-    MISSION_REQUEST_DATA, MISSION_REQUEST_INT_DATA, MavMissionResult, MavMissionType, MavSeverity,
-    MissionState,
+    MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_CURRENT_DATA, MISSION_ITEM_DATA,
+    MISSION_ITEM_INT_DATA, MISSION_ITEM_REACHED_DATA, MISSION_REQUEST_DATA,
+    MISSION_REQUEST_INT_DATA, MavMissionResult, MavMissionType, MavSeverity, MissionState,
 };
-use missions::{MAX_ITEMS, Mission, MissionItem};
+use missions::{Fence, GlobalPosition, MAX_ITEMS, Mission, MissionItem};
 
-use super::mission_items::{Refusal, item_from_float, item_from_int, item_to_int};
+use super::fence_items::{
+    FenceBuilder, MAX_FENCE_ITEMS, MAX_RALLY_POINTS, PlanRefusal, Raw, ReceivedFence, fence_items,
+    rally_items, rally_point,
+};
+use super::mission_items::{item_from_float, item_from_int, item_to_int};
 use super::service::statustext;
 
 /// An expected item not in within this long is requested again, µs of wall time.
@@ -35,35 +44,154 @@ pub const DOWNLOAD_IDLE_US: u64 = 9_000_000;
 /// MAV_COMP_ID_MISSIONPLANNER: PX4 takes mission messages addressed to it as its own.
 const COMP_ID_MISSIONPLANNER: u8 = 190;
 
+/// The three things the protocol carries, each stored apart.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Part {
+    Mission,
+    Fence,
+    Rally,
+}
+
+impl Part {
+    fn of(t: MavMissionType) -> Option<Part> {
+        match t {
+            MavMissionType::MAV_MISSION_TYPE_MISSION => Some(Part::Mission),
+            MavMissionType::MAV_MISSION_TYPE_FENCE => Some(Part::Fence),
+            MavMissionType::MAV_MISSION_TYPE_RALLY => Some(Part::Rally),
+            MavMissionType::MAV_MISSION_TYPE_ALL => None,
+        }
+    }
+
+    /// Its mission_type on the wire.
+    pub fn wire(self) -> MavMissionType {
+        match self {
+            Part::Mission => MavMissionType::MAV_MISSION_TYPE_MISSION,
+            Part::Fence => MavMissionType::MAV_MISSION_TYPE_FENCE,
+            Part::Rally => MavMissionType::MAV_MISSION_TYPE_RALLY,
+        }
+    }
+
+    /// What a pilot calls one of its items.
+    pub fn item_name(self) -> &'static str {
+        match self {
+            Part::Mission => "Mission item",
+            Part::Fence => "Fence item",
+            Part::Rally => "Rally point",
+        }
+    }
+
+    /// The most items it holds (NO_SPACE beyond).
+    fn max_items(self) -> usize {
+        match self {
+            Part::Mission => MAX_ITEMS,
+            Part::Fence => MAX_FENCE_ITEMS,
+            Part::Rally => MAX_RALLY_POINTS,
+        }
+    }
+}
+
+/// A complete upload, its items checked one by one.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Uploaded {
+    Mission(Mission),
+    Fence(ReceivedFence),
+    Rally(Vec<GlobalPosition>),
+}
+
+/// Why an upload is refused at item `seq`: its MISSION_ACK result and what a pilot reads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Refused {
+    pub seq: u16,
+    pub result: MavMissionResult,
+    pub why: String,
+}
+
+/// What is on board, for downloads, and the vehicle's judgement of a complete upload.
+pub struct Onboard<'a> {
+    pub mission: &'a Mission,
+    pub fence: &'a Fence,
+    pub rally: &'a [GlobalPosition],
+    /// `Err` refuses a complete upload (the vehicle keeps what it had).
+    pub judge: &'a dyn Fn(&Uploaded) -> Result<(), Refused>,
+}
+
+impl Onboard<'_> {
+    /// Item `seq` of `part`, addressed to `to`.
+    fn item(&self, part: Part, seq: u16, to: (u8, u8)) -> Option<MISSION_ITEM_INT_DATA> {
+        match part {
+            Part::Mission => self
+                .mission
+                .items
+                .get(seq as usize)
+                .map(|item| item_to_int(item, seq, to)),
+            _ => self.items(part, to).into_iter().nth(seq as usize),
+        }
+    }
+
+    /// `part` as the items a download serves, addressed to `to`.
+    fn items(&self, part: Part, to: (u8, u8)) -> Vec<MISSION_ITEM_INT_DATA> {
+        match part {
+            Part::Mission => self
+                .mission
+                .items
+                .iter()
+                .enumerate()
+                .map(|(seq, item)| item_to_int(item, seq as u16, to))
+                .collect(),
+            Part::Fence | Part::Rally => {
+                let items = match part {
+                    Part::Fence => fence_items(self.fence),
+                    _ => rally_items(self.rally),
+                };
+                items
+                    .iter()
+                    .enumerate()
+                    .map(|(seq, it)| it.to_int(seq as u16, part.wire(), to))
+                    .collect()
+            }
+        }
+    }
+}
+
 /// What the vehicle must do after a message.
 #[derive(Debug, Clone, PartialEq)]
 pub enum MissionEvent {
-    /// A complete, checked mission replaces the old one.
-    Uploaded(Mission),
-    /// The mission is now empty.
-    Cleared,
+    /// A complete upload, checked and judged, replaces what was on board of its part.
+    Uploaded(Uploaded),
+    /// A part is now empty (`None`: every part, MAV_MISSION_TYPE_ALL).
+    Cleared(Option<Part>),
     /// Continue the mission at this item (in range of the current mission).
     SetCurrent(u16),
-    /// An upload was refused at item `seq` (the peer has its MISSION_ACK): tell the pilot
-    /// why. The vehicle keeps its mission.
-    Refused { seq: u16, why: Refusal },
+    /// An upload was refused (the peer has its MISSION_ACK): tell the pilot why. The
+    /// vehicle keeps what it had.
+    Refused { part: Part, refused: Refused },
 }
 
-/// An upload in progress: who sends it, how many items, what has arrived.
+/// The items of an upload so far.
+enum Building {
+    Mission(Vec<MissionItem>),
+    Fence(FenceBuilder),
+    Rally(Vec<GlobalPosition>),
+}
+
+/// An upload in progress: who sends it, of what, how many items, what has arrived.
 struct Upload {
     peer: (u8, u8),
+    part: Part,
     count: u16,
-    items: Vec<MissionItem>,
+    received: u16,
+    items: Building,
     /// When the expected item was last requested, wall µs.
     requested_us: u64,
     retries: u8,
 }
 
-/// A download in progress: the mission as it was when the peer asked for the list, so a
-/// mission replaced meanwhile (from another link) does not reach it half old, half new.
+/// A download in progress: the part as it was when the peer asked for the list, so one
+/// replaced meanwhile (from another link) does not reach it half old, half new.
 struct Download {
     peer: (u8, u8),
-    mission: Mission,
+    part: Part,
+    items: Vec<MISSION_ITEM_INT_DATA>,
     last_us: u64,
 }
 
@@ -71,8 +199,15 @@ struct Download {
 /// its last item.
 struct Accepted {
     peer: (u8, u8),
+    part: Part,
     last_seq: u16,
     at_us: u64,
+}
+
+/// One item as it came, in either message.
+enum Incoming<'a> {
+    Int(&'a MISSION_ITEM_INT_DATA),
+    Float(&'a MISSION_ITEM_DATA),
 }
 
 /// The mission protocol's state on one link.
@@ -94,12 +229,12 @@ fn ack(to: (u8, u8), result: MavMissionResult, mission_type: MavMissionType) -> 
     })
 }
 
-fn request(to: (u8, u8), seq: u16) -> Message {
+fn request(to: (u8, u8), seq: u16, mission_type: MavMissionType) -> Message {
     Message::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
         seq,
         target_system: to.0,
         target_component: to.1,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
+        mission_type,
     })
 }
 
@@ -111,25 +246,6 @@ fn count(to: (u8, u8), count: u16, mission_type: MavMissionType) -> Message {
         mission_type,
         opaque_id: 0,
     })
-}
-
-/// How a message's mission_type is handled here.
-enum Kind {
-    Mission,
-    /// Fence and rally: nothing stored, answered as empty.
-    Empty,
-    /// MAV_MISSION_TYPE_ALL: only meaningful for clearing.
-    All,
-}
-
-fn kind(t: MavMissionType) -> Kind {
-    match t {
-        MavMissionType::MAV_MISSION_TYPE_MISSION => Kind::Mission,
-        MavMissionType::MAV_MISSION_TYPE_FENCE | MavMissionType::MAV_MISSION_TYPE_RALLY => {
-            Kind::Empty
-        }
-        MavMissionType::MAV_MISSION_TYPE_ALL => Kind::All,
-    }
 }
 
 impl MissionTransfer {
@@ -151,14 +267,15 @@ impl MissionTransfer {
                 || target_component == COMP_ID_MISSIONPLANNER)
     }
 
-    /// A message from `from` (sysid, compid of the sender from the MAVLink header); `current`
-    /// is the vehicle's mission (for download), `wall_us` the wall clock. Appends to `out` the
-    /// messages to send to that peer; returns what the vehicle must do.
+    /// A message from `from` (sysid, compid of the sender from the MAVLink header);
+    /// `onboard` is what the vehicle holds (for downloads) and its judge of uploads,
+    /// `wall_us` the wall clock. Appends to `out` the messages to send to that peer; returns
+    /// what the vehicle must do.
     pub fn handle(
         &mut self,
         from: (u8, u8),
         msg: &Message,
-        current: &Mission,
+        onboard: &Onboard,
         wall_us: u64,
         out: &mut Vec<Message>,
     ) -> Option<MissionEvent> {
@@ -170,17 +287,13 @@ impl MissionTransfer {
         match msg {
             Message::MISSION_COUNT(m) => self.on_count(from, m.count, m.mission_type, wall_us, out),
             Message::MISSION_ITEM_INT(m) => {
-                self.on_item(from, m.seq, m.mission_type, wall_us, out, |n| {
-                    item_from_int(m, n)
-                })
+                self.on_item(from, Incoming::Int(m), onboard, wall_us, out)
             }
             Message::MISSION_ITEM(m) => {
-                self.on_item(from, m.seq, m.mission_type, wall_us, out, |n| {
-                    item_from_float(m, n)
-                })
+                self.on_item(from, Incoming::Float(m), onboard, wall_us, out)
             }
             Message::MISSION_REQUEST_LIST(m) => {
-                self.on_request_list(from, m.mission_type, current, wall_us, out);
+                self.on_request_list(from, m.mission_type, onboard, wall_us, out);
                 None
             }
             // Legacy MISSION_REQUEST is answered with MISSION_ITEM_INT, as the protocol asks.
@@ -190,7 +303,7 @@ impl MissionTransfer {
             | Message::MISSION_REQUEST(MISSION_REQUEST_DATA {
                 seq, mission_type, ..
             }) => {
-                self.on_request(from, *seq, *mission_type, current, wall_us, out);
+                self.on_request(from, *seq, *mission_type, onboard, wall_us, out);
                 None
             }
             Message::MISSION_ACK(m) => {
@@ -199,6 +312,7 @@ impl MissionTransfer {
             }
             Message::MISSION_CLEAR_ALL(m) => self.on_clear(from, m.mission_type, out),
             Message::MISSION_SET_CURRENT(m) => {
+                let current = onboard.mission;
                 if (m.seq as usize) < current.items.len() {
                     return Some(MissionEvent::SetCurrent(m.seq));
                 }
@@ -250,14 +364,14 @@ impl MissionTransfer {
             out.push(ack(
                 up.peer,
                 MavMissionResult::MAV_MISSION_OPERATION_CANCELLED,
-                MavMissionType::MAV_MISSION_TYPE_MISSION,
+                up.part.wire(),
             ));
             self.upload = None;
             return;
         }
         up.retries += 1;
         up.requested_us = wall_us;
-        out.push(request(up.peer, up.items.len() as u16));
+        out.push(request(up.peer, up.received, up.part.wire()));
     }
 
     fn on_count(
@@ -269,22 +383,10 @@ impl MissionTransfer {
         out: &mut Vec<Message>,
     ) -> Option<MissionEvent> {
         use MavMissionResult::*;
-        match kind(mission_type) {
-            Kind::Mission => {}
-            Kind::Empty => {
-                let result = if n == 0 {
-                    MAV_MISSION_ACCEPTED
-                } else {
-                    MAV_MISSION_UNSUPPORTED
-                };
-                out.push(ack(from, result, mission_type));
-                return None;
-            }
-            Kind::All => {
-                out.push(ack(from, MAV_MISSION_UNSUPPORTED, mission_type));
-                return None;
-            }
-        }
+        let Some(part) = Part::of(mission_type) else {
+            out.push(ack(from, MAV_MISSION_UNSUPPORTED, mission_type));
+            return None;
+        };
         if self.upload.as_ref().is_some_and(|up| up.peer != from) {
             // Another peer's upload is under way on this link: busy, as PX4 answers.
             out.push(ack(from, MAV_MISSION_ERROR, mission_type));
@@ -295,52 +397,66 @@ impl MissionTransfer {
         self.accepted = None;
         if n == 0 {
             out.push(ack(from, MAV_MISSION_ACCEPTED, mission_type));
-            return Some(MissionEvent::Cleared);
+            return Some(MissionEvent::Cleared(Some(part)));
         }
-        if n as usize > MAX_ITEMS {
+        if n as usize > part.max_items() {
             out.push(ack(from, MAV_MISSION_NO_SPACE, mission_type));
             return None;
         }
+        let items = match part {
+            Part::Mission => Building::Mission(Vec::with_capacity(n as usize)),
+            Part::Fence => Building::Fence(FenceBuilder::default()),
+            Part::Rally => Building::Rally(Vec::with_capacity(n as usize)),
+        };
         self.upload = Some(Upload {
             peer: from,
+            part,
             count: n,
-            items: Vec::with_capacity(n as usize),
+            received: 0,
+            items,
             requested_us: wall_us,
             retries: 0,
         });
-        out.push(request(from, 0));
+        out.push(request(from, 0, mission_type));
         None
     }
 
     fn on_item(
         &mut self,
         from: (u8, u8),
-        seq: u16,
-        mission_type: MavMissionType,
+        item: Incoming,
+        onboard: &Onboard,
         wall_us: u64,
         out: &mut Vec<Message>,
-        convert: impl FnOnce(usize) -> Result<MissionItem, Refusal>,
     ) -> Option<MissionEvent> {
         use MavMissionResult::*;
-        match kind(mission_type) {
-            Kind::Mission => {}
-            Kind::Empty | Kind::All => {
-                out.push(ack(from, MAV_MISSION_UNSUPPORTED, mission_type));
-                return None;
-            }
-        }
-        let Some(up) = self.upload.as_mut().filter(|up| up.peer == from) else {
+        let (seq, mission_type) = match item {
+            Incoming::Int(m) => (m.seq, m.mission_type),
+            Incoming::Float(m) => (m.seq, m.mission_type),
+        };
+        let Some(part) = Part::of(mission_type) else {
+            out.push(ack(from, MAV_MISSION_UNSUPPORTED, mission_type));
+            return None;
+        };
+        let Some(up) = self
+            .upload
+            .as_mut()
+            .filter(|up| up.peer == from && up.part == part)
+        else {
             // The peer missed our final ACK and sends its last item again: ACK again.
             if self
                 .accepted
                 .as_ref()
-                .is_some_and(|a| a.peer == from && a.last_seq == seq)
+                .is_some_and(|a| a.peer == from && a.part == part && a.last_seq == seq)
             {
                 out.push(ack(from, MAV_MISSION_ACCEPTED, mission_type));
+            } else if self.upload.as_ref().is_some_and(|up| up.peer == from) {
+                // An item of another mission_type than the upload's: PX4 answers an error.
+                out.push(ack(from, MAV_MISSION_ERROR, mission_type));
             }
             return None;
         };
-        let expected = up.items.len() as u16;
+        let expected = up.received;
         if seq < expected {
             // A duplicate of an item we already have.
             return None;
@@ -349,60 +465,67 @@ impl MissionTransfer {
             self.request_again(wall_us, out);
             return None;
         }
-        match convert(up.count as usize) {
-            Err(why) => {
-                out.push(ack(from, why.result(), mission_type));
-                self.upload = None;
-                Some(MissionEvent::Refused { seq, why })
-            }
-            Ok(item) => {
-                up.items.push(item);
-                if up.items.len() < up.count as usize {
-                    up.requested_us = wall_us;
-                    up.retries = 0;
-                    out.push(request(from, seq + 1));
-                    return None;
-                }
-                let items = std::mem::take(&mut up.items);
-                self.upload = None;
-                // A download snapshot from before is of a mission that no longer exists.
-                self.download = None;
-                self.accepted = Some(Accepted {
-                    peer: from,
-                    last_seq: seq,
-                    at_us: wall_us,
-                });
-                out.push(ack(from, MAV_MISSION_ACCEPTED, mission_type));
-                Some(MissionEvent::Uploaded(Mission { items }))
-            }
+        if let Err(refused) = take_item(up, seq, &item) {
+            out.push(ack(from, refused.result, mission_type));
+            self.upload = None;
+            return Some(MissionEvent::Refused { part, refused });
         }
+        up.received += 1;
+        if up.received < up.count {
+            up.requested_us = wall_us;
+            up.retries = 0;
+            out.push(request(from, seq + 1, mission_type));
+            return None;
+        }
+        let done = self.upload.take()?;
+        let uploaded = match done.items {
+            Building::Mission(items) => Uploaded::Mission(Mission { items }),
+            Building::Fence(b) => Uploaded::Fence(b.finish()),
+            Building::Rally(points) => Uploaded::Rally(points),
+        };
+        if let Err(refused) = (onboard.judge)(&uploaded) {
+            out.push(ack(from, refused.result, mission_type));
+            return Some(MissionEvent::Refused { part, refused });
+        }
+        // A download snapshot from before is of something that no longer exists.
+        if self.download.as_ref().is_some_and(|d| d.part == part) {
+            self.download = None;
+        }
+        self.accepted = Some(Accepted {
+            peer: from,
+            part,
+            last_seq: seq,
+            at_us: wall_us,
+        });
+        out.push(ack(from, MAV_MISSION_ACCEPTED, mission_type));
+        Some(MissionEvent::Uploaded(uploaded))
     }
 
     fn on_request_list(
         &mut self,
         from: (u8, u8),
         mission_type: MavMissionType,
-        current: &Mission,
+        onboard: &Onboard,
         wall_us: u64,
         out: &mut Vec<Message>,
     ) {
-        match kind(mission_type) {
-            Kind::Mission => {
-                let n = u16::try_from(current.items.len()).unwrap_or(u16::MAX);
-                out.push(count(from, n, mission_type));
-                self.download = Some(Download {
-                    peer: from,
-                    mission: current.clone(),
-                    last_us: wall_us,
-                });
-            }
-            Kind::Empty => out.push(count(from, 0, mission_type)),
-            Kind::All => out.push(ack(
+        let Some(part) = Part::of(mission_type) else {
+            out.push(ack(
                 from,
                 MavMissionResult::MAV_MISSION_UNSUPPORTED,
                 mission_type,
-            )),
-        }
+            ));
+            return;
+        };
+        let items = onboard.items(part, from);
+        let n = u16::try_from(items.len()).unwrap_or(u16::MAX);
+        out.push(count(from, n, mission_type));
+        self.download = Some(Download {
+            peer: from,
+            part,
+            items,
+            last_us: wall_us,
+        });
     }
 
     fn on_request(
@@ -410,36 +533,32 @@ impl MissionTransfer {
         from: (u8, u8),
         seq: u16,
         mission_type: MavMissionType,
-        current: &Mission,
+        onboard: &Onboard,
         wall_us: u64,
         out: &mut Vec<Message>,
     ) {
         use MavMissionResult::*;
-        match kind(mission_type) {
-            Kind::Mission => {}
-            Kind::Empty => {
-                // Nothing stored: every sequence number is out of range.
-                out.push(ack(from, MAV_MISSION_INVALID_SEQUENCE, mission_type));
-                return;
-            }
-            Kind::All => {
-                out.push(ack(from, MAV_MISSION_UNSUPPORTED, mission_type));
-                return;
-            }
-        }
-        // A request with no list asked for first is served from the current mission, as PX4.
-        let mission = match &mut self.download {
-            Some(d) if d.peer == from => {
-                d.last_us = wall_us;
-                &d.mission
-            }
-            _ => current,
+        let Some(part) = Part::of(mission_type) else {
+            out.push(ack(from, MAV_MISSION_UNSUPPORTED, mission_type));
+            return;
         };
-        match mission.items.get(seq as usize) {
-            Some(item) => out.push(Message::MISSION_ITEM_INT(item_to_int(item, seq, from))),
+        // A request with no list asked for first is served from what is on board, as PX4.
+        let listed = match &mut self.download {
+            Some(d) if d.peer == from && d.part == part => {
+                d.last_us = wall_us;
+                d.items.get(seq as usize).cloned()
+            }
+            _ => onboard.item(part, seq, from),
+        };
+        match listed {
+            Some(item) => out.push(Message::MISSION_ITEM_INT(item)),
             None => {
                 out.push(ack(from, MAV_MISSION_INVALID_SEQUENCE, mission_type));
-                if self.download.as_ref().is_some_and(|d| d.peer == from) {
+                if self
+                    .download
+                    .as_ref()
+                    .is_some_and(|d| d.peer == from && d.part == part)
+                {
                     self.download = None;
                 }
             }
@@ -447,14 +566,22 @@ impl MissionTransfer {
     }
 
     fn on_ack(&mut self, from: (u8, u8), mission_type: MavMissionType) {
-        if !matches!(kind(mission_type), Kind::Mission) {
+        let Some(part) = Part::of(mission_type) else {
             return;
-        }
-        // The GCS's ACK ends its download; during its upload it cancels (old mission kept).
-        if self.download.as_ref().is_some_and(|d| d.peer == from) {
+        };
+        // The GCS's ACK ends its download; during its upload it cancels (old part kept).
+        if self
+            .download
+            .as_ref()
+            .is_some_and(|d| d.peer == from && d.part == part)
+        {
             self.download = None;
         }
-        if self.upload.as_ref().is_some_and(|up| up.peer == from) {
+        if self
+            .upload
+            .as_ref()
+            .is_some_and(|up| up.peer == from && up.part == part)
+        {
             self.upload = None;
         }
     }
@@ -470,17 +597,44 @@ impl MissionTransfer {
             MavMissionResult::MAV_MISSION_ACCEPTED,
             mission_type,
         ));
-        match kind(mission_type) {
-            Kind::Empty => None,
-            Kind::Mission | Kind::All => {
-                if self.upload.as_ref().is_some_and(|up| up.peer == from) {
-                    self.upload = None;
-                }
-                self.accepted = None;
-                Some(MissionEvent::Cleared)
-            }
+        let part = Part::of(mission_type);
+        let touched = |p: Part| part.is_none_or(|q| q == p);
+        if self
+            .upload
+            .as_ref()
+            .is_some_and(|up| up.peer == from && touched(up.part))
+        {
+            self.upload = None;
         }
+        if self.accepted.as_ref().is_some_and(|a| touched(a.part)) {
+            self.accepted = None;
+        }
+        Some(MissionEvent::Cleared(part))
     }
+}
+
+/// Checks item `seq` of `up` and adds it, or says why it is refused.
+fn take_item(up: &mut Upload, seq: u16, item: &Incoming) -> Result<(), Refused> {
+    let total = up.count as usize;
+    let refused = |result, why: String| Refused { seq, result, why };
+    let plan = |e: PlanRefusal| refused(e.result(), e.to_string());
+    let raw = || match item {
+        Incoming::Int(m) => Raw::from_int(m),
+        Incoming::Float(m) => Raw::from_float(m),
+    };
+    match &mut up.items {
+        Building::Mission(items) => {
+            let converted = match item {
+                Incoming::Int(m) => item_from_int(m, total),
+                Incoming::Float(m) => item_from_float(m, total),
+            };
+            let it = converted.map_err(|why| refused(why.result(), why.to_string()))?;
+            items.push(it);
+        }
+        Building::Fence(b) => b.push(seq, total, &raw()).map_err(plan)?,
+        Building::Rally(points) => points.push(rally_point(&raw()).map_err(plan)?),
+    }
+    Ok(())
 }
 
 /// MISSION_CURRENT for the vehicle's mission status (streamed, and sent on change).

@@ -5,6 +5,7 @@
 pub mod budget;
 pub mod commands;
 pub mod dispatch;
+pub mod fence_items;
 #[cfg(test)]
 mod fixture;
 pub mod link;

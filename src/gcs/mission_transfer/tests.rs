@@ -4,6 +4,7 @@ use mavlink_io::mavlink::dialects::common::{
     MISSION_CLEAR_ALL_DATA, MISSION_ITEM_INT_DATA, MISSION_REQUEST_DATA, MISSION_REQUEST_LIST_DATA,
     MISSION_SET_CURRENT_DATA, MavCmd, MavFrame,
 };
+use missions::{Fence, GlobalPosition};
 
 /// MAVSDK's default ids; the vehicle is system 1, component 1.
 const GCS: (u8, u8) = (245, 190);
@@ -81,10 +82,14 @@ fn count_msg(to_system: u8, n: u16, mission_type: MavMissionType) -> Message {
     })
 }
 
-/// One link's protocol and the vehicle's mission as the navigator would hold it.
+/// One link's protocol and what the vehicle would hold: mission, fence, rally points.
 struct Link {
     mt: MissionTransfer,
     mission: Mission,
+    fence: Fence,
+    rally: Vec<GlobalPosition>,
+    /// What the vehicle's judge answers every complete upload with.
+    verdict: Result<(), Refused>,
     out: Vec<Message>,
     events: Vec<MissionEvent>,
 }
@@ -94,6 +99,9 @@ impl Link {
         Self {
             mt: MissionTransfer::new(1, 1),
             mission: Mission::default(),
+            fence: Fence::default(),
+            rally: Vec::new(),
+            verdict: Ok(()),
             out: Vec::new(),
             events: Vec::new(),
         }
@@ -101,12 +109,31 @@ impl Link {
 
     /// Delivers `msg` from `from`; returns what went back.
     fn send(&mut self, from: (u8, u8), msg: Message, wall_us: u64) -> Vec<Message> {
-        let ev = self
-            .mt
-            .handle(from, &msg, &self.mission, wall_us, &mut self.out);
+        let verdict = self.verdict.clone();
+        let judge = move |_: &Uploaded| verdict.clone();
+        let onboard = Onboard {
+            mission: &self.mission,
+            fence: &self.fence,
+            rally: &self.rally,
+            judge: &judge,
+        };
+        let ev = self.mt.handle(from, &msg, &onboard, wall_us, &mut self.out);
+        let cleared = |part: &Option<Part>, p: Part| part.is_none_or(|q| q == p);
         match &ev {
-            Some(MissionEvent::Uploaded(m)) => self.mission = m.clone(),
-            Some(MissionEvent::Cleared) => self.mission = Mission::default(),
+            Some(MissionEvent::Uploaded(Uploaded::Mission(m))) => self.mission = m.clone(),
+            Some(MissionEvent::Uploaded(Uploaded::Fence(f))) => self.fence = f.fence.clone(),
+            Some(MissionEvent::Uploaded(Uploaded::Rally(r))) => self.rally = r.clone(),
+            Some(MissionEvent::Cleared(part)) => {
+                if cleared(part, Part::Mission) {
+                    self.mission = Mission::default();
+                }
+                if cleared(part, Part::Fence) {
+                    self.fence = Fence::default();
+                }
+                if cleared(part, Part::Rally) {
+                    self.rally.clear();
+                }
+            }
             _ => {}
         }
         self.events.extend(ev);
@@ -130,7 +157,12 @@ impl Link {
 
     /// Uploads `items` from GCS without loss; returns the final answer.
     fn upload(&mut self, items: &[Message]) -> Vec<Message> {
-        let mut reply = self.send(GCS, count_msg(1, items.len() as u16, MISSION), 0);
+        self.upload_as(MISSION, items)
+    }
+
+    /// Uploads `items` of `mission_type` from GCS without loss; returns the final answer.
+    fn upload_as(&mut self, mission_type: MavMissionType, items: &[Message]) -> Vec<Message> {
+        let mut reply = self.send(GCS, count_msg(1, items.len() as u16, mission_type), 0);
         for (i, it) in items.iter().enumerate() {
             reply = self.send(GCS, it.clone(), (i as u64 + 1) * 10 * MS);
         }
@@ -143,7 +175,7 @@ fn ack_of(to: (u8, u8), result: MavMissionResult, t: MavMissionType) -> Message 
 }
 
 fn req(seq: u16) -> Message {
-    request(GCS, seq)
+    request(GCS, seq, MISSION)
 }
 
 /// Item fields compared bit for bit (NaN yaw equals NaN yaw).
@@ -153,6 +185,14 @@ fn wire(m: &Message) -> (u16, MavFrame, MavCmd, [u32; 4], i32, i32, u32) {
     };
     let p = [m.param1, m.param2, m.param3, m.param4].map(f32::to_bits);
     (m.seq, m.frame, m.command, p, m.x, m.y, m.z.to_bits())
+}
+
+fn clear_all(t: MavMissionType) -> Message {
+    Message::MISSION_CLEAR_ALL(MISSION_CLEAR_ALL_DATA {
+        target_system: 1,
+        target_component: 1,
+        mission_type: t,
+    })
 }
 
 fn list_request(t: MavMissionType) -> Message {
@@ -383,10 +423,16 @@ fn bad_items_are_refused_with_the_matching_result_and_the_old_mission_kept() {
         assert_eq!(link.mission, old, "{what}");
         // The first upload's, then the refusal to tell the pilot about.
         assert_eq!(link.events.len(), 2, "{what}");
-        let Some(MissionEvent::Refused { seq: 1, why }) = link.events.last() else {
+        let Some(MissionEvent::Refused {
+            part: Part::Mission,
+            refused: Refused {
+                seq: 1, result: r, ..
+            },
+        }) = link.events.last()
+        else {
             panic!("{what}: {:?}", link.events)
         };
-        assert_eq!(why.result(), result, "{what}");
+        assert_eq!(*r, result, "{what}");
     }
 }
 
@@ -413,16 +459,14 @@ fn absurd_counts_get_no_space() {
 fn clear_all_and_count_zero_clear() {
     let mut link = Link::new();
     link.upload(&five_items());
-    let clear = Message::MISSION_CLEAR_ALL(MISSION_CLEAR_ALL_DATA {
-        target_system: 1,
-        target_component: 1,
-        mission_type: MISSION,
-    });
     assert_eq!(
-        link.send(GCS, clear, 0),
+        link.send(GCS, clear_all(MISSION), 0),
         vec![ack_of(GCS, MAV_MISSION_ACCEPTED, MISSION)]
     );
-    assert_eq!(link.events.last(), Some(&MissionEvent::Cleared));
+    assert_eq!(
+        link.events.last(),
+        Some(&MissionEvent::Cleared(Some(Part::Mission)))
+    );
     assert!(link.mission.items.is_empty());
 
     link.upload(&five_items());
@@ -430,7 +474,10 @@ fn clear_all_and_count_zero_clear() {
         link.send(GCS, count_msg(1, 0, MISSION), 0),
         vec![ack_of(GCS, MAV_MISSION_ACCEPTED, MISSION)]
     );
-    assert_eq!(link.events.last(), Some(&MissionEvent::Cleared));
+    assert_eq!(
+        link.events.last(),
+        Some(&MissionEvent::Cleared(Some(Part::Mission)))
+    );
     assert_eq!(
         link.send(GCS, list_request(MISSION), 0),
         vec![count(GCS, 0, MISSION)]
@@ -462,28 +509,253 @@ fn set_current_in_range_only() {
     }
 }
 
+const FENCE: MavMissionType = MavMissionType::MAV_MISSION_TYPE_FENCE;
+const RALLY: MavMissionType = MavMissionType::MAV_MISSION_TYPE_RALLY;
+
+/// A fence or rally item: command, param1, position (1e7 degrees), z, frame GLOBAL_INT.
+fn plan_item(
+    mission_type: MavMissionType,
+    seq: u16,
+    command: MavCmd,
+    param1: f32,
+    xyz: (i32, i32, f32),
+) -> Message {
+    let Message::MISSION_ITEM_INT(mut m) = item(
+        seq,
+        command,
+        MavFrame::MAV_FRAME_GLOBAL_INT,
+        [param1, 0.0, 0.0, 0.0],
+        xyz,
+    ) else {
+        unreachable!()
+    };
+    m.mission_type = mission_type;
+    m.current = 0;
+    m.autocontinue = 0;
+    Message::MISSION_ITEM_INT(m)
+}
+
+/// A square inclusion of four vertices and an exclusion circle, near PX4's Zürich home.
+fn fence_upload() -> Vec<Message> {
+    let v = MavCmd::MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION;
+    let corners = [
+        (-5_000, -5_000),
+        (5_000, -5_000),
+        (5_000, 5_000),
+        (-5_000, 5_000),
+    ];
+    let mut items: Vec<Message> = corners
+        .iter()
+        .enumerate()
+        .map(|(i, (dn, de))| {
+            plan_item(
+                FENCE,
+                i as u16,
+                v,
+                4.0,
+                (473_977_420 + dn, 85_455_940 + de, 0.0),
+            )
+        })
+        .collect();
+    items.push(plan_item(
+        FENCE,
+        4,
+        MavCmd::MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION,
+        12.5,
+        (473_979_000, 85_457_000, 0.0),
+    ));
+    items
+}
+
+fn rally_upload() -> Vec<Message> {
+    let p = |seq, dn| {
+        plan_item(
+            RALLY,
+            seq,
+            MavCmd::MAV_CMD_NAV_RALLY_POINT,
+            0.0,
+            (473_977_420 + dn, 85_455_940, 20.0),
+        )
+    };
+    vec![p(0, 3_000), p(1, -3_000)]
+}
+
+/// Downloads `mission_type` as QGC; the items, compared on the wire.
+fn download_as(link: &mut Link, mission_type: MavMissionType) -> Vec<Message> {
+    let listed = link.send(QGC, list_request(mission_type), 0);
+    let [Message::MISSION_COUNT(c)] = &listed[..] else {
+        panic!("{listed:?}")
+    };
+    assert_eq!(c.mission_type, mission_type);
+    (0..c.count)
+        .map(|seq| {
+            let req = Message::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+                seq,
+                target_system: 1,
+                target_component: 1,
+                mission_type,
+            });
+            let mut back = link.send(QGC, req, 0);
+            assert_eq!(back.len(), 1, "{back:?}");
+            back.remove(0)
+        })
+        .collect()
+}
+
+/// Retargeted to QGC, as a download addresses them.
+fn to_qgc(items: &[Message]) -> Vec<Message> {
+    items
+        .iter()
+        .map(|m| {
+            let Message::MISSION_ITEM_INT(mut m) = m.clone() else {
+                unreachable!()
+            };
+            (m.target_system, m.target_component) = QGC;
+            Message::MISSION_ITEM_INT(m)
+        })
+        .collect()
+}
+
 #[test]
-fn fence_and_rally_are_empty() {
-    use MavMissionType::{MAV_MISSION_TYPE_FENCE as FENCE, MAV_MISSION_TYPE_RALLY as RALLY};
+fn fence_and_rally_round_trip_each_stored_apart() {
     let mut link = Link::new();
+    link.upload(&five_items());
+    let fence = fence_upload();
     assert_eq!(
-        link.send(GCS, count_msg(1, 0, FENCE), 0),
+        link.upload_as(FENCE, &fence),
         vec![ack_of(GCS, MAV_MISSION_ACCEPTED, FENCE)]
     );
+    assert_eq!(link.fence.regions.len(), 2);
     assert_eq!(
-        link.send(GCS, count_msg(1, 4, FENCE), 0),
-        vec![ack_of(GCS, MAV_MISSION_UNSUPPORTED, FENCE)]
+        link.upload_as(RALLY, &rally_upload()),
+        vec![ack_of(GCS, MAV_MISSION_ACCEPTED, RALLY)]
     );
+    assert_eq!(link.rally.len(), 2);
+    // Each downloads as it went up (canonical GLOBAL_INT, z 0 for the fence), and the
+    // mission is untouched.
+    assert_eq!(download_as(&mut link, FENCE), to_qgc(&fence));
+    assert_eq!(download_as(&mut link, RALLY), to_qgc(&rally_upload()));
+    assert_eq!(link.mission.items.len(), 5);
+    let back = download_as(&mut link, MISSION);
+    assert_eq!(back.len(), 5);
+    // A fence item past the end: INVALID_SEQUENCE for that type.
+    let req = Message::MISSION_REQUEST_INT(MISSION_REQUEST_INT_DATA {
+        seq: 5,
+        target_system: 1,
+        target_component: 1,
+        mission_type: FENCE,
+    });
     assert_eq!(
-        link.send(GCS, list_request(RALLY), 0),
-        vec![count(GCS, 0, RALLY)]
+        link.send(QGC, req, 0),
+        vec![ack_of(QGC, MAV_MISSION_INVALID_SEQUENCE, FENCE)]
     );
+    // Clearing the fence leaves the mission and the rally points; ALL clears everything.
+    let clear = clear_all;
+    assert_eq!(
+        link.send(GCS, clear(FENCE), 0),
+        vec![ack_of(GCS, MAV_MISSION_ACCEPTED, FENCE)]
+    );
+    assert!(link.fence.is_empty() && link.rally.len() == 2 && link.mission.items.len() == 5);
     assert_eq!(
         link.send(GCS, list_request(FENCE), 0),
         vec![count(GCS, 0, FENCE)]
     );
-    assert!(link.events.is_empty());
+    let all = MavMissionType::MAV_MISSION_TYPE_ALL;
+    assert_eq!(
+        link.send(GCS, clear(all), 0),
+        vec![ack_of(GCS, MAV_MISSION_ACCEPTED, all)]
+    );
+    assert_eq!(link.events.last(), Some(&MissionEvent::Cleared(None)));
+    assert!(link.rally.is_empty() && link.mission.items.is_empty());
+    // Count 0 clears one type.
+    link.upload_as(RALLY, &rally_upload());
+    assert_eq!(
+        link.send(GCS, count_msg(1, 0, RALLY), 0),
+        vec![ack_of(GCS, MAV_MISSION_ACCEPTED, RALLY)]
+    );
+    assert!(link.rally.is_empty());
+}
+
+#[test]
+fn a_refused_fence_or_rally_upload_keeps_the_old_one() {
+    let mut link = Link::new();
+    link.upload_as(FENCE, &fence_upload());
+    let old = link.fence.clone();
+    // Vertex 2 says the polygon has five vertices: refused there, nothing more asked.
+    let mut bad = fence_upload();
+    if let Message::MISSION_ITEM_INT(m) = &mut bad[2] {
+        m.param1 = 5.0;
+    }
+    link.send(GCS, count_msg(1, 5, FENCE), 0);
+    link.send(GCS, bad[0].clone(), MS);
+    link.send(GCS, bad[1].clone(), 2 * MS);
+    let refused = link.send(GCS, bad[2].clone(), 3 * MS);
+    assert_eq!(
+        refused,
+        vec![ack_of(GCS, MAV_MISSION_INVALID_PARAM1, FENCE)]
+    );
     assert!(!link.mt.uploading());
+    assert_eq!(link.fence, old);
+    let Some(MissionEvent::Refused {
+        part: Part::Fence,
+        refused: Refused { seq: 2, why, .. },
+    }) = link.events.last()
+    else {
+        panic!("{:?}", link.events)
+    };
+    assert!(why.contains("polygon begun at item 0"), "{why}");
+    // A count larger than a fence holds.
+    assert_eq!(
+        link.send(GCS, count_msg(1, MAX_FENCE_ITEMS as u16 + 1, FENCE), 0),
+        vec![ack_of(GCS, MAV_MISSION_NO_SPACE, FENCE)]
+    );
+    assert_eq!(
+        link.send(GCS, count_msg(1, MAX_RALLY_POINTS as u16 + 1, RALLY), 0),
+        vec![ack_of(GCS, MAV_MISSION_NO_SPACE, RALLY)]
+    );
+    // A mission item in a fence upload is unsupported there.
+    link.send(GCS, count_msg(1, 1, FENCE), 0);
+    let wp = plan_item(
+        FENCE,
+        0,
+        MavCmd::MAV_CMD_NAV_WAYPOINT,
+        0.0,
+        (473_977_420, 85_455_940, 5.0),
+    );
+    assert_eq!(
+        link.send(GCS, wp, 0),
+        vec![ack_of(GCS, MAV_MISSION_UNSUPPORTED, FENCE)]
+    );
+    // An item of another type during the upload: an error, the upload goes on.
+    link.send(GCS, count_msg(1, 2, RALLY), 0);
+    assert_eq!(
+        link.send(GCS, waypoint(0, 473_977_420, 85_455_940, 5.0), 0),
+        vec![ack_of(GCS, MAV_MISSION_ERROR, MISSION)]
+    );
+    assert!(link.mt.uploading());
+    // The vehicle's judge refuses a complete upload: its ACK and reason, the old kept.
+    link.verdict = Err(Refused {
+        seq: 4,
+        result: MAV_MISSION_DENIED,
+        why: "fence region 1 leaves home outside the geofence".into(),
+    });
+    assert_eq!(
+        link.upload_as(FENCE, &fence_upload()),
+        vec![ack_of(GCS, MAV_MISSION_DENIED, FENCE)]
+    );
+    assert_eq!(link.fence, old);
+    assert!(matches!(
+        link.events.last(),
+        Some(MissionEvent::Refused {
+            part: Part::Fence,
+            refused: Refused { seq: 4, .. }
+        })
+    ));
+    link.upload(&five_items());
+    assert!(
+        link.mission.items.is_empty(),
+        "a judged mission is refused too"
+    );
 }
 
 #[test]
