@@ -290,6 +290,29 @@ class Gcs:
         return self.wait(lambda m: m.get_type() == "STATUSTEXT" and found(),
                          f"STATUSTEXT containing one of {needles}", sim_s=sim_s, wall_s=wall_s)
 
+    def wait_whole_text(self, start: str, since: int = 0, wall_s: float = 10.0) -> str:
+        """The first STATUSTEXT from index `since` on that begins with `start`, joined with
+        the chunks that follow it (same `id`, `chunk_seq` in order, up to the one with a NUL:
+        a short last chunk)."""
+        first = self.wait_text(start, since=since, wall_s=wall_s)
+        if first.msg.id == 0:
+            return first.msg.text
+
+        def joined():
+            parts = {s.msg.chunk_seq: s.msg.text for s in self.texts[since:]
+                     if s.msg.id == first.msg.id}
+            text = ""
+            for seq in range(len(parts)):
+                if seq not in parts:
+                    return None
+                text += parts[seq]
+                if len(parts[seq]) < 50:
+                    return text
+            return None
+
+        return self.wait(lambda m: joined(), f"the rest of STATUSTEXT {first.msg.text!r}",
+                         wall_s=wall_s)
+
     def wait_sim(self, seconds: float, wall_s: float = 30.0):
         """Let `seconds` of simulated time pass (receiving all the while)."""
         start = self.sim_ms
@@ -398,6 +421,67 @@ class Gcs:
         """The next HEARTBEAT that pymavlink decodes as mode `name`."""
         self.wait_heartbeat(lambda m: self.m.flightmode == name,
                             what=f"HEARTBEAT in {name} (pymavlink flightmode)", wall_s=wall_s)
+
+    # --- the mission protocol (mission_type MISSION, FENCE or RALLY) ---------------------
+
+    def send_mission_item(self, it: dict, mission_type: int):
+        """MISSION_ITEM_INT from a dict of its fields (seq, frame, command, param1..4, x, y, z;
+        current 0, autocontinue 1, param2..4 0 unless given)."""
+        self.m.mav.mission_item_int_send(
+            self.target_system, AUTOPILOT_COMPONENT_ID, it["seq"], it["frame"], it["command"],
+            it.get("current", 0), it.get("autocontinue", 1), it["param1"], it.get("param2", 0.0),
+            it.get("param3", 0.0), it.get("param4", 0.0), it["x"], it["y"], it["z"],
+            mission_type)
+
+    def upload(self, items: list[dict], mission_type: int,
+               drop_first_request_of: int | None = None):
+        """The mission protocol's upload of `mission_type` (the first request for seq
+        `drop_first_request_of` left unanswered); returns (MISSION_ACK, [(seq, wall) of each
+        request])."""
+        requests = []
+        dropped = False
+        self.drain()
+        self.m.mav.mission_count_send(self.target_system, AUTOPILOT_COMPONENT_ID, len(items),
+                                      mission_type)
+        while True:
+            m = self.wait(lambda m: m if m.get_type() in ("MISSION_REQUEST_INT", "MISSION_ACK")
+                          and m.mission_type == mission_type else None,
+                          "MISSION_REQUEST_INT or MISSION_ACK", wall_s=3.0)
+            if m.get_type() == "MISSION_ACK":
+                return m, requests
+            requests.append((m.seq, self.last["MISSION_REQUEST_INT"].wall))
+            assert (m.target_system, m.target_component) == (GCS_SYSTEM_ID, GCS_COMPONENT_ID), m
+            if m.seq == drop_first_request_of and not dropped:
+                dropped = True
+                continue
+            assert 0 <= m.seq < len(items), f"requested seq {m.seq} of {len(items)}"
+            self.send_mission_item(items[m.seq], mission_type)
+
+    def download(self, mission_type: int) -> list:
+        """The mission protocol's download of `mission_type`: its MISSION_ITEM_INTs."""
+        self.drain()
+        self.m.mav.mission_request_list_send(self.target_system, AUTOPILOT_COMPONENT_ID,
+                                             mission_type)
+        count = self.wait_msg("MISSION_COUNT", lambda m: m.mission_type == mission_type,
+                              wall_s=3.0).count
+        got = []
+        for seq in range(count):
+            self.m.mav.mission_request_int_send(self.target_system, AUTOPILOT_COMPONENT_ID, seq,
+                                                mission_type)
+            got.append(self.wait_msg(
+                "MISSION_ITEM_INT", lambda m, s=seq: m.seq == s and m.mission_type == mission_type,
+                what=f"MISSION_ITEM_INT {seq} of mission_type {mission_type}", wall_s=3.0))
+        self.m.mav.mission_ack_send(self.target_system, AUTOPILOT_COMPONENT_ID,
+                                    mavlink.MAV_MISSION_ACCEPTED, mission_type)
+        return got
+
+    def clear_missions(self, mission_type: int):
+        """MISSION_CLEAR_ALL for `mission_type`; returns its MISSION_ACK."""
+        self.drain()
+        self.m.mav.mission_clear_all_send(self.target_system, AUTOPILOT_COMPONENT_ID,
+                                          mission_type)
+        return self.wait_msg("MISSION_ACK", lambda m: m.mission_type == mission_type,
+                             what="MISSION_ACK for MISSION_CLEAR_ALL", wall_s=3.0)
 
     # --- parameters ----------------------------------------------------------------------
 

@@ -477,13 +477,6 @@ def item(seq: int, command: int, x: int = 0, y: int = 0, z: float = 0.0,
                 x=x, y=y, z=z)
 
 
-def send_item(gcs: Gcs, it: dict):
-    gcs.m.mav.mission_item_int_send(
-        gcs.target_system, 1, it["seq"], it["frame"], it["command"], it["current"],
-        it["autocontinue"], it["param1"], it["param2"], it["param3"], it["param4"],
-        it["x"], it["y"], it["z"], MISSION)
-
-
 def wait_request(gcs: Gcs, wall_s: float = 3.0):
     return gcs.wait_msg("MISSION_REQUEST_INT", lambda m: m.mission_type == MISSION,
                         what="MISSION_REQUEST_INT", wall_s=wall_s)
@@ -496,23 +489,7 @@ def wait_mission_ack(gcs: Gcs, wall_s: float = 3.0):
 
 def upload(gcs: Gcs, items: list[dict], drop_first_request_of: int | None = None):
     """The mission protocol's upload; returns (MISSION_ACK, [(seq, wall) of each request])."""
-    requests = []
-    dropped = False
-    gcs.drain()
-    gcs.m.mav.mission_count_send(gcs.target_system, 1, len(items), MISSION)
-    while True:
-        m = gcs.wait(lambda m: m if m.get_type() in ("MISSION_REQUEST_INT", "MISSION_ACK")
-                     and m.mission_type == MISSION else None,
-                     "MISSION_REQUEST_INT or MISSION_ACK", wall_s=3.0)
-        if m.get_type() == "MISSION_ACK":
-            return m, requests
-        requests.append((m.seq, gcs.last["MISSION_REQUEST_INT"].wall))
-        assert (m.target_system, m.target_component) == (255, 190), m
-        if m.seq == drop_first_request_of and not dropped:
-            dropped = True
-            continue
-        assert 0 <= m.seq < len(items), f"requested seq {m.seq} of {len(items)}"
-        send_item(gcs, items[m.seq])
+    return gcs.upload(items, MISSION, drop_first_request_of)
 
 
 def upload_accepted(gcs: Gcs, items: list[dict], drop_first_request_of: int | None = None):
@@ -523,17 +500,7 @@ def upload_accepted(gcs: Gcs, items: list[dict], drop_first_request_of: int | No
 
 
 def download(gcs: Gcs) -> list:
-    gcs.drain()
-    gcs.m.mav.mission_request_list_send(gcs.target_system, 1, MISSION)
-    count = gcs.wait_msg("MISSION_COUNT", lambda m: m.mission_type == MISSION,
-                         wall_s=3.0).count
-    got = []
-    for seq in range(count):
-        gcs.m.mav.mission_request_int_send(gcs.target_system, 1, seq, MISSION)
-        got.append(gcs.wait_msg("MISSION_ITEM_INT", lambda m, s=seq: m.seq == s,
-                                what=f"MISSION_ITEM_INT {seq}", wall_s=3.0))
-    gcs.m.mav.mission_ack_send(gcs.target_system, 1, mavlink.MAV_MISSION_ACCEPTED, MISSION)
-    return got
+    return gcs.download(MISSION)
 
 
 def same(a: float, b: float) -> bool:

@@ -47,8 +47,15 @@ pub enum PlanRefusal {
         count: usize,
         left: usize,
     },
-    #[error("the polygon begun at item {first} is not complete: it has {count} vertices")]
-    PolygonCut { first: u16, count: usize },
+    #[error(
+        "the polygon begun at item {first} has {got} of its {count} vertices: this item does \
+         not continue it"
+    )]
+    PolygonCut {
+        first: u16,
+        count: usize,
+        got: usize,
+    },
     #[error("circle radius {0} m is not positive")]
     Radius(f64),
     #[error(transparent)]
@@ -149,6 +156,17 @@ struct OpenPolygon {
     vertices: Vec<LatLon>,
 }
 
+impl OpenPolygon {
+    /// The refusal of an item that does not continue this polygon.
+    fn cut(&self) -> PlanRefusal {
+        PlanRefusal::PolygonCut {
+            first: self.first,
+            count: self.count,
+            got: self.vertices.len(),
+        }
+    }
+}
+
 /// A fence assembled from its items in order.
 #[derive(Debug, Clone, Default)]
 pub struct FenceBuilder {
@@ -196,10 +214,7 @@ impl FenceBuilder {
                 });
                 if open.command != raw.command || open.count != n as usize {
                     // A new polygon while one is under way: the first is cut short.
-                    return Err(PlanRefusal::PolygonCut {
-                        first: open.first,
-                        count: open.count,
-                    });
+                    return Err(open.cut());
                 }
                 let left = total - open.first as usize;
                 if open.count > left {
@@ -223,10 +238,7 @@ impl FenceBuilder {
             }
             MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION | MAV_CMD_NAV_FENCE_CIRCLE_EXCLUSION => {
                 if let Some(open) = &self.open {
-                    return Err(PlanRefusal::PolygonCut {
-                        first: open.first,
-                        count: open.count,
-                    });
+                    return Err(open.cut());
                 }
                 let radius_m = raw.param1;
                 if !(radius_m.is_finite() && radius_m > 0.0) {
@@ -426,9 +438,21 @@ mod tests {
         use MavMissionResult::*;
         let mut mixed = square(incl, 50);
         mixed[2].param1 = 5.0;
+        let cut = build(&mixed).unwrap_err();
         assert_eq!(
-            build(&mixed),
-            Err((2, PlanRefusal::PolygonCut { first: 0, count: 4 }))
+            cut,
+            (
+                2,
+                PlanRefusal::PolygonCut {
+                    first: 0,
+                    count: 4,
+                    got: 2
+                }
+            )
+        );
+        assert_eq!(
+            cut.1.to_string(),
+            "the polygon begun at item 0 has 2 of its 4 vertices: this item does not continue it"
         );
         let mut kinds = square(incl, 50);
         kinds[1].command = excl;

@@ -703,7 +703,10 @@ fn a_refused_fence_or_rally_upload_keeps_the_old_one() {
     else {
         panic!("{:?}", link.events)
     };
-    assert!(why.contains("polygon begun at item 0"), "{why}");
+    assert!(
+        why.contains("polygon begun at item 0 has 2 of its 4"),
+        "{why}"
+    );
     // A count larger than a fence holds.
     assert_eq!(
         link.send(GCS, count_msg(1, MAX_FENCE_ITEMS as u16 + 1, FENCE), 0),
