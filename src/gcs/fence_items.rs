@@ -90,6 +90,7 @@ pub struct Raw {
 }
 
 impl Raw {
+    /// What a MISSION_ITEM_INT says (x/y 1e7 degrees).
     pub fn from_int(m: &MISSION_ITEM_INT_DATA) -> Raw {
         Raw {
             command: m.command,
@@ -101,6 +102,7 @@ impl Raw {
         }
     }
 
+    /// What a legacy MISSION_ITEM says (x/y float degrees).
     pub fn from_float(m: &MISSION_ITEM_DATA) -> Raw {
         Raw {
             command: m.command,
