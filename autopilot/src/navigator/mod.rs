@@ -10,6 +10,7 @@
 //! estimated position and velocity, braking first.
 
 mod corridor;
+mod feasibility;
 mod frame;
 mod land;
 mod mission;
@@ -23,8 +24,10 @@ mod trajectory;
 
 #[doc(hidden)]
 pub use corridor::distance_to_polyline;
+pub use feasibility::{FenceContext, Infeasible, InfeasibleWhy, check_mission};
 pub use navigate::Navigator;
 pub use params::NavigatorParams;
+pub use rtl::{ReturnTo, return_destination};
 
 use airframe::frames::Geodetic;
 use nalgebra::Vector3;
@@ -64,7 +67,8 @@ pub enum Task {
     Loiter,
     /// Fly the mission from its current item (taking off first when landed).
     Mission,
-    /// Climb to RTL_RETURN_ALT if lower, fly home, descend, land.
+    /// Climb to RTL_RETURN_ALT if lower, fly home or to a rally point (RTL_TYPE), descend,
+    /// land.
     Rtl,
     /// Land where the vehicle is.
     Land,
