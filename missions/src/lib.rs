@@ -5,10 +5,13 @@
 
 pub mod fence;
 mod item;
+pub mod mav;
 mod plan;
+mod raw;
 mod validate;
 
 pub use fence::{Fence, FenceError, FenceRegion, FenceShape, LatLon, RegionError};
 pub use item::{Altitude, GlobalPosition, Mission, MissionItem, PayloadCommand, Waypoint};
 pub use plan::Plan;
+pub use raw::{RawItem, Refusal};
 pub use validate::{ItemError, MAX_ITEMS, validate_item};

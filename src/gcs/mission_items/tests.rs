@@ -490,3 +490,24 @@ fn every_payload_command_has_its_own_mav_cmd() {
         assert_eq!(payload_cmd(command), *c);
     }
 }
+
+#[test]
+fn missions_numbers_are_mavlinks() {
+    use missions::mav::{COMMANDS, FRAMES};
+    for (n, name) in COMMANDS {
+        let c = MavCmd::from_u16(n);
+        assert_eq!(
+            c.map(|c| format!("{c:?}")),
+            Some(format!("MAV_CMD_{name}")),
+            "{n}"
+        );
+    }
+    for (n, name) in FRAMES {
+        let f = MavFrame::from_u8(n);
+        assert_eq!(
+            f.map(|f| format!("{f:?}")),
+            Some(format!("MAV_FRAME_{name}")),
+            "{n}"
+        );
+    }
+}
