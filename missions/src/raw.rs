@@ -320,6 +320,22 @@ impl MissionItem {
             }
         }
     }
+
+    /// [`MissionItem::to_raw`] as a `.plan` or WPL file carries it: the non-`_INT` global
+    /// frames, which QGC keeps (its PlanManager converts the `_INT` ones on download), and
+    /// a DO_JUMP's target numbered as the file numbers items, `first` for item 0.
+    pub(crate) fn file_form(&self, first: usize) -> RawItem {
+        let mut raw = self.to_raw();
+        raw.frame = match raw.frame {
+            frame::GLOBAL_RELATIVE_ALT_INT => frame::GLOBAL_RELATIVE_ALT,
+            frame::GLOBAL_INT => frame::GLOBAL,
+            f => f,
+        };
+        if let MissionItem::Jump { target, .. } = self {
+            raw.params[0] = (*target as usize + first) as f64;
+        }
+        raw
+    }
 }
 
 #[cfg(test)]

@@ -23,7 +23,7 @@ pub enum ItemError {
     JumpTarget { target: u16, count: usize },
 }
 
-fn check_lat_lon(lat: f64, lon: f64) -> Result<(), ItemError> {
+pub(crate) fn check_lat_lon(lat: f64, lon: f64) -> Result<(), ItemError> {
     if !(lat.is_finite() && (-90.0..=90.0).contains(&lat)) {
         return Err(ItemError::Latitude(lat));
     }
@@ -45,7 +45,7 @@ fn check_alt(alt: &Altitude) -> Result<(), ItemError> {
     }
 }
 
-fn check_position(p: &GlobalPosition) -> Result<(), ItemError> {
+pub(crate) fn check_position(p: &GlobalPosition) -> Result<(), ItemError> {
     check_lat_lon(p.lat_deg, p.lon_deg)?;
     check_alt(&p.alt)
 }
