@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{HOME, assert_same, data, ne, read_ok};
+use common::{HOME, assert_same, data, examples, ne, read_ok};
 use missions::{
     Altitude, FenceShape, GlobalPosition, MissionItem, PayloadCommand, Plan, plan_file, read_text,
     wpl,
@@ -181,13 +181,14 @@ fn a_mavproxy_wpl_has_home_on_line_0_and_jumps_by_wpl_index() {
 
 #[test]
 fn each_file_written_reads_back_the_same_plan() {
-    let files = vec![
+    let mut files = vec![
         (
             "survey_fence_rally.plan".to_string(),
             data("survey_fence_rally.plan"),
         ),
         ("mavproxy.waypoints".to_string(), data("mavproxy.waypoints")),
     ];
+    files.extend(examples());
     for (name, text) in files {
         let (plan, _) = read_ok(&text, &name);
         let as_plan = plan_file::write_plan(&plan).unwrap();

@@ -1,16 +1,18 @@
-//! The readers fed random bytes and broken copies of the golden files —
+//! The readers fed random bytes and broken copies of the golden files and examples —
 //! truncated, bytes flipped, lines deleted or swapped, numbers replaced by awkward ones:
 //! never a panic, and whatever they accept writes and reads back as the same plan.
 
 mod common;
 
-use common::{assert_same, data};
+use common::{assert_same, data, examples};
 use missions::{plan_file, read_text, wpl};
 use proptest::prelude::*;
 
 /// Every text the mutations start from.
 fn seeds() -> Vec<String> {
-    vec![data("survey_fence_rally.plan"), data("mavproxy.waypoints")]
+    let mut out = vec![data("survey_fence_rally.plan"), data("mavproxy.waypoints")];
+    out.extend(examples().into_iter().map(|(_, text)| text));
+    out
 }
 
 /// Numbers a reader must cope with, in place of any number in a file.

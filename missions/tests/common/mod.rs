@@ -9,10 +9,25 @@ pub const HOME: LatLon = LatLon {
     lon_deg: 8.545594,
 };
 
-/// A file under `tests/data/`.
+/// A file under `tests/data/` (or, with a `../examples/` prefix, an example).
 pub fn data(name: &str) -> String {
     let path = format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"));
     std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+/// The examples, by file name.
+pub fn examples() -> Vec<(String, String)> {
+    let dir = format!("{}/examples", env!("CARGO_MANIFEST_DIR"));
+    let mut out: Vec<(String, String)> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{dir}: {e}"))
+        .map(|entry| {
+            let path = entry.unwrap().path();
+            let name = path.file_name().unwrap().to_string_lossy().into_owned();
+            (name, std::fs::read_to_string(&path).unwrap())
+        })
+        .collect();
+    out.sort();
+    out
 }
 
 /// The plan in a file that must be valid.
