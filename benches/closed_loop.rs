@@ -141,18 +141,36 @@ fn per_frame<T: Clone>(
 fn on_the_recorded_hover(c: &mut Criterion) {
     let (first, inputs) = recorded_hover();
     let sp = hold();
-    per_frame(c, "autopilot_step_250hz_average", &first, &inputs, |core, i| {
-        black_box(core.step(i, &sp));
-    });
-    per_frame(c, "ekf_update_250hz_average", first.ekf(), &inputs, |ekf, i| {
-        ekf.update(i);
-        black_box(ekf.estimate());
-    });
+    per_frame(
+        c,
+        "autopilot_step_250hz_average",
+        &first,
+        &inputs,
+        |core, i| {
+            black_box(core.step(i, &sp));
+        },
+    );
+    per_frame(
+        c,
+        "ekf_update_250hz_average",
+        first.ekf(),
+        &inputs,
+        |ekf, i| {
+            ekf.update(i);
+            black_box(ekf.estimate());
+        },
+    );
     let cf = ComplementaryFilter::new(ComplementaryParams::default());
-    per_frame(c, "complementary_update_250hz_average", &cf, &inputs, |cf, i| {
-        cf.update(i);
-        black_box(cf.attitude());
-    });
+    per_frame(
+        c,
+        "complementary_update_250hz_average",
+        &cf,
+        &inputs,
+        |cf, i| {
+            cf.update(i);
+            black_box(cf.attitude());
+        },
+    );
 }
 
 fn closed_loop_second(c: &mut Criterion) {
