@@ -31,6 +31,52 @@ pub enum Command {
     /// Real-time factor and CPU cost of a takeoff → hold → land flight: the two-process SITL
     /// at `--speed max` flown by a MAVLink client, and the same flight in process.
     Bench(BenchArgs),
+    /// A mission flight with a verdict: start the SITL, upload a `.plan` or `QGC WPL 110`
+    /// file, fly it, land; one JSON report on stdout, a summary on stderr; exit 0 when the
+    /// mission completed and the vehicle landed intact, 1 when not, 2 for a bad file or
+    /// argument, 3 when the SITL did not start.
+    Fly(FlyArgs),
+}
+
+/// Options of `quadsitl fly`.
+#[derive(Debug, Args, Clone)]
+pub struct FlyArgs {
+    /// The plan: a QGroundControl `.plan` or a `QGC WPL 110` file.
+    pub file: PathBuf,
+    /// The whole vehicle and the plant in this process instead of two processes over MAVLink.
+    #[arg(long)]
+    pub in_process: bool,
+    /// N × real time (N > 0), or `max`: lockstep as fast as the CPU allows.
+    #[arg(long, default_value = "max")]
+    pub speed: Speed,
+    /// Home LAT,LON,ALT (degrees, degrees, m AMSL); default: the plan's planned home.
+    #[arg(long, allow_hyphen_values = true)]
+    pub home: Option<Home>,
+    /// quad-x | hexa-x | FILE: the plant's airframe and the autopilot's model of it.
+    #[arg(long, default_value = "quad-x")]
+    pub airframe: String,
+    /// ideal | default | noisy.
+    #[arg(long, default_value = "default")]
+    pub sensors: SensorPreset,
+    /// Mean wind N,E,D: the air's velocity in NED, m/s (toward).
+    #[arg(long, default_value = "0,0,0", allow_hyphen_values = true)]
+    pub wind: Triple,
+    /// Dryden turbulence: none | light | moderate | severe.
+    #[arg(long, default_value = "none")]
+    pub gusts: Gusts,
+    /// A fault on the timeline, as on `sitl` (repeatable), e.g. motor1-off@20.
+    #[arg(long = "fault", value_name = "SPEC", allow_hyphen_values = true)]
+    pub faults: Vec<String>,
+    /// Seed of every random source.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Simulated seconds the flight may take; default: what the plan needs at cruise speed,
+    /// stretched by half, plus two minutes.
+    #[arg(long = "time-limit", value_name = "S", value_parser = parse_time_limit)]
+    pub time_limit_s: Option<f64>,
+    /// Instance of the two-process SITL (its ports per SPEC §2).
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=199))]
+    pub instance: u16,
 }
 
 /// Options of `quadsitl bench`.
@@ -236,6 +282,16 @@ pub struct PlantArgs {
     pub faults: Vec<String>,
 }
 
+impl PlantArgs {
+    /// `quadsitl plant`'s options when none are given.
+    pub fn defaults() -> PlantArgs {
+        match Cli::try_parse_from(["quadsitl", "plant"]).map(|c| c.command) {
+            Ok(Some(Command::Plant(PlantCommand { serve, .. }))) => serve,
+            _ => unreachable!("`quadsitl plant` parses without options"),
+        }
+    }
+}
+
 /// Options of `quadsitl plant replay`.
 #[derive(Debug, Args)]
 pub struct ReplayArgs {
@@ -363,6 +419,15 @@ fn parse_hold_s(s: &str) -> Result<f64, String> {
         Ok(v) if v > 0.0 && v <= 3600.0 => Ok(v),
         _ => Err(format!(
             "{s:?}: the hold is a number of seconds in 0 < s ≤ 3600"
+        )),
+    }
+}
+
+fn parse_time_limit(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= 86_400.0 => Ok(v),
+        _ => Err(format!(
+            "{s:?}: the time limit is a number of simulated seconds in 0 < s ≤ 86400"
         )),
     }
 }

@@ -7,6 +7,7 @@ pub mod autopilot_server;
 pub mod bench;
 pub mod cli;
 pub mod feed;
+pub mod fly;
 pub mod gcs;
 pub mod init;
 pub mod mavlink_client;

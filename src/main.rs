@@ -3,7 +3,7 @@
 use clap::Parser;
 
 use quadsitl::cli::{self, Cli, Command, PlantAction, PlantArgs, SitlArgs, fail};
-use quadsitl::{autopilot_server, bench, plant_cmd, plant_server, replay, sitl};
+use quadsitl::{autopilot_server, bench, fly, plant_cmd, plant_server, replay, sitl};
 
 fn main() {
     let cli = Cli::parse();
@@ -15,6 +15,7 @@ fn main() {
             Err(e) => fail(e),
         },
         Some(Command::Bench(args)) => std::process::exit(bench::run(&args)),
+        Some(Command::Fly(args)) => std::process::exit(fly::run(&args)),
         Some(Command::Plant(p)) => match p.action {
             Some(PlantAction::Replay(r)) => replay(r),
             None => serve_plant(&p.serve),

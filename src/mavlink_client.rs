@@ -29,6 +29,8 @@ pub const HEARTBEAT_PERIOD: Duration = Duration::from_secs(1);
 pub const ACK_WAIT: Duration = Duration::from_millis(500);
 /// A TEMPORARILY_REJECTED command is sent again after this long.
 pub const RETRY_AFTER: Duration = Duration::from_millis(20);
+/// The most messages a blocking wait keeps unread for the next poll.
+const MAX_UNREAD: usize = 10_000;
 /// Longest single wait on the socket inside the blocking calls, so heartbeats keep going.
 const POLL_SLICE: Duration = Duration::from_millis(20);
 
@@ -112,6 +114,9 @@ pub struct Connection {
     link: UdpLink,
     vehicle_system: u8,
     next_heartbeat: Instant,
+    /// What a blocking wait read and did not want, handed out by the next [`Connection::poll`]:
+    /// nothing the vehicle said is lost while a command or a transfer waits.
+    unread: std::collections::VecDeque<(MavHeader, Message)>,
 }
 
 impl Connection {
@@ -128,6 +133,7 @@ impl Connection {
             link,
             vehicle_system,
             next_heartbeat: Instant::now(),
+            unread: std::collections::VecDeque::new(),
         })
     }
 
@@ -170,9 +176,25 @@ impl Connection {
         self.send(&msg)
     }
 
-    /// Waits up to `wait` for the first datagram, then takes what else waits; hands `out`
+    /// Hands `out` what a blocking wait kept unread, then waits up to `wait` for the first
+    /// datagram (not at all when there was something unread) and takes what else waits;
     /// every message from the vehicle's system. Returns how many it handed.
     pub fn poll(
+        &mut self,
+        wait: Duration,
+        out: &mut impl FnMut(&MavHeader, &Message),
+    ) -> Result<usize, ClientError> {
+        let mut n = self.unread.len();
+        let wait = if n > 0 { Duration::ZERO } else { wait };
+        for (header, msg) in self.unread.drain(..) {
+            out(&header, &msg);
+        }
+        n += self.poll_link(wait, out)?;
+        Ok(n)
+    }
+
+    /// The link's messages from the vehicle's system, nothing unread included.
+    fn poll_link(
         &mut self,
         wait: Duration,
         out: &mut impl FnMut(&MavHeader, &Message),
@@ -186,6 +208,27 @@ impl Connection {
             }
         })?;
         Ok(n)
+    }
+
+    /// Reads the link for up to `wait`, handing `take` each message; what it does not take
+    /// (returns `false` for) is kept for the next [`Connection::poll`].
+    pub fn poll_keeping(
+        &mut self,
+        wait: Duration,
+        take: &mut impl FnMut(&Message) -> bool,
+    ) -> Result<(), ClientError> {
+        let mut kept = Vec::new();
+        self.poll_link(wait, &mut |h, m| {
+            if !take(m) {
+                kept.push((*h, m.clone()));
+            }
+        })?;
+        self.unread.extend(kept);
+        // A wait that outlasts a dense stream keeps only the newest.
+        while self.unread.len() > MAX_UNREAD {
+            self.unread.pop_front();
+        }
+        Ok(())
     }
 
     /// Reads the vehicle's messages until `pick` returns something, sending heartbeats
@@ -205,9 +248,12 @@ impl Connection {
             self.heartbeat_if_due(now)?;
             let mut found = None;
             let wait = POLL_SLICE.min(deadline - now);
-            self.poll(wait, &mut |_, msg| {
+            self.poll_keeping(wait, &mut |msg| {
                 if found.is_none() {
                     found = pick(msg);
+                    found.is_some()
+                } else {
+                    false
                 }
             })?;
             if let Some(t) = found {
@@ -238,12 +284,12 @@ impl Connection {
             }
             let mut answers = Vec::new();
             let wait = POLL_SLICE.min(deadline - now);
-            self.poll(wait, &mut |_, msg| {
-                if let Message::COMMAND_ACK(a) = msg
-                    && a.command == command
-                {
+            self.poll_keeping(wait, &mut |msg| match msg {
+                Message::COMMAND_ACK(a) if a.command == command => {
                     answers.push(a.clone());
+                    true
                 }
+                _ => false,
             })?;
             for a in answers.iter().filter(|a| answers_us(a)) {
                 if let Some(result) = retry.on_answer(a.result, Instant::now()) {
@@ -261,6 +307,8 @@ impl Connection {
         }
     }
 }
+
+pub mod mission;
 
 #[cfg(test)]
 mod tests;

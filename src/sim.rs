@@ -146,6 +146,19 @@ impl Sim {
         Sim::assemble(plant, Pilot::Vehicle(Box::new(vehicle)), frame_period_us)
     }
 
+    /// The whole vehicle flying a plant built elsewhere (`quadsitl fly --in-process` builds
+    /// it from the same command line as `quadsitl plant`), one frame every `frame_period_us`.
+    pub fn with_plant(
+        plant: Plant,
+        autopilot_airframe: &Airframe,
+        mut params: VehicleParams,
+        frame_period_us: u64,
+    ) -> Sim {
+        params.flight.ekf.gps_delay_ms = plant.gps_latency_us() as f64 / 1000.0;
+        let vehicle = Vehicle::new(autopilot_airframe, params);
+        Sim::assemble(plant, Pilot::Vehicle(Box::new(vehicle)), frame_period_us)
+    }
+
     /// The plant and the frame period; sets the autopilot's EKF2_GPS_DELAY in `ekf` to the
     /// plant's GPS latency: the autopilot knows it only as that parameter, as `quadsitl sitl`
     /// sets it.

@@ -12,7 +12,6 @@ use super::client::{self, Endpoints, Flown, Processes};
 use super::cpu;
 use crate::cli::{BenchArgs, Cli, Command, SitlArgs};
 use crate::sitl::Pair;
-use crate::sitl::child::Child;
 
 /// How long the plant may take to open its HIL port.
 const PLANT_READY_WAIT: Duration = Duration::from_secs(10);
@@ -57,12 +56,7 @@ impl Run {
 
 impl Processes for Pair {
     fn check_alive(&mut self) -> Result<(), String> {
-        for c in self.children() {
-            if let Some(status) = c.exited() {
-                return Err(dead(c, &status.to_string()));
-            }
-        }
-        Ok(())
+        Pair::check_alive(self)
     }
 
     fn cpu_s(&self) -> Result<[f64; 2], String> {
@@ -74,17 +68,6 @@ impl Processes for Pair {
             cpu::process_cpu_s(autopilot.pid())?,
         ])
     }
-}
-
-/// "the plant exited (status); its last words: …".
-fn dead(c: &mut Child, status: &str) -> String {
-    let mut report = format!("the {} exited ({status})", c.name);
-    let words = c.last_words();
-    if !words.is_empty() {
-        report.push_str("; its last words: ");
-        report.push_str(&words.join(" | "));
-    }
-    report
 }
 
 /// Flies one flight of the bench's airframe on its instance with `exe` as the two children.
@@ -108,7 +91,7 @@ fn fly_with_params(exe: &Path, bench: &BenchArgs, params: &Path) -> Result<Run, 
     // `pair` is killed on every way out of here (Child's Drop kills too); SIGKILL by PID:
     // the children hold no state worth a graceful stop.
     let result = (|| {
-        wait_for_plant(&mut pair)?;
+        pair.wait_plant_ready(PLANT_READY_WAIT)?;
         pair.start_autopilot(&args)?;
         let deadline = Instant::now() + FLIGHT_CAP + Duration::from_secs_f64(hold_s / 10.0);
         client::fly(&mut ends, &mut pair, hold_s, deadline)
@@ -147,18 +130,4 @@ fn params_path(instance: u16) -> PathBuf {
         "quadsitl-bench-{}-{instance}.toml",
         std::process::id()
     ))
-}
-
-/// Waits until the plant has opened its HIL port (or a time-out passes, then goes on, as
-/// `quadsitl sitl` does); an error if the plant dies meanwhile.
-fn wait_for_plant(pair: &mut Pair) -> Result<(), String> {
-    let since = Instant::now();
-    while since.elapsed() < PLANT_READY_WAIT {
-        pair.check_alive()?;
-        match pair.plant_ready() {
-            Some(true) | None => return Ok(()),
-            Some(false) => std::thread::sleep(Duration::from_millis(5)),
-        }
-    }
-    Ok(())
 }

@@ -59,6 +59,36 @@ impl Pair {
         ready::port_is_open(self.hil_port, self.hil_transport)
     }
 
+    /// An error naming the child that has exited, with its status and last words.
+    pub fn check_alive(&mut self) -> Result<(), String> {
+        for c in self.children() {
+            if let Some(status) = c.exited() {
+                let mut report = format!("the {} exited ({status})", c.name);
+                let words = c.last_words();
+                if !words.is_empty() {
+                    report.push_str("; its last words: ");
+                    report.push_str(&words.join(" | "));
+                }
+                return Err(report);
+            }
+        }
+        Ok(())
+    }
+
+    /// Waits up to `timeout` for the plant to open its HIL port (then goes on without seeing
+    /// it, as `quadsitl sitl` does); an error naming the plant if it dies meanwhile.
+    pub fn wait_plant_ready(&mut self, timeout: std::time::Duration) -> Result<(), String> {
+        let since = std::time::Instant::now();
+        while since.elapsed() < timeout {
+            self.check_alive()?;
+            match self.plant_ready() {
+                Some(true) | None => return Ok(()),
+                Some(false) => std::thread::sleep(std::time::Duration::from_millis(5)),
+            }
+        }
+        Ok(())
+    }
+
     /// Starts the autopilot `args` describe, on the plant's CPU.
     pub fn start_autopilot(&mut self, args: &SitlArgs) -> Result<(), String> {
         let exe = &self.exe;

@@ -1,0 +1,139 @@
+//! `quadsitl fly --in-process`: the whole vehicle and the plant in this process
+//! ([`Sim::with_plant`]), the plan handed to the vehicle as the mission protocol would, the
+//! truth read from the plant every frame.
+
+use std::time::Instant;
+
+use autopilot::commander::{Command, CommandResult};
+use autopilot::navigator::NavEvent;
+use autopilot::status::MissionState;
+use sim_plant::Plant;
+
+use super::Flight;
+use super::report::{Recorder, Report, ReportHead, TruthSample};
+use crate::sim::Sim;
+
+/// Flies `flight` on `plant` (built from the command line, at home on the ground).
+pub fn fly(flight: &Flight, plant: Plant, frame_period_us: u64) -> Report {
+    let start = Instant::now();
+    let mut sim = Sim::with_plant(
+        plant,
+        &flight.autopilot_airframe,
+        flight.params.clone(),
+        frame_period_us,
+    );
+    let mut rec = Recorder::new(flight.planned.clone(), flight.params.navigator.nav_acc_rad);
+    let vehicle = sim
+        .vehicle_mut()
+        .expect("with_plant flies the whole vehicle");
+    // As `fly` uploads them over MAVLink: the fence first (the mission is judged against
+    // it), then the rally points, then the mission.
+    if !flight.plan.fence.is_empty() {
+        if let Err(e) = vehicle.check_fence(&flight.plan.fence) {
+            return refused(flight, start, format!("the vehicle refused the fence: {e}"));
+        }
+        vehicle.set_fence(flight.plan.fence.clone());
+    }
+    vehicle.set_rally(flight.plan.rally.clone());
+    vehicle.set_mission(flight.plan.mission.clone());
+    let mut phase = Phase::WaitReady;
+    let mut last_touchdown = None;
+    let stopped = loop {
+        // The plant's own touchdown is exact and looked at every frame; the rest at 50 Hz,
+        // the rate the two-process flight hears the truth at.
+        for _ in 0..FRAMES_PER_LOOK {
+            sim.step();
+            let td = sim.truth().last_touchdown;
+            if td != last_touchdown {
+                last_touchdown = td;
+                if let Some(td) = td {
+                    rec.plant_touchdown(td.time_us as f64 * 1e-6, td.vel_ned_mps.z);
+                }
+            }
+        }
+        let t_s = sim.time_s();
+        let truth = sim.truth();
+        let sample = TruthSample {
+            t_s,
+            pos_ned_m: truth.state.pos_ned_m,
+            vel_ned_mps: truth.vel_ned_mps,
+            tilt_deg: crate::fly::tilt_deg(&truth.state.attitude()),
+        };
+        rec.truth(sample);
+        rec.power(t_s, truth.battery.voltage_v, truth.battery.current_a);
+        let v = sim.vehicle_mut().expect("the whole vehicle");
+        for n in v.take_notices() {
+            rec.message(t_s, &n.text);
+        }
+        for e in v.take_nav_events() {
+            if let NavEvent::ItemReached(seq) = e {
+                rec.item_reached(seq, t_s);
+            }
+        }
+        // Complete once its last item is done (a closing return hands over to RTL mode),
+        // as MISSION_CURRENT says it to a ground station.
+        if v.mission_status().state == MissionState::Complete {
+            rec.mission_done();
+        }
+        rec.mode(t_s, v.mode().name());
+        rec.armed(t_s, v.armed());
+        let now_us = (t_s * 1e6) as u64;
+        match phase {
+            Phase::WaitReady if t_s >= super::ARM_AT_S && v.status().health.prearm => {
+                phase = Phase::Arm
+            }
+            Phase::WaitReady => {}
+            Phase::Arm => match v.command(Command::Arm { force: false }, now_us) {
+                CommandResult::Accepted => phase = Phase::Start,
+                CommandResult::TemporarilyRejected(_) => {}
+                other => break Some(format!("arming was refused: {other:?}")),
+            },
+            Phase::Start => match v.command(Command::MissionStart { first: None }, now_us) {
+                CommandResult::Accepted => phase = Phase::Flying,
+                CommandResult::TemporarilyRejected(_) => {}
+                other => break Some(format!("the mission start was refused: {other:?}")),
+            },
+            _ => {}
+        }
+        if rec.finished() {
+            break None;
+        }
+        if t_s > flight.time_limit_s {
+            break Some(format!(
+                "the time limit of {:.0} simulated s passed",
+                flight.time_limit_s
+            ));
+        }
+    };
+    rec.report(head(flight, start), stopped)
+}
+
+fn head(flight: &Flight, start: Instant) -> ReportHead {
+    ReportHead {
+        file: flight.file.clone(),
+        path: "in-process",
+        seed: flight.seed,
+        return_added: flight.return_added,
+        items: flight.plan.mission.items.len(),
+        time_limit_s: flight.time_limit_s,
+        wall_time_s: start.elapsed().as_secs_f64(),
+    }
+}
+
+/// The report of a flight the vehicle refused before it began.
+fn refused(flight: &Flight, start: Instant, why: String) -> Report {
+    Recorder::new(flight.planned.clone(), flight.params.navigator.nav_acc_rad)
+        .report(head(flight, start), Some(why))
+}
+
+/// Frames between looks at the flight: 50 Hz at 250 Hz frames.
+const FRAMES_PER_LOOK: usize = 5;
+
+/// Where the flight is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    WaitReady,
+    Arm,
+    Start,
+    Flying,
+}

@@ -1,0 +1,393 @@
+//! `quadsitl fly` over the two-process SITL: `quadsitl plant` and `quadsitl autopilot` started
+//! as `quadsitl sitl` starts them (its [`Pair`]), the plan uploaded over the mission protocol
+//! on the API link, the flight followed as a ground station follows it, and the truth read
+//! from the plant's port (HIL_STATE_QUATERNION, as any peer may ask for it).
+
+use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use airframe::frames::Geodetic;
+use mavlink_io::Message;
+use mavlink_io::mavlink::MessageData;
+use mavlink_io::mavlink::dialects::common::{
+    HIL_STATE_QUATERNION_DATA, MISSION_CURRENT_DATA, MavCmd, MavMissionResult, MavMissionType,
+    MavModeFlag, MavResult, MavSysStatusSensor, MissionState, STATUSTEXT_DATA,
+};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+
+use clap::Parser;
+
+use super::Flight;
+use super::report::{Recorder, Report, ReportHead, TruthSample};
+use crate::cli::{Cli, Command, PlantArgs, SitlArgs};
+use crate::gcs::fence_items::{fence_items, rally_items};
+use crate::gcs::mission_items::item_to_int;
+use crate::gcs::px4_mode::mode_from_custom_word;
+use crate::mavlink_client::{self, Connection};
+use crate::ports;
+use crate::sitl::Pair;
+
+/// How long the plant may take to open its HIL port, and the vehicle to be heard.
+const START_WAIT: Duration = Duration::from_secs(20);
+/// How long an upload or a command may take (wall clock).
+const PROTOCOL_WAIT: Duration = Duration::from_secs(10);
+/// The truth asked of the plant: 50 Hz of simulated time.
+const TRUTH_INTERVAL_US: f32 = 20_000.0;
+/// Longest wait on the sockets per loop.
+const POLL_WAIT: Duration = Duration::from_millis(2);
+/// Wall-clock cap of a flight, whatever its simulated limit (a real-time factor of 2 at
+/// the very least).
+const WALL_PER_SIM_S: f64 = 0.5;
+
+/// Why the SITL did not start (exit code 3), or why the flight could not go on.
+pub enum Failed {
+    NoSitl(String),
+    Flight(String),
+}
+
+/// Flies `flight` over the two processes `plant_args` describes; the report, or why not.
+pub fn fly(flight: &Flight, plant_args: PlantArgs) -> Result<Report, Failed> {
+    let exe = std::env::current_exe()
+        .map_err(|e| Failed::NoSitl(format!("cannot find this executable: {e}")))?;
+    let params = std::env::temp_dir().join(format!(
+        "quadsitl-fly-{}-{}.toml",
+        std::process::id(),
+        plant_args.instance
+    ));
+    let _ = std::fs::remove_file(&params);
+    let args = sitl_args(plant_args, params.clone())?;
+    let result = run(flight, &exe, &args);
+    let _ = std::fs::remove_file(&params);
+    result
+}
+
+fn sitl_args(plant: PlantArgs, params: PathBuf) -> Result<SitlArgs, Failed> {
+    let mut args = match Cli::try_parse_from(["quadsitl", "sitl"]).map(|c| c.command) {
+        Ok(Some(Command::Sitl(a))) => a,
+        _ => {
+            return Err(Failed::NoSitl(
+                "internal: sitl's defaults do not parse".into(),
+            ));
+        }
+    };
+    args.plant = plant;
+    args.links.params = Some(params);
+    Ok(args)
+}
+
+fn local(port: u16) -> SocketAddr {
+    SocketAddr::V4(SocketAddrV4::new(Ipv4Addr::LOCALHOST, port))
+}
+
+fn run(flight: &Flight, exe: &std::path::Path, args: &SitlArgs) -> Result<Report, Failed> {
+    let start = Instant::now();
+    let instance = args.plant.instance;
+    let system = ports::system_id(instance);
+    // Bound before the autopilot starts, where it streams before a client writes.
+    let mut api = Connection::open(
+        local(ports::api_remote_port(instance)),
+        local(ports::api_local_port(instance)),
+        system,
+    )
+    .map_err(|e| Failed::NoSitl(format!("the API port of instance {instance}: {e}")))?;
+    let mut pair = Pair::start_plant(exe, args).map_err(Failed::NoSitl)?;
+    let result = (|| {
+        pair.wait_plant_ready(START_WAIT).map_err(Failed::NoSitl)?;
+        let mut truth = Connection::open(local(0), local(ports::hil_port(instance)), system)
+            .map_err(|e| Failed::NoSitl(format!("the plant's port: {e}")))?;
+        pair.start_autopilot(args).map_err(Failed::NoSitl)?;
+        api.wait_for("HEARTBEAT", START_WAIT, |m| {
+            matches!(m, Message::HEARTBEAT(_)).then_some(())
+        })
+        .map_err(|e| Failed::NoSitl(e.to_string()))?;
+        follow(flight, &mut api, &mut truth, &mut pair, start)
+    })();
+    pair.kill();
+    result
+}
+
+/// What the flight waits for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Phase {
+    Prearm,
+    Upload,
+    WaitArmTime,
+    Arm,
+    Start,
+    Flying,
+}
+
+fn follow(
+    flight: &Flight,
+    api: &mut Connection,
+    truth: &mut Connection,
+    pair: &mut Pair,
+    start: Instant,
+) -> Result<Report, Failed> {
+    let flight_err = |e: mavlink_client::ClientError| Failed::Flight(e.to_string());
+    let mut rec = Recorder::new(flight.planned.clone(), flight.params.navigator.nav_acc_rad);
+    let mut phase = Phase::Prearm;
+    let mut sim_s = 0.0;
+    let mut truth_asked_at: Option<Instant> = None;
+    let wall_cap = Duration::from_secs_f64(60.0 + flight.time_limit_s * WALL_PER_SIM_S);
+    let home = flight.home;
+    let mut text = Chunks::default();
+    let stopped = loop {
+        let now = Instant::now();
+        if let Err(dead) = pair.check_alive() {
+            break Some(dead);
+        }
+        if now - start > wall_cap {
+            break Some(format!(
+                "the flight took over {:.0} s of wall clock",
+                wall_cap.as_secs_f64()
+            ));
+        }
+        if sim_s > flight.time_limit_s {
+            break Some(format!(
+                "the time limit of {:.0} simulated s passed",
+                flight.time_limit_s
+            ));
+        }
+        if rec.finished() {
+            // Whether the mission ended, asked once the vehicle has disarmed.
+            hear_mission_state(&mut rec, api)?;
+            break None;
+        }
+        // Until the first truth sample, and every second of wall clock: the plant forgets a
+        // peer that stops asking.
+        if truth_asked_at.is_none_or(|t| now - t > Duration::from_secs(1)) {
+            ask_truth(truth).map_err(flight_err)?;
+            truth_asked_at = Some(now);
+        }
+        api.heartbeat_if_due(now).map_err(flight_err)?;
+        let mut prearm = false;
+        api.poll(POLL_WAIT, &mut |_, msg| {
+            on_vehicle(msg, sim_s, &mut rec, &mut prearm, &mut text);
+        })
+        .map_err(flight_err)?;
+        truth
+            .poll(Duration::ZERO, &mut |_, msg| {
+                if let Message::HIL_STATE_QUATERNION(s) = msg {
+                    let sample = truth_sample(s, &home);
+                    sim_s = sample.t_s;
+                    rec.truth(sample);
+                }
+            })
+            .map_err(flight_err)?;
+        match phase {
+            Phase::Prearm if prearm => phase = Phase::Upload,
+            Phase::Upload => {
+                if let Some(why) = upload_plan(api, &flight.plan).map_err(flight_err)? {
+                    break Some(why);
+                }
+                phase = Phase::WaitArmTime;
+            }
+            Phase::WaitArmTime if sim_s >= super::ARM_AT_S => phase = Phase::Arm,
+            Phase::Arm | Phase::Start => {
+                let (cmd, params, next) = if phase == Phase::Arm {
+                    let mut p = [0.0; 7];
+                    p[0] = 1.0;
+                    (MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, p, Phase::Start)
+                } else {
+                    (MavCmd::MAV_CMD_MISSION_START, [0.0; 7], Phase::Flying)
+                };
+                match api
+                    .command(cmd, params, PROTOCOL_WAIT)
+                    .map_err(flight_err)?
+                {
+                    MavResult::MAV_RESULT_ACCEPTED => phase = next,
+                    refused => break Some(format!("{cmd:?} was refused: {refused:?}")),
+                }
+            }
+            _ => {}
+        }
+    };
+    Ok(rec.report(
+        ReportHead {
+            file: flight.file.clone(),
+            path: "two-process",
+            seed: flight.seed,
+            return_added: flight.return_added,
+            items: flight.plan.mission.items.len(),
+            time_limit_s: flight.time_limit_s,
+            wall_time_s: start.elapsed().as_secs_f64(),
+        },
+        stopped,
+    ))
+}
+
+/// Uploads the plan's fence, rally points and mission, in that order (the mission is judged
+/// against the fence); `Some(why)` when the vehicle refused one.
+pub fn upload_plan(
+    api: &mut Connection,
+    plan: &missions::Plan,
+) -> Result<Option<String>, mavlink_client::ClientError> {
+    use MavMissionType::*;
+    let to = (api.vehicle_system(), mavlink_client::AUTOPILOT_COMPONENT);
+    let parts = [
+        (
+            MAV_MISSION_TYPE_FENCE,
+            "fence",
+            fence_items(&plan.fence)
+                .iter()
+                .enumerate()
+                .map(|(seq, i)| i.to_int(seq as u16, MAV_MISSION_TYPE_FENCE, to))
+                .collect::<Vec<_>>(),
+        ),
+        (
+            MAV_MISSION_TYPE_RALLY,
+            "rally points",
+            rally_items(&plan.rally)
+                .iter()
+                .enumerate()
+                .map(|(seq, i)| i.to_int(seq as u16, MAV_MISSION_TYPE_RALLY, to))
+                .collect(),
+        ),
+        (
+            MAV_MISSION_TYPE_MISSION,
+            "mission",
+            plan.mission
+                .items
+                .iter()
+                .enumerate()
+                .map(|(seq, item)| item_to_int(item, seq as u16, to))
+                .collect(),
+        ),
+    ];
+    for (mission_type, name, items) in parts {
+        if items.is_empty() && mission_type != MAV_MISSION_TYPE_MISSION {
+            continue;
+        }
+        let up = mavlink_client::mission::upload(
+            api,
+            mission_type,
+            &items,
+            PROTOCOL_WAIT,
+            &mut |_, _| {},
+        )?;
+        if up.result != MavMissionResult::MAV_MISSION_ACCEPTED {
+            return Ok(Some(format!(
+                "the vehicle refused the {name}: {:?}",
+                up.result
+            )));
+        }
+    }
+    Ok(None)
+}
+
+/// The mission's state by MISSION_CURRENT (asked for, as the stream is thinned), into
+/// the recorder.
+fn hear_mission_state(rec: &mut Recorder, api: &mut Connection) -> Result<(), Failed> {
+    api.request_message(MISSION_CURRENT_DATA::ID)
+        .map_err(|e| Failed::Flight(e.to_string()))?;
+    let state = api
+        .wait_for("MISSION_CURRENT", PROTOCOL_WAIT, |m| match m {
+            Message::MISSION_CURRENT(c) => Some(c.mission_state),
+            _ => None,
+        })
+        .map_err(|e| Failed::Flight(e.to_string()))?;
+    if state == MissionState::MISSION_STATE_COMPLETE {
+        rec.mission_done();
+    }
+    Ok(())
+}
+
+fn ask_truth(truth: &mut Connection) -> Result<(), mavlink_client::ClientError> {
+    let mut p = [0.0; 7];
+    p[0] = HIL_STATE_QUATERNION_DATA::ID as f32;
+    p[1] = TRUTH_INTERVAL_US;
+    let msg = mavlink_io::command_long((0, 0), MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, p);
+    truth.send(&msg)
+}
+
+/// A message from the vehicle, into the recorder; `prearm` is set when SYS_STATUS says the
+/// pre-arm checks pass.
+fn on_vehicle(msg: &Message, sim_s: f64, rec: &mut Recorder, prearm: &mut bool, text: &mut Chunks) {
+    match msg {
+        Message::HEARTBEAT(h) => {
+            if let Some(mode) = mode_from_custom_word(h.custom_mode) {
+                rec.mode(sim_s, mode.name());
+            }
+            rec.armed(
+                sim_s,
+                h.base_mode
+                    .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED),
+            );
+        }
+        Message::SYS_STATUS(s) => {
+            *prearm = s
+                .onboard_control_sensors_health
+                .contains(MavSysStatusSensor::MAV_SYS_STATUS_PREARM_CHECK);
+        }
+        Message::STATUSTEXT(t) => {
+            if let Some(whole) = text.take(t) {
+                rec.message(sim_s, &whole);
+            }
+        }
+        Message::MISSION_ITEM_REACHED(r) => rec.item_reached(r.seq, sim_s),
+        Message::MISSION_CURRENT(c) if c.mission_state == MissionState::MISSION_STATE_COMPLETE => {
+            rec.mission_done()
+        }
+        Message::BATTERY_STATUS(b) if b.voltages[0] != u16::MAX && b.current_battery >= 0 => {
+            rec.power(
+                sim_s,
+                f64::from(b.voltages[0]) * 1e-3,
+                f64::from(b.current_battery) * 0.01,
+            );
+        }
+        _ => {}
+    }
+}
+
+/// STATUSTEXT chunks joined: MAVLink 2 sends a text over 50 bytes as chunks sharing a
+/// non-zero id, the last one holding a NUL.
+#[derive(Debug, Default)]
+struct Chunks {
+    id: u16,
+    text: Vec<u8>,
+}
+
+impl Chunks {
+    /// The whole text once its last chunk is in.
+    fn take(&mut self, t: &STATUSTEXT_DATA) -> Option<String> {
+        let end = t.text.iter().position(|&b| b == 0);
+        let part = &t.text[..end.unwrap_or(t.text.len())];
+        if t.id == 0 {
+            return Some(String::from_utf8_lossy(part).into_owned());
+        }
+        if t.id != self.id || t.chunk_seq == 0 {
+            self.id = t.id;
+            self.text.clear();
+        }
+        self.text.extend_from_slice(part);
+        end.map(|_| String::from_utf8_lossy(&std::mem::take(&mut self.text)).into_owned())
+    }
+}
+
+/// The plant's truth as a sample: NED from home (the recorder takes the ground from where
+/// the vehicle first rests).
+fn truth_sample(s: &HIL_STATE_QUATERNION_DATA, home: &Geodetic) -> TruthSample {
+    let here = Geodetic {
+        lat_deg: f64::from(s.lat) * 1e-7,
+        lon_deg: f64::from(s.lon) * 1e-7,
+        alt_amsl_m: f64::from(s.alt) * 1e-3,
+    };
+    let q = UnitQuaternion::from_quaternion(Quaternion::new(
+        f64::from(s.attitude_quaternion[0]),
+        f64::from(s.attitude_quaternion[1]),
+        f64::from(s.attitude_quaternion[2]),
+        f64::from(s.attitude_quaternion[3]),
+    ));
+    TruthSample {
+        t_s: s.time_usec as f64 * 1e-6,
+        pos_ned_m: home.ned_to(&here),
+        vel_ned_mps: Vector3::new(
+            f64::from(s.vx) * 0.01,
+            f64::from(s.vy) * 0.01,
+            f64::from(s.vz) * 0.01,
+        ),
+        tilt_deg: super::tilt_deg(&q),
+    }
+}
