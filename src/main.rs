@@ -6,7 +6,7 @@ use quadsitl::cli::{self, Cli, Command, PlantAction, PlantArgs, SitlArgs, fail};
 use quadsitl::{autopilot_server, bench, fly, plant_cmd, plant_server, replay, sitl};
 
 fn main() {
-    let cli = Cli::parse();
+    let cli = Cli::try_parse().unwrap_or_else(|e| one_line(e));
     match cli.command {
         None => std::process::exit(sitl::run(&default_sitl_args())),
         Some(Command::Sitl(args)) => std::process::exit(sitl::run(&args)),
@@ -21,6 +21,25 @@ fn main() {
             None => serve_plant(&p.serve),
         },
     }
+}
+
+/// A command line clap refused, as one line and exit code 2 (help and version as clap
+/// prints them).
+fn one_line(e: clap::Error) -> ! {
+    use clap::error::ErrorKind::*;
+    if matches!(
+        e.kind(),
+        DisplayHelp | DisplayVersion | DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        e.exit()
+    }
+    let text = e.render().to_string();
+    let first = text
+        .lines()
+        .next()
+        .unwrap_or("the command line is not valid");
+    eprintln!("quadsitl: {}", first.trim());
+    std::process::exit(2)
 }
 
 /// The options `quadsitl sitl` has when none are given.

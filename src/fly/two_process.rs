@@ -34,6 +34,8 @@ const START_WAIT: Duration = Duration::from_secs(20);
 const PROTOCOL_WAIT: Duration = Duration::from_secs(10);
 /// The truth asked of the plant: 50 Hz of simulated time.
 const TRUTH_INTERVAL_US: f32 = 20_000.0;
+/// How long the words a refusal comes with are waited for (wall clock).
+const REFUSAL_WORDS_WAIT: Duration = Duration::from_millis(200);
 /// Longest wait on the sockets per loop.
 const POLL_WAIT: Duration = Duration::from_millis(2);
 /// Wall-clock cap of a flight, whatever its simulated limit (a real-time factor of 2 at
@@ -108,10 +110,15 @@ fn run(flight: &Flight, exe: &std::path::Path, args: &SitlArgs) -> Result<Report
 }
 
 /// What the flight waits for.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 enum Phase {
     Prearm,
     Upload,
+    /// The vehicle refused the plan; its STATUSTEXT is awaited until `until`.
+    Refused {
+        why: String,
+        until: Instant,
+    },
     WaitArmTime,
     Arm,
     Start,
@@ -179,11 +186,16 @@ fn follow(
         match phase {
             Phase::Prearm if prearm => phase = Phase::Upload,
             Phase::Upload => {
-                if let Some(why) = upload_plan(api, &flight.plan).map_err(flight_err)? {
-                    break Some(why);
-                }
-                phase = Phase::WaitArmTime;
+                phase = match upload_plan(api, &flight.plan).map_err(flight_err)? {
+                    // What the vehicle says of its refusal comes just after its ACK.
+                    Some(why) => Phase::Refused {
+                        why,
+                        until: now + REFUSAL_WORDS_WAIT,
+                    },
+                    None => Phase::WaitArmTime,
+                };
             }
+            Phase::Refused { ref why, until } if now >= until => break Some(why.clone()),
             Phase::WaitArmTime if sim_s >= super::ARM_AT_S => phase = Phase::Arm,
             Phase::Arm | Phase::Start => {
                 let (cmd, params, next) = if phase == Phase::Arm {
