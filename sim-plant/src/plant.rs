@@ -440,6 +440,11 @@ impl Plant {
         &self.battery
     }
 
+    /// The last landing ([`Truth::last_touchdown`]) without building the whole truth.
+    pub fn last_touchdown(&self) -> Option<Touchdown> {
+        self.last_touchdown
+    }
+
     /// Ground truth now.
     pub fn truth(&self) -> Truth {
         let e = self.evaluate_now();

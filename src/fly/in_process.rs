@@ -43,7 +43,7 @@ pub fn fly(flight: &Flight, plant: Plant, frame_period_us: u64) -> Report {
         // the rate the two-process flight hears the truth at.
         for _ in 0..FRAMES_PER_LOOK {
             sim.step();
-            let td = sim.truth().last_touchdown;
+            let td = sim.plant_mut().last_touchdown();
             if td != last_touchdown {
                 last_touchdown = td;
                 if let Some(td) = td {
