@@ -274,3 +274,26 @@ fn a_sitl_that_cannot_start_is_exit_3() {
     assert!(report.is_none());
     assert!(err.contains("did not start"), "{err}");
 }
+
+/// The README's `fly` lines, as written (the binary for `target/release/quadsitl`; the
+/// redirect and the echo left to the shell's part this test plays): the survey and the
+/// fenced plan complete, the motor loss is exit 1.
+#[test]
+fn the_readme_fly_lines_run_as_written() {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
+        .expect("README");
+    let lines: Vec<&str> = readme
+        .lines()
+        .filter(|l| l.starts_with("target/release/quadsitl fly "))
+        .collect();
+    assert_eq!(lines.len(), 3, "{lines:?}");
+    for line in lines {
+        let command = line.split(['>', ';']).next().unwrap();
+        let args: Vec<&str> = command.split_whitespace().skip(2).collect();
+        let (code, report, err) = fly(&args);
+        let want = if line.contains("motor1-off") { 1 } else { 0 };
+        println!("{line}\n  exit {code}: {}", err.lines().last().unwrap_or(""));
+        assert_eq!(code, want, "{line}: {err}");
+        assert!(report.is_some(), "{line}: a report");
+    }
+}
