@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 use mavlink_io::mavlink::MavHeader;
 use mavlink_io::mavlink::dialects::common::{
     COMMAND_ACK_DATA, HEARTBEAT_DATA, MavAutopilot, MavCmd, MavModeFlag, MavResult, MavState,
-    MavType,
+    MavType, STATUSTEXT_DATA,
 };
 use mavlink_io::{LinkError, Message, Sequencer, UdpLink};
 
@@ -119,7 +119,76 @@ pub struct Connection {
     unread: std::collections::VecDeque<(MavHeader, Message)>,
 }
 
+/// A vehicle heard on a link: its system id and the autopilot its HEARTBEAT names.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Heard {
+    pub system: u8,
+    pub autopilot: MavAutopilot,
+    /// Where its HEARTBEAT came from.
+    pub from: SocketAddr,
+}
+
 impl Connection {
+    /// Binds `local`, speaking first to `remote` if given (else answering whoever writes),
+    /// with no vehicle chosen yet: [`Connection::hear_vehicles`] finds them, and
+    /// [`Connection::choose`] picks one.
+    pub fn listen(
+        local: SocketAddr,
+        remote: Option<SocketAddr>,
+    ) -> Result<Connection, ClientError> {
+        let mut link = UdpLink::bind(local, Sequencer::new(SYSTEM_ID, COMPONENT_ID))?;
+        if let Some(remote) = remote {
+            link = link.with_remote(remote);
+        }
+        Ok(Connection {
+            link,
+            vehicle_system: 0,
+            next_heartbeat: Instant::now(),
+            unread: std::collections::VecDeque::new(),
+        })
+    }
+
+    /// Every vehicle whose HEARTBEAT arrives within `wait` (ground stations' are not
+    /// vehicles), in the order first heard; our heartbeats go out meanwhile once there is
+    /// someone to send them to.
+    pub fn hear_vehicles(&mut self, wait: Duration) -> Result<Vec<Heard>, ClientError> {
+        let deadline = Instant::now() + wait;
+        let mut heard: Vec<Heard> = Vec::new();
+        loop {
+            let now = Instant::now();
+            if now >= deadline {
+                return Ok(heard);
+            }
+            if self.link.destination().is_some() {
+                self.heartbeat_if_due(now)?;
+            }
+            self.link
+                .poll(POLL_SLICE.min(deadline - now), &mut |from, header, msg| {
+                    if let Message::HEARTBEAT(h) = msg {
+                        let system = header.system_id as u8;
+                        if h.mavtype != MavType::MAV_TYPE_GCS
+                            && h.autopilot != MavAutopilot::MAV_AUTOPILOT_INVALID
+                            && !heard.iter().any(|v| v.system == system)
+                        {
+                            heard.push(Heard {
+                                system,
+                                autopilot: h.autopilot,
+                                from,
+                            });
+                        }
+                    }
+                })?;
+        }
+    }
+
+    /// Talks to `vehicle` from now on, at the address it was heard from (several vehicles
+    /// may write to one port).
+    pub fn choose(&mut self, vehicle: &Heard) {
+        self.vehicle_system = vehicle.system;
+        self.link.set_partner(Some(vehicle.from));
+        self.unread.clear();
+    }
+
     /// Binds `local` and speaks first to `vehicle` (whichever peer then writes back is
     /// answered), talking to the vehicle with system id `vehicle_system`.
     pub fn open(
@@ -308,7 +377,33 @@ impl Connection {
     }
 }
 
+/// STATUSTEXT chunks joined: MAVLink 2 sends a text over 50 bytes as chunks sharing a
+/// non-zero id, the last one holding a NUL.
+#[derive(Debug, Default)]
+pub struct TextChunks {
+    id: u16,
+    text: Vec<u8>,
+}
+
+impl TextChunks {
+    /// The whole text once its last chunk is in.
+    pub fn take(&mut self, t: &STATUSTEXT_DATA) -> Option<String> {
+        let end = t.text.iter().position(|&b| b == 0);
+        let part = &t.text[..end.unwrap_or(t.text.len())];
+        if t.id == 0 {
+            return Some(String::from_utf8_lossy(part).into_owned());
+        }
+        if t.id != self.id || t.chunk_seq == 0 {
+            self.id = t.id;
+            self.text.clear();
+        }
+        self.text.extend_from_slice(part);
+        end.map(|_| String::from_utf8_lossy(&std::mem::take(&mut self.text)).into_owned())
+    }
+}
+
 pub mod mission;
+pub mod plan;
 
 #[cfg(test)]
 mod tests;

@@ -11,8 +11,8 @@ use airframe::frames::Geodetic;
 use mavlink_io::Message;
 use mavlink_io::mavlink::MessageData;
 use mavlink_io::mavlink::dialects::common::{
-    HIL_STATE_QUATERNION_DATA, MISSION_CURRENT_DATA, MavCmd, MavMissionResult, MavMissionType,
-    MavModeFlag, MavResult, MavSysStatusSensor, MissionState, STATUSTEXT_DATA,
+    HIL_STATE_QUATERNION_DATA, MISSION_CURRENT_DATA, MavCmd, MavModeFlag, MavResult,
+    MavSysStatusSensor, MissionState,
 };
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
@@ -21,10 +21,8 @@ use clap::Parser;
 use super::Flight;
 use super::report::{Recorder, Report, ReportHead, TruthSample};
 use crate::cli::{Cli, Command, PlantArgs, SitlArgs};
-use crate::gcs::fence_items::{fence_items, rally_items};
-use crate::gcs::mission_items::item_to_int;
 use crate::gcs::px4_mode::mode_from_custom_word;
-use crate::mavlink_client::{self, Connection};
+use crate::mavlink_client::{self, Connection, TextChunks, plan};
 use crate::ports;
 use crate::sitl::Pair;
 
@@ -132,7 +130,7 @@ fn follow(
     let mut truth_asked_at: Option<Instant> = None;
     let wall_cap = Duration::from_secs_f64(60.0 + flight.time_limit_s * WALL_PER_SIM_S);
     let home = flight.home;
-    let mut text = Chunks::default();
+    let mut text = TextChunks::default();
     let stopped = loop {
         let now = Instant::now();
         if let Err(dead) = pair.check_alive() {
@@ -179,8 +177,16 @@ fn follow(
         match phase {
             Phase::Prearm if prearm => phase = Phase::Upload,
             Phase::Upload => {
-                if let Some(why) = upload_plan(api, &flight.plan).map_err(flight_err)? {
-                    break Some(why);
+                let refused = plan::upload_plan(
+                    api,
+                    &flight.plan,
+                    plan::Flavour::Px4,
+                    PROTOCOL_WAIT,
+                    &mut |_, _, _| {},
+                )
+                .map_err(flight_err)?;
+                if let Some(why) = refused {
+                    break Some(why.to_string());
                 }
                 phase = Phase::WaitArmTime;
             }
@@ -218,65 +224,6 @@ fn follow(
     ))
 }
 
-/// Uploads the plan's fence, rally points and mission, in that order (the mission is judged
-/// against the fence); `Some(why)` when the vehicle refused one.
-pub fn upload_plan(
-    api: &mut Connection,
-    plan: &missions::Plan,
-) -> Result<Option<String>, mavlink_client::ClientError> {
-    use MavMissionType::*;
-    let to = (api.vehicle_system(), mavlink_client::AUTOPILOT_COMPONENT);
-    let parts = [
-        (
-            MAV_MISSION_TYPE_FENCE,
-            "fence",
-            fence_items(&plan.fence)
-                .iter()
-                .enumerate()
-                .map(|(seq, i)| i.to_int(seq as u16, MAV_MISSION_TYPE_FENCE, to))
-                .collect::<Vec<_>>(),
-        ),
-        (
-            MAV_MISSION_TYPE_RALLY,
-            "rally points",
-            rally_items(&plan.rally)
-                .iter()
-                .enumerate()
-                .map(|(seq, i)| i.to_int(seq as u16, MAV_MISSION_TYPE_RALLY, to))
-                .collect(),
-        ),
-        (
-            MAV_MISSION_TYPE_MISSION,
-            "mission",
-            plan.mission
-                .items
-                .iter()
-                .enumerate()
-                .map(|(seq, item)| item_to_int(item, seq as u16, to))
-                .collect(),
-        ),
-    ];
-    for (mission_type, name, items) in parts {
-        if items.is_empty() && mission_type != MAV_MISSION_TYPE_MISSION {
-            continue;
-        }
-        let up = mavlink_client::mission::upload(
-            api,
-            mission_type,
-            &items,
-            PROTOCOL_WAIT,
-            &mut |_, _| {},
-        )?;
-        if up.result != MavMissionResult::MAV_MISSION_ACCEPTED {
-            return Ok(Some(format!(
-                "the vehicle refused the {name}: {:?}",
-                up.result
-            )));
-        }
-    }
-    Ok(None)
-}
-
 /// The mission's state by MISSION_CURRENT (asked for, as the stream is thinned), into
 /// the recorder.
 fn hear_mission_state(rec: &mut Recorder, api: &mut Connection) -> Result<(), Failed> {
@@ -304,7 +251,13 @@ fn ask_truth(truth: &mut Connection) -> Result<(), mavlink_client::ClientError> 
 
 /// A message from the vehicle, into the recorder; `prearm` is set when SYS_STATUS says the
 /// pre-arm checks pass.
-fn on_vehicle(msg: &Message, sim_s: f64, rec: &mut Recorder, prearm: &mut bool, text: &mut Chunks) {
+fn on_vehicle(
+    msg: &Message,
+    sim_s: f64,
+    rec: &mut Recorder,
+    prearm: &mut bool,
+    text: &mut TextChunks,
+) {
     match msg {
         Message::HEARTBEAT(h) => {
             if let Some(mode) = mode_from_custom_word(h.custom_mode) {
@@ -338,31 +291,6 @@ fn on_vehicle(msg: &Message, sim_s: f64, rec: &mut Recorder, prearm: &mut bool, 
             );
         }
         _ => {}
-    }
-}
-
-/// STATUSTEXT chunks joined: MAVLink 2 sends a text over 50 bytes as chunks sharing a
-/// non-zero id, the last one holding a NUL.
-#[derive(Debug, Default)]
-struct Chunks {
-    id: u16,
-    text: Vec<u8>,
-}
-
-impl Chunks {
-    /// The whole text once its last chunk is in.
-    fn take(&mut self, t: &STATUSTEXT_DATA) -> Option<String> {
-        let end = t.text.iter().position(|&b| b == 0);
-        let part = &t.text[..end.unwrap_or(t.text.len())];
-        if t.id == 0 {
-            return Some(String::from_utf8_lossy(part).into_owned());
-        }
-        if t.id != self.id || t.chunk_seq == 0 {
-            self.id = t.id;
-            self.text.clear();
-        }
-        self.text.extend_from_slice(part);
-        end.map(|_| String::from_utf8_lossy(&std::mem::take(&mut self.text)).into_owned())
     }
 }
 
