@@ -36,6 +36,105 @@ pub enum Command {
     /// mission completed and the vehicle landed intact, 1 when not, 2 for a bad file or
     /// argument, 3 when the SITL did not start.
     Fly(FlyArgs),
+    /// Mission, fence and rally files to and from a MAVLink vehicle: `validate FILE`,
+    /// `upload FILE`, `download FILE`, `clear`; exit 0 done, 1 the vehicle refused, 2 bad
+    /// file or argument, 3 no vehicle answered within the timeout.
+    Mission(MissionCommand),
+}
+
+/// `quadsitl mission` and its actions.
+#[derive(Debug, Args, Clone)]
+pub struct MissionCommand {
+    #[command(subcommand)]
+    pub action: MissionAction,
+}
+
+/// What `quadsitl mission` does.
+#[derive(Debug, Subcommand, Clone)]
+pub enum MissionAction {
+    /// Reads and checks a `.plan` or `QGC WPL 110` file: each error and warning on a line,
+    /// where it is; exit 0 when it can be flown (warnings allowed), 2 when not.
+    Validate {
+        /// The plan file.
+        file: PathBuf,
+    },
+    /// Uploads the file's fence, rally points and mission, in that order.
+    Upload {
+        /// The plan file.
+        file: PathBuf,
+        #[command(flatten)]
+        link: VehicleLinkArgs,
+    },
+    /// Downloads mission, fence and rally points into FILE: `QGC WPL 110` when its name ends
+    /// in `.waypoints` or `.txt` (the mission only), a `.plan` otherwise.
+    Download {
+        /// The file written.
+        file: PathBuf,
+        #[command(flatten)]
+        link: VehicleLinkArgs,
+    },
+    /// Clears the vehicle's mission, fence and rally points.
+    Clear {
+        #[command(flatten)]
+        link: VehicleLinkArgs,
+    },
+}
+
+/// How `quadsitl mission` reaches a vehicle.
+#[derive(Debug, Args, Clone)]
+pub struct VehicleLinkArgs {
+    /// `udpin:HOST:PORT` (listen there; the vehicle writes first), `udpout:HOST:PORT` (speak
+    /// first to it), as pymavlink writes them; the default is this SITL's API port.
+    #[arg(long, default_value = "udpin:0.0.0.0:14540")]
+    pub connect: ConnectUrl,
+    /// Seconds to wait for the vehicle, and for each transfer (0 < s ≤ 3600).
+    #[arg(long, default_value_t = 10.0, value_parser = parse_timeout_s)]
+    pub timeout: f64,
+    /// The vehicle's system id, where several share the link; without it, the only
+    /// vehicle heard.
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=255))]
+    pub target_system: Option<u8>,
+}
+
+/// A vehicle link as pymavlink writes it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ConnectUrl {
+    /// Bind this address and answer whoever writes.
+    UdpIn(std::net::SocketAddr),
+    /// Bind an ephemeral port and speak first to this address.
+    UdpOut(std::net::SocketAddr),
+}
+
+impl FromStr for ConnectUrl {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (scheme, rest) = s
+            .split_once(':')
+            .ok_or_else(|| format!("{s:?}: expected udpin:HOST:PORT or udpout:HOST:PORT"))?;
+        // pymavlink accepts `udpin://HOST:PORT` too.
+        let rest = rest.strip_prefix("//").unwrap_or(rest);
+        let addr = || {
+            rest.parse::<std::net::SocketAddr>()
+                .map_err(|_| format!("{s:?}: {rest:?} is not HOST:PORT (an IP address and a port)"))
+        };
+        match scheme {
+            "udpin" => Ok(ConnectUrl::UdpIn(addr()?)),
+            "udpout" => Ok(ConnectUrl::UdpOut(addr()?)),
+            "tcp" => Err(format!(
+                "{s:?}: tcp: links are not supported yet (use udpin: or udpout:)"
+            )),
+            _ => Err(format!(
+                "{s:?}: unknown link {scheme:?} (udpin:HOST:PORT or udpout:HOST:PORT)"
+            )),
+        }
+    }
+}
+
+fn parse_timeout_s(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v <= 3600.0 => Ok(v),
+        _ => Err(format!("{s:?}: expected seconds, 0 < s <= 3600")),
+    }
 }
 
 /// Options of `quadsitl fly`.

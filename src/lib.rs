@@ -11,6 +11,7 @@ pub mod fly;
 pub mod gcs;
 pub mod init;
 pub mod mavlink_client;
+pub mod mission_cmd;
 pub mod params_file;
 pub mod plant_cmd;
 pub mod plant_edge;

@@ -3,7 +3,7 @@
 use clap::Parser;
 
 use quadsitl::cli::{self, Cli, Command, PlantAction, PlantArgs, SitlArgs, fail};
-use quadsitl::{autopilot_server, bench, fly, plant_cmd, plant_server, replay, sitl};
+use quadsitl::{autopilot_server, bench, fly, mission_cmd, plant_cmd, plant_server, replay, sitl};
 
 fn main() {
     let cli = Cli::parse();
@@ -16,6 +16,7 @@ fn main() {
         },
         Some(Command::Bench(args)) => std::process::exit(bench::run(&args)),
         Some(Command::Fly(args)) => std::process::exit(fly::run(&args)),
+        Some(Command::Mission(m)) => std::process::exit(mission_cmd::run(&m)),
         Some(Command::Plant(p)) => match p.action {
             Some(PlantAction::Replay(r)) => replay(r),
             None => serve_plant(&p.serve),
