@@ -84,6 +84,12 @@ def test_round_trip_refusal_and_clear_against_the_sitl(quadsitl_bin, start_sitl,
     code, err = run(quadsitl_bin, "download", back, "--connect", url)
     assert code == 0, err
     assert_same_plan(fenced, back)
+    # PX4 keeps home apart from the mission: the download's planned home is HOME_POSITION,
+    # the SITL's default home as its estimator set it (GPS noise: metres).
+    home = json.loads(back.read_text())["mission"]["plannedHomePosition"]
+    near(home[0], 47.397742, 5e-5, "home lat")
+    near(home[1], 8.545594, 5e-5, "home lon")
+    near(home[2], 488.0, 5.0, "home alt")
 
     # square.plan has no fence, so the vehicle keeps fenced.plan's, which the square leaves:
     # the vehicle refuses, and keeps the mission it had.

@@ -5,16 +5,23 @@
 
 use std::time::Duration;
 
+use mavlink_io::Message;
+use mavlink_io::mavlink::MessageData;
+
 use mavlink_io::mavlink::dialects::common::{
-    MISSION_ITEM_INT_DATA, MavAutopilot, MavCmd, MavFrame, MavMissionResult, MavMissionType,
+    HOME_POSITION_DATA, MISSION_ITEM_INT_DATA, MavAutopilot, MavCmd, MavFrame, MavMissionResult,
+    MavMissionType,
 };
-use mavlink_io::units::deg_e7;
+use mavlink_io::units::{deg_e7, deg_from_e7};
 use missions::{Altitude, GlobalPosition, Plan};
 
 use super::mission::{self, Downloaded};
 use super::{AUTOPILOT_COMPONENT, ClientError, Connection};
 use crate::gcs::fence_items::{FenceBuilder, Raw, fence_items, rally_items, rally_point};
 use crate::gcs::mission_items::{item_from_int, item_to_int};
+
+/// How long a download waits for PX4's HOME_POSITION (wall clock).
+const HOME_WAIT: Duration = Duration::from_secs(1);
 
 /// How a vehicle numbers its mission items.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -200,7 +207,28 @@ pub fn download_plan(
             return Ok(Err(e));
         }
     }
+    if flavour == Flavour::Px4 {
+        plan.planned_home = home_position(conn)?;
+    }
     Ok(Ok(plan))
+}
+
+/// PX4 keeps home apart from the mission: its HOME_POSITION (asked for, as a stream may be
+/// thinned), or `None` from a vehicle that sends none within [`HOME_WAIT`].
+fn home_position(conn: &mut Connection) -> Result<Option<GlobalPosition>, ClientError> {
+    conn.request_message(HOME_POSITION_DATA::ID)?;
+    match conn.wait_for("HOME_POSITION", HOME_WAIT, |m| match m {
+        Message::HOME_POSITION(h) => Some(GlobalPosition {
+            lat_deg: deg_from_e7(h.latitude),
+            lon_deg: deg_from_e7(h.longitude),
+            alt: Altitude::Amsl(f64::from(h.altitude) * 1e-3),
+        }),
+        _ => None,
+    }) {
+        Ok(home) => Ok(Some(home)),
+        Err(ClientError::TimedOut { .. }) => Ok(None),
+        Err(e) => Err(e),
+    }
 }
 
 /// Puts one downloaded part into `plan`.
@@ -236,8 +264,8 @@ fn fill(
                 let home = items.remove(0);
                 if home.x != 0 || home.y != 0 {
                     plan.planned_home = Some(GlobalPosition {
-                        lat_deg: mavlink_io::units::deg_from_e7(home.x),
-                        lon_deg: mavlink_io::units::deg_from_e7(home.y),
+                        lat_deg: deg_from_e7(home.x),
+                        lon_deg: deg_from_e7(home.y),
                         alt: Altitude::Amsl(f64::from(home.z)),
                     });
                 }
@@ -253,4 +281,94 @@ fn fill(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use missions::{Mission, MissionItem, Waypoint};
+
+    fn wp(lat_deg: f64) -> MissionItem {
+        MissionItem::Waypoint(Waypoint {
+            position: GlobalPosition {
+                lat_deg,
+                lon_deg: 8.5,
+                alt: Altitude::AboveHome(10.0),
+            },
+            hold_s: 0.0,
+            acceptance_radius_m: None,
+            yaw_deg: None,
+        })
+    }
+
+    /// Two waypoints and a jump back to the first, twice.
+    fn looped() -> Plan {
+        Plan {
+            mission: Mission {
+                items: vec![
+                    wp(47.0),
+                    wp(47.001),
+                    MissionItem::Jump {
+                        target: 0,
+                        repeat: 2,
+                    },
+                ],
+            },
+            planned_home: Some(GlobalPosition {
+                lat_deg: 46.9,
+                lon_deg: 8.4,
+                alt: Altitude::Amsl(488.0),
+            }),
+            ..Plan::default()
+        }
+    }
+
+    #[test]
+    fn px4_numbers_from_the_first_item_and_ardupilot_from_home() {
+        let plan = looped();
+        let mission = MavMissionType::MAV_MISSION_TYPE_MISSION;
+        let px4 = part_items(&plan, mission, Flavour::Px4, (1, 1));
+        assert_eq!(px4.iter().map(|m| m.seq).collect::<Vec<_>>(), [0, 1, 2]);
+        assert_eq!(px4[2].command, MavCmd::MAV_CMD_DO_JUMP);
+        assert_eq!(px4[2].param1, 0.0);
+
+        let ap = part_items(&plan, mission, Flavour::ArduPilot, (1, 1));
+        assert_eq!(ap.iter().map(|m| m.seq).collect::<Vec<_>>(), [0, 1, 2, 3]);
+        assert_eq!(
+            (ap[0].x, ap[0].y, ap[0].z),
+            (469_000_000, 84_000_000, 488.0)
+        );
+        assert_eq!(ap[1].x, px4[0].x);
+        assert_eq!(ap[3].command, MavCmd::MAV_CMD_DO_JUMP);
+        assert_eq!(ap[3].param1, 1.0, "the jump's target moves with its item");
+    }
+
+    #[test]
+    fn each_flavour_reads_back_what_it_was_sent() {
+        let plan = looped();
+        let mission = MavMissionType::MAV_MISSION_TYPE_MISSION;
+        for flavour in [Flavour::Px4, Flavour::ArduPilot] {
+            let items = part_items(&plan, mission, flavour, (1, 1));
+            let mut back = Plan::default();
+            fill(&mut back, mission, "mission", items, flavour).expect("valid items");
+            assert_eq!(back.mission, plan.mission, "{flavour:?}");
+            let want_home = (flavour == Flavour::ArduPilot)
+                .then_some(plan.planned_home)
+                .flatten();
+            assert_eq!(back.planned_home, want_home, "{flavour:?}");
+        }
+    }
+
+    #[test]
+    fn ardupilot_placeholder_home_is_no_planned_home() {
+        let mut plan = looped();
+        plan.planned_home = None;
+        let mission = MavMissionType::MAV_MISSION_TYPE_MISSION;
+        let items = part_items(&plan, mission, Flavour::ArduPilot, (1, 1));
+        assert_eq!((items[0].x, items[0].y, items[0].z), (0, 0, 0.0));
+        let mut back = Plan::default();
+        fill(&mut back, mission, "mission", items, Flavour::ArduPilot).expect("valid");
+        assert_eq!(back.planned_home, None);
+        assert_eq!(back.mission, plan.mission);
+    }
 }
