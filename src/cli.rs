@@ -84,7 +84,8 @@ pub enum MissionAction {
 #[derive(Debug, Args, Clone)]
 pub struct VehicleLinkArgs {
     /// `udpin:HOST:PORT` (listen there; the vehicle writes first), `udpout:HOST:PORT` (speak
-    /// first to it), as pymavlink writes them; the default is this SITL's API port.
+    /// first to it), `tcp:HOST:PORT` (a TCP client), as pymavlink writes them; the default is
+    /// this SITL's API port.
     #[arg(long, default_value = "udpin:0.0.0.0:14540")]
     pub connect: ConnectUrl,
     /// Seconds to wait for the vehicle, and for each transfer (0 < s ≤ 3600).
@@ -103,14 +104,16 @@ pub enum ConnectUrl {
     UdpIn(std::net::SocketAddr),
     /// Bind an ephemeral port and speak first to this address.
     UdpOut(std::net::SocketAddr),
+    /// A TCP client of this server.
+    Tcp(std::net::SocketAddr),
 }
 
 impl FromStr for ConnectUrl {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let (scheme, rest) = s
-            .split_once(':')
-            .ok_or_else(|| format!("{s:?}: expected udpin:HOST:PORT or udpout:HOST:PORT"))?;
+        let (scheme, rest) = s.split_once(':').ok_or_else(|| {
+            format!("{s:?}: expected udpin:HOST:PORT, udpout:HOST:PORT or tcp:HOST:PORT")
+        })?;
         // pymavlink accepts `udpin://HOST:PORT` too.
         let rest = rest.strip_prefix("//").unwrap_or(rest);
         let addr = || {
@@ -120,11 +123,9 @@ impl FromStr for ConnectUrl {
         match scheme {
             "udpin" => Ok(ConnectUrl::UdpIn(addr()?)),
             "udpout" => Ok(ConnectUrl::UdpOut(addr()?)),
-            "tcp" => Err(format!(
-                "{s:?}: tcp: links are not supported yet (use udpin: or udpout:)"
-            )),
+            "tcp" => Ok(ConnectUrl::Tcp(addr()?)),
             _ => Err(format!(
-                "{s:?}: unknown link {scheme:?} (udpin:HOST:PORT or udpout:HOST:PORT)"
+                "{s:?}: unknown link {scheme:?} (udpin:HOST:PORT, udpout:HOST:PORT or tcp:HOST:PORT)"
             )),
         }
     }

@@ -15,7 +15,7 @@ use mavlink_io::mavlink::dialects::common::{
     COMMAND_ACK_DATA, HEARTBEAT_DATA, MavAutopilot, MavCmd, MavModeFlag, MavResult, MavState,
     MavType, STATUSTEXT_DATA,
 };
-use mavlink_io::{LinkError, Message, Sequencer, UdpLink};
+use mavlink_io::{Link, LinkError, Message, Sequencer, TcpClientLink, UdpLink};
 
 /// The client's MAVLink identity: a ground station (system 255,
 /// MAV_COMP_ID_MISSIONPLANNER), as QGroundControl and pymavlink present themselves.
@@ -109,9 +109,9 @@ pub fn gcs_heartbeat() -> Message {
     })
 }
 
-/// A UDP connection to one vehicle.
+/// A connection to one vehicle, over UDP or as a TCP client.
 pub struct Connection {
-    link: UdpLink,
+    link: Link,
     vehicle_system: u8,
     next_heartbeat: Instant,
     /// What a blocking wait read and did not want, handed out by the next [`Connection::poll`]:
@@ -140,12 +140,23 @@ impl Connection {
         if let Some(remote) = remote {
             link = link.with_remote(remote);
         }
-        Ok(Connection {
+        Ok(Self::over(Link::Udp(link)))
+    }
+
+    /// A TCP client connected to `server` now (a vehicle or a router serving MAVLink on
+    /// TCP, as MAVProxy's and SITLs' `tcp:` ports do), no vehicle chosen yet.
+    pub fn connect_tcp(server: SocketAddr) -> Result<Connection, ClientError> {
+        let link = TcpClientLink::connect(server, Sequencer::new(SYSTEM_ID, COMPONENT_ID))?;
+        Ok(Self::over(Link::TcpClient(link)))
+    }
+
+    fn over(link: Link) -> Connection {
+        Connection {
             link,
             vehicle_system: 0,
             next_heartbeat: Instant::now(),
             unread: std::collections::VecDeque::new(),
-        })
+        }
     }
 
     /// Every vehicle whose HEARTBEAT arrives within `wait` (ground stations' are not
@@ -159,7 +170,11 @@ impl Connection {
             if now >= deadline {
                 return Ok(heard);
             }
-            if self.link.destination().is_some() {
+            let can_send = match &self.link {
+                Link::Udp(l) => l.destination().is_some(),
+                _ => self.link.partner().is_some(),
+            };
+            if can_send {
                 self.heartbeat_if_due(now)?;
             }
             self.link
@@ -185,7 +200,9 @@ impl Connection {
     /// may write to one port).
     pub fn choose(&mut self, vehicle: &Heard) {
         self.vehicle_system = vehicle.system;
-        self.link.set_partner(Some(vehicle.from));
+        if let Link::Udp(l) = &mut self.link {
+            l.set_partner(Some(vehicle.from));
+        }
         self.unread.clear();
     }
 
@@ -199,7 +216,7 @@ impl Connection {
         let link =
             UdpLink::bind(local, Sequencer::new(SYSTEM_ID, COMPONENT_ID))?.with_remote(vehicle);
         Ok(Connection {
-            link,
+            link: Link::Udp(link),
             vehicle_system,
             next_heartbeat: Instant::now(),
             unread: std::collections::VecDeque::new(),
@@ -211,9 +228,12 @@ impl Connection {
         self.vehicle_system
     }
 
-    /// The address the client is bound to.
+    /// The address the client is bound to (over UDP).
     pub fn local_addr(&self) -> Result<SocketAddr, ClientError> {
-        Ok(self.link.local_addr()?)
+        match &self.link {
+            Link::Udp(l) => Ok(l.local_addr()?),
+            _ => Err(LinkError::NoPeer.into()),
+        }
     }
 
     /// Sends `msg` to the vehicle.

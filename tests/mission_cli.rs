@@ -149,8 +149,8 @@ fn bad_links_and_timeouts_are_exit_2() {
             "is not HOST:PORT",
         ),
         (
-            vec!["mission", "clear", "--connect", "tcp:127.0.0.1:5760"],
-            "not supported yet",
+            vec!["mission", "clear", "--connect", "tcp:127.0.0.1"],
+            "is not HOST:PORT",
         ),
         (vec!["mission", "clear", "--timeout", "0"], "0 < s <= 3600"),
         (

@@ -27,12 +27,21 @@ ARDUPILOT_HOME = (-353632620, 1491652370, 584.0)
 
 class StandIn:
     """One vehicle (system `system_id`, component 1) writing to 127.0.0.1:`port` from its
-    own socket, its protocol served on a thread until `close`."""
+    own socket, or with `tcp`, serving TCP on that port to one client at a time (as a SITL's
+    `tcp:` port does); its protocol served on a thread until `close`."""
 
-    def __init__(self, port: int, system_id: int, ardupilot: bool = False):
+    def __init__(self, port: int, system_id: int, ardupilot: bool = False, tcp: bool = False):
         self.system_id = system_id
         self.ardupilot = ardupilot
         self.dest = ("127.0.0.1", port)
+        self.server = None
+        self.stream = None
+        if tcp:
+            self.server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+            self.server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+            self.server.bind(self.dest)
+            self.server.listen(1)
+            self.server.settimeout(0.05)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.sock.bind(("127.0.0.1", 0))
         self.sock.settimeout(0.05)
@@ -51,7 +60,9 @@ class StandIn:
     def close(self):
         self._stop.set()
         self._thread.join(2.0)
-        self.sock.close()
+        for s in (self.sock, self.stream, self.server):
+            if s is not None:
+                s.close()
 
     def _home(self, seq: int):
         lat, lon, alt = ARDUPILOT_HOME
@@ -61,9 +72,27 @@ class StandIn:
 
     def _send(self, msg):
         try:
-            self.sock.sendto(msg.pack(self.mav), self.dest)
+            if self.server is None:
+                self.sock.sendto(msg.pack(self.mav), self.dest)
+            elif self.stream is not None:
+                self.stream.sendall(msg.pack(self.mav))
         except OSError:
-            pass  # nobody listening yet
+            pass  # nobody listening yet, or the client left
+
+    def _recv(self) -> bytes | None:
+        """What arrived within 50 ms, if anything."""
+        if self.server is None:
+            data, self.dest = self.sock.recvfrom(65536)  # answer where the ground station is
+            return data
+        if self.stream is None:
+            self.stream, _ = self.server.accept()
+            self.stream.settimeout(0.05)
+            return None
+        data = self.stream.recv(65536)
+        if not data:  # the client closed: wait for the next
+            self.stream.close()
+            self.stream = None
+        return data or None
 
     def _heartbeat(self):
         autopilot = (mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA if self.ardupilot
@@ -78,10 +107,11 @@ class StandIn:
                 self._heartbeat()
                 next_beat = time.monotonic() + 0.2
             try:
-                data, src = self.sock.recvfrom(65536)
+                data = self._recv()
             except (socket.timeout, OSError):
                 continue
-            self.dest = src  # answer where the ground station is
+            if data is None:
+                continue
             try:
                 msgs = self.mav.parse_buffer(data) or []
             except mavlink.MAVError:

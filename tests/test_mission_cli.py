@@ -116,20 +116,25 @@ def test_nobody_on_the_port_is_exit_3_within_the_timeout(quadsitl_bin):
                     "--timeout", "1", timeout_s=5)
     assert code == 3, err
     assert f"no vehicle heard on udpin:127.0.0.1:{port} within 1 s" in err
+    # Nobody serving TCP there either.
+    code, err = run(quadsitl_bin, "clear", "--connect", f"tcp:127.0.0.1:{port}",
+                    "--timeout", "1", timeout_s=5)
+    assert code == 3, err
+    assert f"tcp:127.0.0.1:{port}:" in err, err
 
 
 def test_bad_arguments_are_exit_2(quadsitl_bin, tmp_path):
     assert run(quadsitl_bin, "upload", tmp_path / "none.plan", "--timeout", "1")[0] == 2
-    code, err = run(quadsitl_bin, "clear", "--connect", "tcp:127.0.0.1:5760")
-    assert code == 2 and "not supported yet" in err
+    code, err = run(quadsitl_bin, "clear", "--connect", "tcp:127.0.0.1")
+    assert code == 2 and "is not HOST:PORT" in err, err
 
 
 @pytest.fixture
 def standins():
     made = []
 
-    def make(port, system_id, ardupilot=False):
-        s = StandIn(port, system_id, ardupilot)
+    def make(port, system_id, ardupilot=False, tcp=False):
+        s = StandIn(port, system_id, ardupilot, tcp)
         made.append(s)
         return s
 
@@ -209,3 +214,17 @@ def test_two_vehicles_on_one_port_need_target_system(quadsitl_bin, standins):
     code, err = run(quadsitl_bin, "clear", "--connect", url, "--target-system", "9",
                     "--timeout", "1")
     assert code == 3 and "system 9 not heard" in err, err
+
+
+def test_upload_and_download_over_tcp(quadsitl_bin, standins, tmp_path):
+    port = free_udp_port()
+    ap = standins(port, 2, ardupilot=True, tcp=True)
+    url = f"tcp:127.0.0.1:{port}"
+    fenced = EXAMPLES / "fenced.plan"
+    code, err = run(quadsitl_bin, "upload", fenced, "--connect", url)
+    assert code == 0, err
+    assert len(ap.received[MISSION]) == 7 + 1 and len(ap.received[FENCE]) == 5
+    back = tmp_path / "tcp.plan"
+    code, err = run(quadsitl_bin, "download", back, "--connect", url)
+    assert code == 0, err
+    assert_same_plan(fenced, back)

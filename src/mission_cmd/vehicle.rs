@@ -32,17 +32,19 @@ impl Vehicle {
         let timeout = Duration::from_secs_f64(link.timeout);
         let bad = |e: crate::mavlink_client::ClientError| Failed(EXIT_BAD_INPUT, e.to_string());
         let mut conn = match link.connect {
-            ConnectUrl::UdpIn(local) => Connection::listen(local, None),
+            ConnectUrl::UdpIn(local) => Connection::listen(local, None).map_err(bad)?,
             ConnectUrl::UdpOut(remote) => {
                 let any = match remote.ip() {
                     IpAddr::V4(ip) if ip.is_loopback() => IpAddr::V4(Ipv4Addr::LOCALHOST),
                     IpAddr::V4(_) => IpAddr::V4(Ipv4Addr::UNSPECIFIED),
                     IpAddr::V6(_) => IpAddr::V6(Ipv6Addr::UNSPECIFIED),
                 };
-                Connection::listen(SocketAddr::new(any, 0), Some(remote))
+                Connection::listen(SocketAddr::new(any, 0), Some(remote)).map_err(bad)?
             }
-        }
-        .map_err(bad)?;
+            // A server that does not accept is a vehicle that does not answer.
+            ConnectUrl::Tcp(server) => Connection::connect_tcp(server)
+                .map_err(|e| Failed(EXIT_NO_VEHICLE, format!("{}: {e}", url(&link.connect))))?,
+        };
         let heard = hear(&mut conn, link.target_system, timeout).map_err(bad)?;
         let chosen = match (link.target_system, heard.as_slice()) {
             (_, []) => {
@@ -156,6 +158,7 @@ fn url(c: &ConnectUrl) -> String {
     match c {
         ConnectUrl::UdpIn(a) => format!("udpin:{a}"),
         ConnectUrl::UdpOut(a) => format!("udpout:{a}"),
+        ConnectUrl::Tcp(a) => format!("tcp:{a}"),
     }
 }
 
