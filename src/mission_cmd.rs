@@ -64,34 +64,19 @@ fn read_plan(file: &Path) -> Result<Plan, Failed> {
     Ok(plan)
 }
 
+/// The reader refuses a plan at its first error (located by line, or by item, region or
+/// rally point) and checks the whole plan as `missions::validate_plan` does, so a plan it
+/// returns is valid.
 fn validate(file: &Path) -> Result<(), Failed> {
     let plan = read_plan(file)?;
-    // Reading refuses at the first error; this lists them all (and finds none the reader
-    // already passed).
-    let (errors, _) = missions::validate_plan(&plan);
-    for e in &errors {
-        println!("{}: error: {e}", file.display());
-    }
     println!(
-        "{}: {} mission items, {} fence regions, {} rally points: {}",
+        "{}: {} mission items, {} fence regions, {} rally points: valid",
         file.display(),
         plan.mission.items.len(),
         plan.fence.regions.len(),
         plan.rally.len(),
-        if errors.is_empty() {
-            "valid".to_string()
-        } else {
-            format!("{} errors", errors.len())
-        }
     );
-    if errors.is_empty() {
-        Ok(())
-    } else {
-        Err(Failed(
-            EXIT_BAD_INPUT,
-            format!("{}: not valid", file.display()),
-        ))
-    }
+    Ok(())
 }
 
 fn timeout_of(link: &VehicleLinkArgs) -> Duration {
@@ -100,10 +85,6 @@ fn timeout_of(link: &VehicleLinkArgs) -> Duration {
 
 fn upload(file: &Path, link: &VehicleLinkArgs) -> Result<(), Failed> {
     let plan = read_plan(file)?;
-    let (errors, _) = missions::validate_plan(&plan);
-    if let Some(e) = errors.first() {
-        return Err(Failed(EXIT_BAD_INPUT, format!("{}: {e}", file.display())));
-    }
     let mut v = Vehicle::connect(link)?;
     let mut bar = vehicle::Progress::on_stderr();
     let refused = plan::upload_plan(
