@@ -52,8 +52,8 @@ pub struct MissionCommand {
 /// What `quadsitl mission` does.
 #[derive(Debug, Subcommand, Clone)]
 pub enum MissionAction {
-    /// Reads and checks a `.plan` or `QGC WPL 110` file: each error and warning on a line,
-    /// where it is; exit 0 when it can be flown (warnings allowed), 2 when not.
+    /// Reads and checks a `.plan` or `QGC WPL 110` file: its first error, or each warning,
+    /// on a line saying where; exit 0 when it can be flown (warnings allowed), 2 when not.
     Validate {
         /// The plan file.
         file: PathBuf,
