@@ -15,7 +15,9 @@ fn fly_survey(c: &mut Criterion) {
         }) => a,
         _ => panic!("the fly arguments parse"),
     };
-    let plan = missions::read_file(args.file.as_ref()).expect("the example reads").0;
+    let plan = missions::read_file(args.file.as_ref())
+        .expect("the example reads")
+        .0;
     let flight = |plan| quadsitl::fly::fly_plan(&args, plan).expect("a report");
     let first = flight(plan.clone());
     assert!(first.completed, "{:?}", first.failure);

@@ -280,8 +280,8 @@ fn a_sitl_that_cannot_start_is_exit_3() {
 /// fenced plan complete, the motor loss is exit 1.
 #[test]
 fn the_readme_fly_lines_run_as_written() {
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
-        .expect("README");
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).expect("README");
     let lines: Vec<&str> = readme
         .lines()
         .filter(|l| l.starts_with("target/release/quadsitl fly "))
@@ -292,7 +292,10 @@ fn the_readme_fly_lines_run_as_written() {
         let args: Vec<&str> = command.split_whitespace().skip(2).collect();
         let (code, report, err) = fly(&args);
         let want = if line.contains("motor1-off") { 1 } else { 0 };
-        println!("{line}\n  exit {code}: {}", err.lines().last().unwrap_or(""));
+        println!(
+            "{line}\n  exit {code}: {}",
+            err.lines().last().unwrap_or("")
+        );
         assert_eq!(code, want, "{line}: {err}");
         assert!(report.is_some(), "{line}: a report");
     }
