@@ -146,7 +146,8 @@ pub struct FlyArgs {
     /// The whole vehicle and the plant in this process instead of two processes over MAVLink.
     #[arg(long)]
     pub in_process: bool,
-    /// N × real time (N > 0), or `max`: lockstep as fast as the CPU allows.
+    /// N × real time (N > 0), or `max`: lockstep as fast as the CPU allows (in process the
+    /// flight always runs as fast as it can).
     #[arg(long, default_value = "max")]
     pub speed: Speed,
     /// Home LAT,LON,ALT (degrees, degrees, m AMSL); default: the plan's planned home.
