@@ -64,11 +64,26 @@ fn read_plan(file: &Path) -> Result<Plan, Failed> {
     Ok(plan)
 }
 
-/// The reader refuses a plan at its first error (located by line, or by item, region or
-/// rally point) and checks the whole plan as `missions::validate_plan` does, so a plan it
-/// returns is valid.
+/// The plan checked whole: its warnings, and every error where it is (the reader's first,
+/// then the others `missions::validate_plan` found), one a line.
 fn validate(file: &Path) -> Result<(), Failed> {
-    let plan = read_plan(file)?;
+    let (plan, warnings) = match missions::read_file(file) {
+        Ok(read) => read,
+        Err(e) if e.further.is_empty() => return Err(Failed(EXIT_BAD_INPUT, e.to_string())),
+        Err(e) => {
+            for each in std::iter::once(&e).chain(&e.further) {
+                eprintln!("quadsitl mission: {each}");
+            }
+            let count = 1 + e.further.len();
+            return Err(Failed(
+                EXIT_BAD_INPUT,
+                format!("{}: {count} errors", file.display()),
+            ));
+        }
+    };
+    for w in warnings {
+        eprintln!("{}: warning: {w}", file.display());
+    }
     println!(
         "{}: {} mission items, {} fence regions, {} rally points: valid",
         file.display(),

@@ -96,6 +96,37 @@ fn a_latitude_out_of_range_is_exit_2_naming_the_item() {
 }
 
 #[test]
+fn every_error_of_a_plan_is_listed_where_it_is_then_counted() {
+    let square = std::fs::read_to_string(example("square.plan")).unwrap();
+    let lon = "8.545594";
+    let at = square.rfind(lon).expect("a longitude");
+    let mut bad = square.replacen("47.39810175", "97.39810175", 1);
+    // And the planned home's longitude, the file's last (the edit before moved nothing).
+    let at = at + bad.len() - square.len();
+    bad.replace_range(at..at + lon.len(), "208.5459");
+    let dir = scratch("two.plan");
+    let path = dir.join("two.plan");
+    std::fs::write(&path, bad).unwrap();
+    let o = quadsitl(&["mission", "validate", path.to_str().unwrap()]);
+    let err = stderr(&o);
+    println!("{err}");
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 3, "two errors and the count: {err}");
+    let said = |what: &str| lines[..2].iter().any(|l| l.contains(what));
+    assert!(
+        said("mission item 1 (NAV_WAYPOINT): latitude 97.39810175"),
+        "{err}"
+    );
+    assert!(
+        said("planned home at mission.plannedHomePosition: longitude 208.5459"),
+        "{err}"
+    );
+    assert!(lines[2].ends_with("two.plan: 2 errors"), "{err}");
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
 fn a_truncated_wpl_line_is_exit_2_at_its_line() {
     let text = "QGC WPL 110\n\
         0\t1\t0\t16\t0\t0\t0\t0\t47.397742\t8.545594\t488\t1\n\

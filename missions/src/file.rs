@@ -78,6 +78,9 @@ pub struct FileError {
     pub column: Option<usize>,
     /// What is wrong (boxed: an error is rare, and the `Ok` it shares a `Result` with is not).
     pub kind: Box<FileErrorKind>,
+    /// The plan's other errors, each located, in the order `validate_plan` finds them (the
+    /// first is this one); empty for a file refused by its form.
+    pub further: Vec<FileError>,
 }
 
 impl std::error::Error for FileError {}
@@ -111,6 +114,7 @@ impl FileError {
             line,
             column: None,
             kind: Box::new(FileErrorKind::Format(e)),
+            further: Vec::new(),
         }
     }
 
@@ -125,22 +129,28 @@ impl FileError {
             line,
             column: None,
             kind: Box::new(FileErrorKind::Plan { error, within }),
+            further: Vec::new(),
         }
     }
 }
 
 /// A plan read from a file, with its warnings; `locate` says where in the file a refused
-/// part of the plan is (its line, or its place in the file).
+/// part of the plan is (its line, or its place in the file). A refused plan's error is its
+/// first, with the others in [`FileError::further`].
 pub(crate) fn judged(
     file: &str,
     plan: Plan,
     locate: impl Fn(&PlanError) -> (Option<usize>, Option<String>),
 ) -> Result<(Plan, Vec<Warning>), FileError> {
     let (errors, warnings) = validate_plan(&plan);
-    match errors.into_iter().next() {
-        Some(error) => {
-            let (line, within) = locate(&error);
-            Err(FileError::plan(file, line, error, within))
+    let mut located = errors.into_iter().map(|error| {
+        let (line, within) = locate(&error);
+        FileError::plan(file, line, error, within)
+    });
+    match located.next() {
+        Some(mut first) => {
+            first.further = located.collect();
+            Err(first)
         }
         None => Ok((plan, warnings)),
     }
