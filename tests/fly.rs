@@ -1,9 +1,10 @@
 //! `quadsitl fly` in process, on plans built here: the verdict, the report's figures, the
 //! return added to a plan that stops in the air, and repeatability.
 
+mod common;
+
 use clap::Parser;
-use missions::{Altitude, GlobalPosition, Mission, MissionItem, Plan, Waypoint};
-use nalgebra::Vector3;
+use missions::{Altitude, Mission, MissionItem, Plan};
 use quadsitl::cli::FlyArgs;
 use quadsitl::fly::{self, report::Report};
 
@@ -19,18 +20,9 @@ fn args(extra: &[&str]) -> FlyArgs {
     Args::parse_from(argv).fly
 }
 
+/// A waypoint `north_m`, `east_m` from the default home, `up_m` above it.
 fn wp(north_m: f64, east_m: f64, up_m: f64) -> MissionItem {
-    let g = airframe::frames::DEFAULT_HOME.offset_ned(&Vector3::new(north_m, east_m, 0.0));
-    MissionItem::Waypoint(Waypoint {
-        position: GlobalPosition {
-            lat_deg: g.lat_deg,
-            lon_deg: g.lon_deg,
-            alt: Altitude::AboveHome(up_m),
-        },
-        hold_s: 0.0,
-        acceptance_radius_m: None,
-        yaw_deg: None,
-    })
+    common::flight::waypoint(&airframe::frames::DEFAULT_HOME, north_m, east_m, up_m)
 }
 
 /// Take off to 10 m, a 40 m square, then `last` (or nothing).

@@ -9,7 +9,6 @@ use std::process::{Command, Output};
 
 use missions::{
     Altitude, Fence, FenceRegion, FenceShape, GlobalPosition, LatLon, Mission, MissionItem, Plan,
-    Waypoint,
 };
 use nalgebra::Vector3;
 use serde_json::Value;
@@ -138,19 +137,7 @@ fn plan_through_the_exclusion() -> Plan {
             lon_deg: g.lon_deg,
         }
     };
-    let wp = |n, e| {
-        let p = at(n, e);
-        MissionItem::Waypoint(Waypoint {
-            position: GlobalPosition {
-                lat_deg: p.lat_deg,
-                lon_deg: p.lon_deg,
-                alt: Altitude::AboveHome(10.0),
-            },
-            hold_s: 0.0,
-            acceptance_radius_m: None,
-            yaw_deg: None,
-        })
-    };
+    let wp = |n, e| common::flight::waypoint(&home, n, e, 10.0);
     Plan {
         mission: Mission {
             items: vec![

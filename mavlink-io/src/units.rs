@@ -47,6 +47,11 @@ pub fn cm_i16(m: f64) -> i16 {
     (m * 100.0).round() as i16
 }
 
+/// i16 centimetres (per second) as metres (per second): HIL_STATE_QUATERNION's velocities.
+pub fn m_from_cm(cm: i16) -> f64 {
+    f64::from(cm) * 0.01
+}
+
 /// Metres (per second) as u16 centimetres (per second), capped below `u16::MAX` (see
 /// [`capped_u16`]).
 pub fn cm_u16(m: f64) -> u16 {

@@ -14,6 +14,7 @@ use mavlink_io::mavlink::dialects::common::{
     HIL_STATE_QUATERNION_DATA, MISSION_CURRENT_DATA, MavCmd, MavModeFlag, MavResult,
     MavSysStatusSensor, MissionState,
 };
+use mavlink_io::units::{deg_from_e7, m_from_cm, m_from_mm};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 use clap::Parser;
@@ -310,24 +311,16 @@ fn on_vehicle(
 /// the vehicle first rests).
 fn truth_sample(s: &HIL_STATE_QUATERNION_DATA, home: &Geodetic) -> TruthSample {
     let here = Geodetic {
-        lat_deg: f64::from(s.lat) * 1e-7,
-        lon_deg: f64::from(s.lon) * 1e-7,
-        alt_amsl_m: f64::from(s.alt) * 1e-3,
+        lat_deg: deg_from_e7(s.lat),
+        lon_deg: deg_from_e7(s.lon),
+        alt_amsl_m: m_from_mm(s.alt),
     };
-    let q = UnitQuaternion::from_quaternion(Quaternion::new(
-        f64::from(s.attitude_quaternion[0]),
-        f64::from(s.attitude_quaternion[1]),
-        f64::from(s.attitude_quaternion[2]),
-        f64::from(s.attitude_quaternion[3]),
-    ));
+    let [w, x, y, z] = s.attitude_quaternion.map(f64::from);
+    let q = UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z));
     TruthSample {
         t_s: s.time_usec as f64 * 1e-6,
         pos_ned_m: home.ned_to(&here),
-        vel_ned_mps: Vector3::new(
-            f64::from(s.vx) * 0.01,
-            f64::from(s.vy) * 0.01,
-            f64::from(s.vz) * 0.01,
-        ),
+        vel_ned_mps: Vector3::new(m_from_cm(s.vx), m_from_cm(s.vy), m_from_cm(s.vz)),
         tilt_deg: super::tilt_deg(&q),
     }
 }
