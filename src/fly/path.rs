@@ -4,7 +4,7 @@
 
 use airframe::frames::Geodetic;
 use autopilot::navigator::NavigatorParams;
-use missions::{Altitude, GlobalPosition, Mission, MissionItem};
+use missions::{GlobalPosition, Mission, MissionItem};
 use nalgebra::Vector3;
 
 /// Simulated time allowed beyond what the plan needs at cruise speed: arming, the
@@ -173,15 +173,10 @@ fn leg_s(a: &Vector3<f64>, b: &Vector3<f64>, speed: f64, nav: &NavigatorParams) 
     (d.xy().norm() / speed).max(d.z.abs() / vertical_rate)
 }
 
-/// An item's altitude above home, m (for reports).
-pub fn above_home_m(alt: &Altitude, home: &Geodetic) -> f64 {
-    alt.amsl_m(home.alt_amsl_m) - home.alt_amsl_m
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use missions::Waypoint;
+    use missions::{Altitude, Waypoint};
 
     fn wp(home: &Geodetic, n: f64, e: f64, up: f64) -> MissionItem {
         let g = home.offset_ned(&Vector3::new(n, e, 0.0));

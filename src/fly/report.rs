@@ -267,9 +267,6 @@ impl Recorder {
         self.disarmed_after_flight_s.is_some()
     }
 
-    pub fn items_reached(&self) -> &[Reached] {
-        &self.reached
-    }
 
     /// The report, with the verdict: completed when every item was reached in order (the
     /// mission said done), the vehicle landed and disarmed, no failsafe acted, and the
