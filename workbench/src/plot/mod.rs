@@ -1,0 +1,4 @@
+//! PNG plots with `plotters`, drawn with the font embedded in the binary (no system font
+//! libraries).
+
+pub mod font;
