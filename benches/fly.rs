@@ -12,6 +12,7 @@ fn fly_survey(c: &mut Criterion) {
     let args = match Cli::try_parse_from(["quadsitl", "fly", PLAN, "--in-process"]) {
         Ok(Cli {
             command: Some(Command::Fly(a)),
+            ..
         }) => a,
         _ => panic!("the fly arguments parse"),
     };

@@ -58,8 +58,9 @@ pub struct Server {
 /// Runs the autopilot until killed.
 pub fn run(args: &AutopilotArgs) -> Result<std::convert::Infallible, String> {
     let mut server = Server::new(args)?;
-    eprintln!(
-        "autopilot: vehicle {} on HIL {}; GCS 127.0.0.1:{} → {}; API {}:{} → 127.0.0.1:{}",
+    tracing::info!(
+        target: "autopilot",
+        "vehicle {} on HIL {}; GCS 127.0.0.1:{} → {}; API {}:{} → 127.0.0.1:{}",
         server.gcs.system_id(),
         hil_description(args),
         ports::gcs_local_port(args.instance),
@@ -90,7 +91,7 @@ impl Server {
         let mut store = ParamStore::for_airframe(&airframe)
             .map_err(|e| format!("{}: [params]: {e}", args.airframe))?;
         for w in params_file::load(&params_path, &mut store).map_err(|e| e.to_string())? {
-            eprintln!("autopilot: warning: {w}");
+            tracing::warn!(target: "autopilot::params", "{w}");
         }
         for o in &args.links.param_overrides {
             store
@@ -192,7 +193,7 @@ impl Server {
             if let Err(e) = polled {
                 // Nothing on the wire may stop the autopilot: report once, keep serving.
                 if !said_hil_error {
-                    eprintln!("autopilot: HIL link: {e} (continuing)");
+                    tracing::warn!(target: "autopilot::hil", "HIL link: {e} (continuing)");
                     said_hil_error = true;
                 }
                 std::thread::sleep(Duration::from_millis(1));
@@ -303,7 +304,14 @@ impl Server {
     /// command while the simulation holds).
     fn flush_notices(&mut self) {
         for notice in self.vehicle.take_notices() {
-            eprintln!("autopilot: {}", notice.text);
+            use autopilot::commander::Severity::*;
+            match notice.severity {
+                Emergency | Critical => {
+                    tracing::error!(target: "autopilot::notice", "{}", notice.text)
+                }
+                Warning => tracing::warn!(target: "autopilot::notice", "{}", notice.text),
+                Notice | Info => tracing::info!(target: "autopilot::notice", "{}", notice.text),
+            }
             self.gcs.notice(&notice);
         }
     }
@@ -320,7 +328,7 @@ impl Server {
     /// Persists the parameters after a change; a failure is said, not fatal.
     fn save_params(&mut self) {
         if let Err(e) = params_file::save(&self.params_path, &self.store) {
-            eprintln!("autopilot: warning: {e}");
+            tracing::warn!(target: "autopilot::params", "{e}");
         }
     }
 }

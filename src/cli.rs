@@ -16,6 +16,11 @@ use crate::init::InitOverrides;
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// Diagnostics shown: error | warn | info | debug | trace, or a filter in `RUST_LOG`'s
+    /// syntax (`info,autopilot::hil=debug`); default `RUST_LOG`, else info. The SITL's
+    /// children inherit it.
+    #[arg(long, global = true, value_name = "FILTER")]
+    pub log_level: Option<String>,
 }
 
 /// The subcommands.

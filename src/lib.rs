@@ -6,6 +6,7 @@ pub mod autopilot_edge;
 pub mod autopilot_server;
 pub mod bench;
 pub mod cli;
+pub mod diagnostics;
 pub mod feed;
 pub mod fly;
 pub mod gcs;

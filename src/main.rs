@@ -7,6 +7,7 @@ use quadsitl::{autopilot_server, bench, fly, mission_cmd, plant_cmd, plant_serve
 
 fn main() {
     let cli = Cli::try_parse().unwrap_or_else(|e| one_line(e));
+    start_diagnostics(cli.log_level.as_deref());
     match cli.command {
         None => std::process::exit(sitl::run(&default_sitl_args())),
         Some(Command::Sitl(args)) => std::process::exit(sitl::run(&args)),
@@ -22,6 +23,17 @@ fn main() {
             None => serve_plant(&p.serve),
         },
     }
+}
+
+/// Installs the diagnostics subscriber. A `--log-level` becomes `RUST_LOG` for the processes
+/// this one starts, so a SITL's children show what the launcher was asked to.
+fn start_diagnostics(log_level: Option<&str>) {
+    let filter = quadsitl::diagnostics::filter(log_level).unwrap_or_else(|e| fail(e));
+    if let Some(spec) = log_level {
+        // SAFETY: no other thread exists yet, so none reads the environment meanwhile.
+        unsafe { std::env::set_var("RUST_LOG", spec) };
+    }
+    quadsitl::diagnostics::install(filter);
 }
 
 /// A command line clap refused, as one line and exit code 2 (help and version as clap
@@ -70,7 +82,9 @@ fn replay(r: cli::ReplayArgs) {
         core: r.core,
     };
     match replay::run(&job) {
-        Ok(rows) => eprintln!("quadsitl: wrote {rows} rows to {}", job.out.display()),
+        Ok(rows) => {
+            tracing::info!(target: "quadsitl", "wrote {rows} rows to {}", job.out.display())
+        }
         Err(e) => fail(e),
     }
 }

@@ -85,8 +85,9 @@ pub fn serve(mut plant: Plant, opts: ServeOptions) -> Result<std::convert::Infal
     } else {
         Link::Udp(UdpLink::bind(addr, seq).map_err(|e| format!("udp {addr}: {e}"))?)
     };
-    eprintln!(
-        "plant: {} on {} {addr}, waiting for an autopilot (it runs free at real time from its first heartbeat until its first answer, then in lockstep)",
+    tracing::info!(
+        target: "plant",
+        "{} on {} {addr}, waiting for an autopilot (it runs free at real time from its first heartbeat until its first answer, then in lockstep)",
         plant.airframe().name,
         if opts.tcp { "tcp" } else { "udp" }
     );
@@ -129,7 +130,7 @@ impl Server {
             if let Err(e) = polled {
                 // Nothing on the wire may stop the plant: report once and keep serving.
                 if !self.said_link_error {
-                    eprintln!("plant: HIL link: {e} (continuing)");
+                    tracing::warn!(target: "plant::hil", "HIL link: {e} (continuing)");
                     self.said_link_error = true;
                 }
                 std::thread::sleep(Duration::from_millis(1));
@@ -193,7 +194,7 @@ impl Server {
     /// Say once that the paired autopilot has gone silent.
     fn watch_silence(&mut self, now: Instant) {
         if now.duration_since(self.partner_heard) > PARTNER_TIMEOUT && !self.said_silent {
-            eprintln!("plant: the autopilot went silent; holding the simulation");
+            tracing::warn!(target: "plant::hil", "the autopilot went silent; holding the simulation");
             self.said_silent = true;
         }
     }
@@ -228,7 +229,7 @@ impl Server {
             Some(p) if p == from => self.partner_heard = now,
             Some(_) if now.duration_since(self.partner_heard) < PARTNER_TIMEOUT => {}
             _ => {
-                eprintln!("plant: paired with the autopilot at {from}");
+                tracing::info!(target: "plant::hil", "paired with the autopilot at {from}");
                 self.partner = Some(from);
                 self.partner_heard = now;
                 self.said_silent = false;
@@ -369,8 +370,9 @@ impl Server {
 
 /// One line per fault change, as it takes effect in simulated time.
 fn log_fault(time_us: u64, fault: &sim_plant::faults::Fault, how: &str) {
-    eprintln!(
-        "plant: fault applied at t = {:.3} s: {fault:?}{how}",
+    tracing::info!(
+        target: "plant::fault",
+        "fault applied at t = {:.3} s: {fault:?}{how}",
         time_us as f64 * 1e-6
     );
 }
@@ -380,8 +382,9 @@ fn log_scheduled_faults(plant: &mut Plant) {
     for fired in plant.take_fired_faults() {
         match fired.result {
             Ok(()) => log_fault(fired.time_us, &fired.fault, " (scheduled)"),
-            Err(e) => eprintln!(
-                "plant: scheduled fault refused at t = {:.3} s: {:?}: {e}",
+            Err(e) => tracing::warn!(
+                target: "plant::fault",
+                "scheduled fault refused at t = {:.3} s: {:?}: {e}",
                 fired.time_us as f64 * 1e-6,
                 fired.fault
             ),

@@ -68,7 +68,7 @@ pub fn run(args: &SitlArgs) -> i32 {
             } else {
                 "SIGTERM"
             };
-            eprintln!("quadsitl: stopping ({name})");
+            tracing::info!(target: "quadsitl", "stopping ({name})");
             pair.stop();
             return 0;
         }
@@ -92,7 +92,7 @@ pub fn run(args: &SitlArgs) -> i32 {
             Phase::AutopilotStarting(since) => {
                 let port = ports::api_local_port(instance);
                 if is_open_or_late(port, Transport::Udp, since, "autopilot", "API") {
-                    eprintln!("{}", where_to_connect(args));
+                    tracing::info!(target: "quadsitl", "{}", where_to_connect(args));
                     phase = Phase::Running;
                 }
             }
@@ -144,8 +144,9 @@ fn is_open_or_late(port: u16, transport: Transport, since: Instant, who: &str, w
         Some(true) | None => true,
         Some(false) if since.elapsed() < READY_WAIT => false,
         Some(false) => {
-            eprintln!(
-                "quadsitl: the {who} has not opened its {what} port {port} after {} s; going on",
+            tracing::warn!(
+                target: "quadsitl",
+                "the {who} has not opened its {what} port {port} after {} s; going on",
                 READY_WAIT.as_secs()
             );
             true
@@ -168,7 +169,7 @@ fn where_to_connect(args: &SitlArgs) -> String {
     };
     let hil = if args.plant.tcp { "tcp" } else { "udp" };
     format!(
-        "quadsitl: vehicle {} (instance {i}): {gcs}; MAVSDK udpin://0.0.0.0:{api}; \
+        "vehicle {} (instance {i}): {gcs}; MAVSDK udpin://0.0.0.0:{api}; \
          pymavlink udpin:0.0.0.0:{api}; HIL on {hil} 127.0.0.1:{}",
         ports::system_id(i),
         ports::hil_port(i)

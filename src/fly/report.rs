@@ -267,7 +267,6 @@ impl Recorder {
         self.disarmed_after_flight_s.is_some()
     }
 
-
     /// The report, with the verdict: completed when every item was reached in order (the
     /// mission said done), the vehicle landed and disarmed, no failsafe acted, and the
     /// touchdown was no crash. `stopped` is why the flight ended early, if it did.

@@ -39,6 +39,9 @@ mod tests {
             root.present().unwrap();
         }
         let inked = pixels.iter().filter(|&&p| p < 128).count();
-        assert!(inked > 100, "only {inked} dark subpixels: the text was not drawn");
+        assert!(
+            inked > 100,
+            "only {inked} dark subpixels: the text was not drawn"
+        );
     }
 }
