@@ -322,14 +322,17 @@ impl Server {
     fn publish(&mut self, now: Instant) {
         let Some(partner) = self.partner else { return };
         let sensors = self.frames.build(&mut self.plant, &mut self.frame);
+        let time_us = sensors.time_us;
+        // The paired autopilot's own truth streams (it logs them) ride in the frame's
+        // datagram, after the frame's messages: no wake-up of their own.
+        self.send_truth(time_us, Some(partner));
         let _ = self.link.send_batch_to(partner, &self.frame);
         self.feed.plant_frame(&PlantFrame {
             plant: &self.plant,
             sensors: &sensors,
         });
-        let time_us = sensors.time_us;
         self.lockstep.publish(time_us, now);
-        self.send_truth(time_us);
+        self.send_truth(time_us, None);
     }
 
     fn resend(&mut self, now: Instant) {
@@ -340,28 +343,39 @@ impl Server {
         }
     }
 
-    fn send_truth(&mut self, time_us: u64) {
+    /// The truth streams due at `time_us`: with `into_frame`, only the paired autopilot's,
+    /// appended to the frame about to go out; without, every other peer's, each sent now.
+    fn send_truth(&mut self, time_us: u64, into_frame: Option<SocketAddr>) {
         if self.truth_streams.iter().all(|s| s.next_us > time_us) {
             return;
         }
         let mut state = None;
         let mut escs = Vec::new();
         for s in &mut self.truth_streams {
-            if s.next_us > time_us {
+            let partners = Some(s.peer) == self.partner;
+            if s.next_us > time_us || partners != into_frame.is_some() {
                 continue;
             }
             if s.msg_id == ESC_STATUS_DATA::ID {
                 if escs.is_empty() {
                     plant_edge::esc_status(&self.plant, time_us, &mut escs);
                 }
-                let _ = self.link.send_batch_to(s.peer, &escs);
+                if into_frame.is_some() {
+                    self.frame.extend(escs.iter().cloned());
+                } else {
+                    let _ = self.link.send_batch_to(s.peer, &escs);
+                }
             } else {
                 let msg = state.get_or_insert_with(|| {
                     MavMessage::HIL_STATE_QUATERNION(plant_edge::hil_state_quaternion(
                         &self.plant.truth(),
                     ))
                 });
-                let _ = self.link.send_to(s.peer, msg);
+                if into_frame.is_some() {
+                    self.frame.push(msg.clone());
+                } else {
+                    let _ = self.link.send_to(s.peer, msg);
+                }
             }
             s.next_us = time_us + s.interval_us - (time_us - s.next_us) % s.interval_us;
         }

@@ -26,5 +26,5 @@ pub use lockstep::{AnswerVerdict, LockstepClient, LockstepServer, SensorVerdict}
 pub use mavlink;
 pub use signing::{Signing, parse_key_hex};
 pub use tcp::{TcpClientLink, TcpServerLink};
-pub use udp::{MAX_BATCH_BYTES, UdpLink};
+pub use udp::{Direction, MAX_BATCH_BYTES, Tap, UdpLink};
 pub use wire::{Received, TxStats};

@@ -30,8 +30,23 @@ pub const MAX_BATCH_BYTES: usize = 1400;
 /// Datagrams taken per `poll` at most, so one busy peer cannot starve the caller's loop.
 const MAX_DATAGRAMS_PER_POLL: usize = 256;
 
+/// Which way a datagram went, for a [`Tap`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    /// Arrived from a peer (before decoding: garbage too).
+    Received,
+    /// Sent by this link (one datagram of one or more frames).
+    Sent,
+}
+
+/// Sees every datagram a link sends and every one it receives, as bytes on the wire (a
+/// `.tlog` recorder). Called on the link's own thread: it must not block.
+pub trait Tap: Send {
+    /// One datagram, whole.
+    fn datagram(&mut self, direction: Direction, bytes: &[u8]);
+}
+
 /// A MAVLink endpoint on one UDP socket.
-#[derive(Debug)]
 pub struct UdpLink {
     socket: UdpSocket,
     /// The socket's `SO_RCVTIMEO` as last set (`None`: never set, blocks forever).
@@ -42,6 +57,18 @@ pub struct UdpLink {
     remote: Option<SocketAddr>,
     /// The peer the socket is connected to (see [`UdpLink::connect_remote`]).
     connected: Option<SocketAddr>,
+    tap: Option<Box<dyn Tap>>,
+}
+
+impl std::fmt::Debug for UdpLink {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("UdpLink")
+            .field("socket", &self.socket)
+            .field("partner", &self.partner)
+            .field("remote", &self.remote)
+            .field("tapped", &self.tap.is_some())
+            .finish_non_exhaustive()
+    }
 }
 
 crate::wire::link_common!(UdpLink, wire);
@@ -58,7 +85,13 @@ impl UdpLink {
             partner: None,
             remote: None,
             connected: None,
+            tap: None,
         })
+    }
+
+    /// Hands every datagram sent and received from now on to `tap` too (`None`: no more).
+    pub fn set_tap(&mut self, tap: Option<Box<dyn Tap>>) {
+        self.tap = tap;
     }
 
     /// Speaks first to `remote` until a partner writes back (PX4's GCS and API links).
@@ -158,8 +191,11 @@ impl UdpLink {
 
     /// Sends `msgs` to `to`, packed as [`send_batch`](Self::send_batch) packs them.
     pub fn send_batch_to(&mut self, to: SocketAddr, msgs: &[Message]) -> Result<(), LinkError> {
-        let (socket, connected) = (&self.socket, self.connected);
+        let (socket, connected, tap) = (&self.socket, self.connected, &mut self.tap);
         self.wire.send_packed(msgs, MAX_BATCH_BYTES, |bytes| {
+            if let Some(tap) = tap {
+                tap.datagram(Direction::Sent, bytes);
+            }
             send_datagram(socket, connected, to, bytes)
         })
     }
@@ -178,6 +214,9 @@ impl UdpLink {
         for _ in 0..MAX_DATAGRAMS_PER_POLL {
             match raw::recv_from(&self.socket, &mut self.rx, dontwait, self.connected) {
                 Ok((len, from)) => {
+                    if let Some(tap) = &mut self.tap {
+                        tap.datagram(Direction::Received, &self.rx[..len]);
+                    }
                     let accepted = self.wire.decode_datagram(from, &self.rx[..len], out);
                     if accepted > 0 && self.partner.is_none() {
                         self.partner = Some(from);
