@@ -7,12 +7,14 @@
 
 mod dataset;
 mod format;
+mod logger;
 mod reader;
 mod row;
 mod writer;
 
 pub use dataset::Dataset;
 pub use format::{Field, Format, FormatField, Type};
+pub use logger::{Logger, Stats};
 pub use reader::{ChangedParam, Damage, Dropout, Log, Logged, Value};
 pub use row::{ROW_BYTES, Row};
 pub use writer::Writer;
@@ -129,6 +131,9 @@ pub enum Error {
     /// A message body longer than ULog's u16 size field.
     #[error("ulog: message body of {0} bytes exceeds 65535")]
     TooLong(usize),
+    /// The logger thread is gone (it hit an I/O error, reported by `close`).
+    #[error("ulog: logger thread stopped")]
+    LoggerStopped,
     /// Not a ULog file.
     #[error("ulog: bad magic or truncated header")]
     NotUlog,
