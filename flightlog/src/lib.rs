@@ -3,4 +3,5 @@
 
 #![warn(missing_docs)]
 
+pub mod tlog;
 pub mod ulog;
