@@ -62,7 +62,8 @@ pub struct Reader<'a> {
     bytes: &'a [u8],
     at: usize,
     stop: Option<Stop>,
-    skipped: usize,
+    bad_crc: usize,
+    undecodable: usize,
 }
 
 impl<'a> Reader<'a> {
@@ -72,7 +73,8 @@ impl<'a> Reader<'a> {
             bytes,
             at: 0,
             stop: None,
-            skipped: 0,
+            bad_crc: 0,
+            undecodable: 0,
         }
     }
 
@@ -81,9 +83,15 @@ impl<'a> Reader<'a> {
         self.stop
     }
 
-    /// Frames [`Reader::messages`] skipped: bad CRC or not in the common dialect.
-    pub fn skipped(&self) -> usize {
-        self.skipped
+    /// Frames [`Reader::messages`] skipped because their CRC did not match.
+    pub fn bad_crc(&self) -> usize {
+        self.bad_crc
+    }
+
+    /// Frames [`Reader::messages`] skipped because the common dialect lacks their message
+    /// (ArduPilot's own, say; their CRC cannot be checked without it) or a field's value.
+    pub fn undecodable(&self) -> usize {
+        self.undecodable
     }
 
     /// The next raw record, `(time_us, frame)`.
@@ -114,13 +122,15 @@ impl<'a> Reader<'a> {
         Some((u64::from_be_bytes(t), frame))
     }
 
-    /// The next record decoded in the common dialect, skipping frames that fail their CRC.
+    /// The next record decoded in the common dialect, skipping (and counting) frames that
+    /// fail their CRC or that the dialect cannot decode.
     pub fn next_message(&mut self) -> Option<(u64, MavHeader, MavMessage)> {
         loop {
             let (time_us, frame) = self.next_frame()?;
             match decode(frame) {
-                Some((header, message)) => return Some((time_us, header, message)),
-                None => self.skipped += 1,
+                Ok((header, message)) => return Some((time_us, header, message)),
+                Err(Skip::BadCrc) => self.bad_crc += 1,
+                Err(Skip::Undecodable) => self.undecodable += 1,
             }
         }
     }
@@ -159,44 +169,63 @@ fn frame_len(b: &[u8]) -> Result<usize, StopAt> {
     }
 }
 
-/// Checks the CRC and decodes; `None` for a bad CRC or a message the dialect lacks.
-fn decode(frame: &[u8]) -> Option<(MavHeader, MavMessage)> {
-    match frame[0] {
-        STX_V1 => {
-            let mut raw = MAVLinkV1MessageRaw::new();
-            raw.as_mut_slice()
-                .get_mut(..frame.len())?
-                .copy_from_slice(frame);
-            if !raw.has_valid_crc::<MavMessage>() {
-                return None;
-            }
-            let header = MavHeader {
-                system_id: u32::from(raw.system_id()),
-                component_id: raw.component_id(),
-                sequence: raw.sequence(),
-            };
-            let message = MavMessage::parse(
-                MavlinkVersion::V1,
-                u32::from(raw.message_id()),
-                raw.payload(),
-            );
-            Some((header, message.ok()?))
-        }
-        _ => {
-            let mut raw = MAVLinkV2MessageRaw::new();
-            raw.as_mut_slice()
-                .get_mut(..frame.len())?
-                .copy_from_slice(frame);
-            if !raw.has_valid_crc::<MavMessage>() {
-                return None;
-            }
-            let header = MavHeader {
-                system_id: raw.system_id(),
-                component_id: raw.component_id(),
-                sequence: raw.sequence(),
-            };
-            let message = MavMessage::parse(MavlinkVersion::V2, raw.message_id(), raw.payload());
-            Some((header, message.ok()?))
-        }
+enum Skip {
+    BadCrc,
+    Undecodable,
+}
+
+/// Checks the CRC and decodes in the common dialect.
+fn decode(frame: &[u8]) -> Result<(MavHeader, MavMessage), Skip> {
+    // `frame_len` measured the frame, so it fits the raw buffers; refusing is cheaper than
+    // proving it.
+    if frame[0] == STX_V1 {
+        let mut raw = MAVLinkV1MessageRaw::new();
+        let dst = raw.as_mut_slice().get_mut(..frame.len());
+        dst.ok_or(Skip::BadCrc)?.copy_from_slice(frame);
+        let header = MavHeader {
+            system_id: u32::from(raw.system_id()),
+            component_id: raw.component_id(),
+            sequence: raw.sequence(),
+        };
+        let id = u32::from(raw.message_id());
+        let crc_ok = raw.has_valid_crc::<MavMessage>();
+        finish(MavlinkVersion::V1, header, id, raw.payload(), crc_ok)
+    } else {
+        let mut raw = MAVLinkV2MessageRaw::new();
+        let dst = raw.as_mut_slice().get_mut(..frame.len());
+        dst.ok_or(Skip::BadCrc)?.copy_from_slice(frame);
+        let header = MavHeader {
+            system_id: raw.system_id(),
+            component_id: raw.component_id(),
+            sequence: raw.sequence(),
+        };
+        let crc_ok = raw.has_valid_crc::<MavMessage>();
+        finish(
+            MavlinkVersion::V2,
+            header,
+            raw.message_id(),
+            raw.payload(),
+            crc_ok,
+        )
     }
+}
+
+fn finish(
+    version: MavlinkVersion,
+    header: MavHeader,
+    id: u32,
+    payload: &[u8],
+    crc_ok: bool,
+) -> Result<(MavHeader, MavMessage), Skip> {
+    // Without its message's CRC extra byte a frame cannot be checked, so an id the dialect
+    // lacks is not called a CRC failure.
+    if MavMessage::default_message_from_id(id).is_none() {
+        return Err(Skip::Undecodable);
+    }
+    if !crc_ok {
+        return Err(Skip::BadCrc);
+    }
+    MavMessage::parse(version, id, payload)
+        .map(|m| (header, m))
+        .map_err(|_| Skip::Undecodable)
 }

@@ -82,7 +82,7 @@ fn frames_and_messages_round_trip() {
     let mut reader = Reader::new(&bytes);
     let messages: Vec<_> = reader.messages().collect();
     assert_eq!(messages.len(), 7);
-    assert_eq!(reader.skipped(), 0);
+    assert_eq!((reader.bad_crc(), reader.undecodable()), (0, 0));
     let (t, h, m) = &messages[3];
     assert_eq!(*t, records[3].0);
     assert_eq!(h.sequence, 3);
@@ -102,7 +102,7 @@ fn bad_crc_is_skipped_and_reading_goes_on() {
     bytes[second + 8 + 12] ^= 0xFF;
     let mut reader = Reader::new(&bytes);
     assert_eq!(reader.messages().count(), 6);
-    assert_eq!(reader.skipped(), 1);
+    assert_eq!((reader.bad_crc(), reader.undecodable()), (1, 0));
     assert_eq!(reader.stop(), None);
 }
 
@@ -151,4 +151,15 @@ fn garbage_stops_without_panicking() {
         let mut reader = Reader::new(&noise);
         let _ = reader.messages().count();
     }
+}
+
+#[test]
+fn messages_outside_the_common_dialect_are_counted_apart() {
+    let (mut bytes, records) = sample();
+    // Rewrite the first frame's message id to one common lacks (ArduPilot's AHRS, 163),
+    // CRC left as it was: not decodable, and not called a CRC failure.
+    bytes[8 + 7] = 163;
+    let mut reader = Reader::new(&bytes);
+    assert_eq!(reader.messages().count(), records.len() - 1);
+    assert_eq!((reader.bad_crc(), reader.undecodable()), (0, 1));
 }
