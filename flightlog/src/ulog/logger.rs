@@ -21,7 +21,7 @@ pub const TEXT_BYTES: usize = 128;
 /// Records written and dropped.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Stats {
-    /// Records the thread wrote.
+    /// Records (data rows, logged strings, parameters) the thread wrote.
     pub written: u64,
     /// Records dropped because the queue was full (or the thread had stopped).
     pub dropped: u64,
@@ -202,7 +202,8 @@ impl Logger {
             .find(|(name, _)| name == topic)
             .map(|&(_, size)| size)
             .ok_or_else(|| Error::UnknownTopic(topic.to_owned()))?;
-        let id = MsgId(self.row_sizes.len() as u16);
+        let id = u16::try_from(self.row_sizes.len()).map_err(|_| Error::TooManySubscriptions)?;
+        let id = MsgId(id);
         let tx = self.tx.as_ref().ok_or(Error::LoggerStopped)?;
         let envelope = Envelope {
             gap: self.gap.take(),
@@ -275,4 +276,31 @@ fn run<W: Write>(
         }
     }
     writer.flush()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gaps_last_at_least_a_millisecond_rounded_up() {
+        let one = Gap::add(None, 5_000);
+        assert_eq!((one.count, one.duration_ms()), (1, 1));
+        let three = Gap::add(Some(Gap::add(Some(one), 7_500)), 4_000);
+        assert_eq!(
+            (three.count, three.first_us, three.last_us),
+            (3, 4_000, 7_500)
+        );
+        assert_eq!(three.duration_ms(), 4);
+    }
+
+    #[test]
+    fn long_text_is_cut_at_a_char_boundary() {
+        let s = "é".repeat(TEXT_BYTES);
+        let t = Text::new(&s);
+        assert_eq!(t.as_str().len(), TEXT_BYTES);
+        let t = Text::new(&format!("x{s}"));
+        assert_eq!(t.as_str().len(), TEXT_BYTES - 1);
+        assert!(t.as_str().starts_with("xé"));
+    }
 }

@@ -115,6 +115,9 @@ pub enum Error {
     /// Data for a message id that was never subscribed.
     #[error("ulog: message id {0} is not subscribed")]
     UnknownMsgId(u16),
+    /// More subscriptions than u16 message ids.
+    #[error("ulog: more than 65535 subscriptions")]
+    TooManySubscriptions,
     /// A format or info after the data section began, where readers no longer look.
     #[error("ulog: {0} {1:?} must come before the first subscription")]
     LateDefinition(&'static str, String),

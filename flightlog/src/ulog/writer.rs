@@ -130,7 +130,8 @@ impl<W: Write> Writer<W> {
 
     /// The id the next subscription gets.
     pub(crate) fn next_msg_id(&self) -> MsgId {
-        MsgId(self.subscriptions.len() as u16)
+        // Saturates: `subscribe_as` refuses a 65,537th subscription, as u16 ids must.
+        MsgId(u16::try_from(self.subscriptions.len()).unwrap_or(u16::MAX))
     }
 
     pub(crate) fn subscribe_as(
@@ -144,6 +145,9 @@ impl<W: Write> Writer<W> {
             .iter()
             .position(|f| f.name() == topic)
             .ok_or_else(|| Error::UnknownTopic(topic.to_owned()))?;
+        if id.0 == u16::MAX {
+            return Err(Error::TooManySubscriptions);
+        }
         if usize::from(id.0) != self.subscriptions.len() {
             return Err(Error::UnknownMsgId(id.0));
         }
@@ -196,7 +200,8 @@ impl<W: Write> Writer<W> {
         )
     }
 
-    /// Writes a dropout ('O'): `duration_ms` of data lost; longer gaps take several messages.
+    /// Writes a dropout ('O'): `duration_ms` of data lost (0 is written as 1, so the gap
+    /// shows); gaps over 65.535 s take several messages.
     pub fn dropout(&mut self, duration_ms: u32) -> Result<(), Error> {
         let mut left = duration_ms.max(1);
         while left > 0 {
