@@ -169,7 +169,7 @@ impl Logger {
             .row_sizes
             .get(usize::from(id.0))
             .ok_or(Error::UnknownMsgId(id.0))?;
-        if row.overflowed() || row.len() != want {
+        if !row.fits(want) {
             return Err(Error::RowSize {
                 topic: format!("message id {}", id.0),
                 got: row.len(),

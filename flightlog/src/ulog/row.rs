@@ -116,6 +116,11 @@ impl Row {
         self.overflowed
     }
 
+    /// Whether the row is exactly a `row_bytes` format's row (and nothing overflowed).
+    pub fn fits(&self, row_bytes: usize) -> bool {
+        !self.overflowed && self.len == row_bytes
+    }
+
     /// The timestamp the row was made with.
     pub fn timestamp_us(&self) -> u64 {
         let mut b = [0; 8];

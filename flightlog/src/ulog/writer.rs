@@ -178,7 +178,7 @@ impl<W: Write> Writer<W> {
             .get(usize::from(id.0))
             .ok_or(Error::UnknownMsgId(id.0))?;
         let want = self.formats[index].size_bytes();
-        if row.overflowed() || row.len() != want {
+        if !row.fits(want) {
             return Err(Error::RowSize {
                 topic: self.formats[index].name().to_owned(),
                 got: row.len(),
