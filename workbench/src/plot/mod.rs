@@ -2,3 +2,4 @@
 //! libraries).
 
 pub mod font;
+pub mod histogram;
