@@ -2,4 +2,5 @@
 //! Carlo campaigns behind a trial-runner trait. The root package parses the command line and
 //! calls in here; nothing here knows MAVLink or the cores' types.
 
+pub mod campaign;
 pub mod plot;
