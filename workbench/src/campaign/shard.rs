@@ -73,6 +73,27 @@ impl Shard {
         trials.saturating_sub(self.index).div_ceil(self.count)
     }
 
+    /// The shard a run flies: `--shard i/n` (`shard`) when given, else the one the
+    /// environment names (see [`Shard::from_env`]), else the whole campaign. A `--shards`
+    /// beside `--shard` must agree with its n.
+    pub fn resolve(
+        shard: Option<&str>,
+        shards: Option<u64>,
+        env: &dyn Fn(&str) -> Option<String>,
+    ) -> Result<Shard, Error> {
+        let Some(text) = shard else {
+            return Ok(Shard::from_env(env, shards)?.unwrap_or(Shard::WHOLE));
+        };
+        let shard = Shard::parse(text)?;
+        match shards {
+            Some(n) if n != shard.count => Err(Error::BadShard {
+                text: text.to_string(),
+                why: format!("--shards says {n} shards"),
+            }),
+            _ => Ok(shard),
+        }
+    }
+
     /// The shard the scheduler's environment names, `None` when it names none (the whole
     /// campaign). `env` looks a variable up (`|k| std::env::var(k).ok()` in a process);
     /// `shards` is `--shards n`. Slurm arrays give the index and count themselves
@@ -223,6 +244,29 @@ mod tests {
                 assert!(seen.iter().all(|&c| c == 1), "N {trials}, {count} shards");
             }
         }
+    }
+
+    #[test]
+    fn the_flag_comes_before_the_environment() {
+        let slurm = env_of(&[
+            ("SLURM_ARRAY_TASK_ID", "2"),
+            ("SLURM_ARRAY_TASK_COUNT", "4"),
+        ]);
+        let resolve = |shard, shards| Shard::resolve(shard, shards, &slurm);
+        assert_eq!(
+            resolve(Some("1/3"), None).unwrap(),
+            Shard { index: 1, count: 3 }
+        );
+        assert_eq!(resolve(None, None).unwrap(), Shard { index: 2, count: 4 });
+        let disagree = resolve(Some("1/3"), Some(4)).unwrap_err().to_string();
+        assert!(
+            disagree.contains("--shard '1/3': --shards says 4"),
+            "{disagree}"
+        );
+        assert_eq!(
+            Shard::resolve(None, None, &env_of(&[])).unwrap(),
+            Shard::WHOLE
+        );
     }
 
     #[test]
