@@ -27,7 +27,7 @@ pub const SUMMARY_FILE: &str = "summary.json";
 struct ShardFile {
     campaign: Campaign,
     shard: Shard,
-    /// How many lines `trials.jsonl` should have: a cut-short file shows at once.
+    /// How many lines `trials.jsonl` should have, for a reader (merge checks the trials).
     trials_in_shard: u64,
 }
 

@@ -119,7 +119,12 @@ fn four_merged_shards_write_what_the_whole_run_writes() {
     assert_eq!(merged.summary, summary);
     let merged_dir = root.join("merged");
     merged.write(&merged_dir).unwrap();
-    for file in ["summary.json", "trials.jsonl", "shard.json"] {
+    for file in [
+        "summary.json",
+        "trials.jsonl",
+        "shard.json",
+        "hist_peak_tilt_deg.png",
+    ] {
         assert_eq!(bytes(&merged_dir, file), bytes(&whole_dir, file), "{file}");
     }
     // A shard's own summary covers its trials only.
