@@ -87,11 +87,9 @@ fn difference(a: &Campaign, b: &Campaign) -> Option<String> {
     } else if a.trials != b.trials {
         differs("trials", a.trials.to_string(), b.trials.to_string())
     } else if a.duration_s != b.duration_s {
-        differs(
-            "duration_s",
-            format!("{:?}", a.duration_s),
-            format!("{:?}", b.duration_s),
-        )
+        let duration =
+            |d: Option<f64>| d.map_or("the scenario's own".to_string(), |s| format!("{s} s"));
+        differs("duration", duration(a.duration_s), duration(b.duration_s))
     } else if a.dispersion != b.dispersion {
         let json = |d| serde_json::to_string(d).unwrap_or_default();
         differs("dispersion", json(&a.dispersion), json(&b.dispersion))

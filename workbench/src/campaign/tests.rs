@@ -216,7 +216,10 @@ fn merge_refuses_shards_of_other_campaigns_or_splits() {
     assert!(other("seed", &|c| c.seed = 43).contains("seed 43, not 42"));
     assert!(other("scenario", &|c| c.scenario = "wind".into()).contains("scenario wind"));
     assert!(other("trials", &|c| c.trials = 200).contains("trials 200, not 203"));
-    assert!(other("duration", &|c| c.duration_s = None).contains("duration_s None"));
+    assert!(
+        other("duration", &|c| c.duration_s = None)
+            .contains("duration the scenario's own, not 20 s")
+    );
     let dispersion = other("dispersion", &|c| c.dispersion = Dispersion::none());
     assert!(dispersion.contains("dispersion {}"), "{dispersion}");
     assert!(other("options", &|c| c.options.clear()).contains("options {}"));
