@@ -15,6 +15,9 @@ use mavlink_io::{Link, LockstepClient, Message, SensorVerdict, Sequencer, TcpCli
 use crate::autopilot_edge::{self, FrameAssembler};
 use crate::cli::{AutopilotArgs, HilTarget};
 use crate::feed::{AutopilotFrame, FrameSink, NoFeed};
+use crate::flight_log::files::LogFiles;
+use crate::flight_log::tlog::TlogTap;
+use crate::flight_log::{FlightLog, LogStart};
 use crate::gcs::link::GcsLink;
 use crate::gcs::{AUTOPILOT_COMPONENT_ID, Effects, Gcs, WallTime};
 use crate::{params_file, ports};
@@ -53,10 +56,17 @@ pub struct Server {
     )>,
     next_gcs_poll: Instant,
     hil_frames: Vec<(MavHeader, Message)>,
+    /// With `--log`: the ULog, and when the plant's truth last came for it.
+    log: Option<FlightLog>,
+    truth_heard: Option<Instant>,
+    /// The parameters as last logged, to log each change.
+    logged_params: Vec<f64>,
 }
 
 /// Runs the autopilot until killed.
 pub fn run(args: &AutopilotArgs) -> Result<std::convert::Infallible, String> {
+    // A stop asked for (the launcher's SIGTERM, Ctrl-C) closes the logs before the exit.
+    crate::signals::install().map_err(|e| format!("cannot handle SIGINT/SIGTERM: {e}"))?;
     let mut server = Server::new(args)?;
     tracing::info!(
         target: "autopilot",
@@ -128,7 +138,7 @@ impl Server {
             IpAddr::V4(Ipv4Addr::LOCALHOST),
             ports::api_remote_port(args.instance),
         );
-        let links = vec![
+        let mut links = vec![
             GcsLink::open(
                 "GCS",
                 bind(ports::gcs_local_port(args.instance)),
@@ -148,6 +158,11 @@ impl Server {
                 args.links.stream_budget,
             )?,
         ];
+        let log = match &args.links.log {
+            Some(dir) => Some(open_logs(dir, args, &store, &airframe, &mut links)?),
+            None => None,
+        };
+        let logged_params = (0..store.len()).filter_map(|i| store.get(i)).collect();
         let now = Instant::now();
         let unix_at_origin_us = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
@@ -167,6 +182,9 @@ impl Server {
             last_heartbeat_state: None,
             next_gcs_poll: now,
             hil_frames: Vec::with_capacity(16),
+            log,
+            truth_heard: None,
+            logged_params,
         })
     }
 
@@ -186,6 +204,11 @@ impl Server {
     fn serve(&mut self) -> Result<std::convert::Infallible, String> {
         let mut said_hil_error = false;
         loop {
+            if let Some(signal) = crate::signals::requested() {
+                self.close_logs();
+                // The conventional status of a process ended by a signal.
+                std::process::exit(128 + signal);
+            }
             let mut frames = std::mem::take(&mut self.hil_frames);
             let polled = self.hil.poll_one(HIL_WAIT, &mut |_from, header, msg| {
                 frames.push((header, msg))
@@ -220,6 +243,14 @@ impl Server {
         if let Message::COMMAND_ACK(ack) = msg {
             return self.relay_plant_ack(header, ack);
         }
+        // The truth is for the log alone: the vehicle never sees it.
+        if let Message::HIL_STATE_QUATERNION(truth) = &msg {
+            if let Some(log) = &mut self.log {
+                log.truth(truth);
+                self.truth_heard = Some(now);
+            }
+            return;
+        }
         let Some(frame) = self.frames.push(&msg) else {
             return;
         };
@@ -233,12 +264,18 @@ impl Server {
                     self.vehicle.on_esc(&e);
                 }
                 let wall_us = self.wall_us_at(now);
+                crate::diagnostics::set_sim_time_us(time_us);
                 let out = self.vehicle.step(&frame.input, wall_us);
-                self.feed.autopilot_frame(&AutopilotFrame {
+                let fed = AutopilotFrame {
                     input: &frame.input,
+                    esc: frame.esc.as_ref(),
                     core: self.vehicle.core(),
                     vehicle: Some(&self.vehicle),
-                });
+                };
+                self.feed.autopilot_frame(&fed);
+                if let Some(log) = &mut self.log {
+                    log.autopilot_frame(&fed);
+                }
                 let answer = Message::HIL_ACTUATOR_CONTROLS(autopilot_edge::actuator_controls(
                     time_us,
                     out.armed,
@@ -272,6 +309,37 @@ impl Server {
         }
         if effects.params_changed {
             self.save_params();
+            self.log_param_changes();
+        }
+    }
+
+    /// Each parameter whose value differs from the one last logged, as a changed parameter.
+    fn log_param_changes(&mut self) {
+        let Some(log) = &mut self.log else { return };
+        let time_us = self.vehicle.time_us();
+        for (i, logged) in self.logged_params.iter_mut().enumerate() {
+            let (Some(info), Some(v)) = (self.store.info(i), self.store.get(i)) else {
+                continue;
+            };
+            if v != *logged {
+                *logged = v;
+                log.param_changed(time_us, info.name, info.ty, v);
+            }
+        }
+    }
+
+    /// Closes the ULog (its writer thread drains and flushes) and says what it holds.
+    fn close_logs(&mut self) {
+        let Some(log) = self.log.take() else { return };
+        let path = log.path().display().to_string();
+        match log.close() {
+            Ok(s) => tracing::info!(
+                target: "autopilot::log",
+                "{path}: {} records written, {} dropped",
+                s.written,
+                s.dropped
+            ),
+            Err(e) => tracing::error!(target: "autopilot::log", "{e}"),
         }
     }
 
@@ -282,6 +350,14 @@ impl Server {
         // The plant learns its partner from the autopilot's first datagram, a HEARTBEAT: the
         // same one the ground stations get.
         let _ = self.hil.send(&hb);
+        // A log wants the plant's truth; asked again until it comes (a restarted plant
+        // forgets).
+        let quiet = self
+            .truth_heard
+            .is_none_or(|t| t.elapsed() > 2 * HEARTBEAT_PERIOD);
+        if self.log.is_some() && quiet {
+            let _ = self.hil.send(&truth_request(self.gcs.system_id()));
+        }
     }
 
     /// After every stepped frame (`wall_us`: the client clock): streams due, events, notices.
@@ -331,4 +407,54 @@ impl Server {
             tracing::warn!(target: "autopilot::params", "{e}");
         }
     }
+}
+
+/// SET_MESSAGE_INTERVAL for HIL_STATE_QUATERNION at the log's truth rate, to the plant.
+fn truth_request(system_id: u8) -> Message {
+    use mavlink_io::mavlink::MessageData;
+    use mavlink_io::mavlink::dialects::common::{
+        COMMAND_LONG_DATA, HIL_STATE_QUATERNION_DATA, MavCmd,
+    };
+    Message::COMMAND_LONG(COMMAND_LONG_DATA {
+        target_system: system_id,
+        target_component: crate::plant_server::PLANT_COMPONENT_ID,
+        command: MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+        confirmation: 0,
+        param1: HIL_STATE_QUATERNION_DATA::ID as f32,
+        param2: crate::flight_log::TRUTH_INTERVAL_US as f32,
+        param3: 0.0,
+        param4: 0.0,
+        param5: 0.0,
+        param6: 0.0,
+        param7: 0.0,
+    })
+}
+
+/// Opens `--log DIR`'s files: the ULog, and a `.tlog` recorder on each link.
+fn open_logs(
+    dir: &std::path::Path,
+    args: &AutopilotArgs,
+    store: &ParamStore,
+    airframe: &airframe::Airframe,
+    links: &mut [GcsLink],
+) -> Result<FlightLog, String> {
+    let unix_s = crate::flight_log::files::unix_now_s();
+    let files = LogFiles::create_in(dir, args.instance, unix_s)?;
+    for (link, (name, path)) in links.iter_mut().zip(&files.tlogs) {
+        debug_assert_eq!(link.name.to_lowercase(), *name);
+        link.set_tap(Some(Box::new(TlogTap::create(path)?)));
+    }
+    let log = FlightLog::create(
+        &files.ulog,
+        &LogStart {
+            system_id: ports::system_id(args.instance),
+            airframe_name: &airframe.name,
+            rotor_count: airframe.rotors.len(),
+            params: store,
+            unix_us: unix_s * 1_000_000,
+            start_us: 0,
+        },
+    )?;
+    tracing::info!(target: "autopilot::log", "logging to {}", files.ulog.display());
+    Ok(log)
 }

@@ -183,6 +183,10 @@ pub struct FlyArgs {
     /// Instance of the two-process SITL (its ports per SPEC §2).
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=199))]
     pub instance: u16,
+    /// Write the flight's ULog (and, over MAVLink, the links' `.tlog`s) into DIR, as
+    /// `sitl --log` does.
+    #[arg(long, value_name = "DIR")]
+    pub log: Option<PathBuf>,
 }
 
 /// Options of `quadsitl bench`.
@@ -259,6 +263,11 @@ pub struct LinkArgs {
     /// simulated second whatever the speed.
     #[arg(long, default_value_t = crate::gcs::budget::STREAM_MSGS_PER_WALL_S, value_parser = parse_budget)]
     pub stream_budget: f64,
+    /// Write the flight's logs into DIR (created if missing): the autopilot's ULog (PX4's
+    /// format and topics, with the plant's truth) and a `.tlog` of each GCS/API link, named
+    /// by date, time and instance.
+    #[arg(long, value_name = "DIR")]
+    pub log: Option<PathBuf>,
 }
 
 /// A `NAME=VALUE` parameter given on the command line.

@@ -4,7 +4,7 @@
 //! format, as the HIL edges map them to MAVLink; nothing is computed for it unless it asks.
 
 use autopilot::flight::FlightCore;
-use autopilot::sensors::SensorInput;
+use autopilot::sensors::{EscReport, SensorInput};
 use autopilot::vehicle::Vehicle;
 use sim_plant::Plant;
 use sim_plant::sensors::SensorFrame;
@@ -20,6 +20,8 @@ pub struct PlantFrame<'a> {
 /// and the whole vehicle's status when a whole vehicle flies.
 pub struct AutopilotFrame<'a> {
     pub input: &'a SensorInput,
+    /// The ESCs' report that came with the frame, if one did.
+    pub esc: Option<&'a EscReport>,
     pub core: &'a FlightCore,
     pub vehicle: Option<&'a Vehicle>,
 }

@@ -43,6 +43,9 @@ pub struct Flight {
     pub planned: Vec<PlannedPoint>,
     pub seed: u64,
     pub time_limit_s: f64,
+    /// `--log DIR`.
+    pub log: Option<std::path::PathBuf>,
+    pub instance: u16,
 }
 
 /// The thrust axis's angle from vertical, deg.
@@ -99,6 +102,8 @@ pub fn prepare(args: &FlyArgs, mut plan: Plan) -> Result<Flight, String> {
         planned,
         seed: args.seed,
         time_limit_s: args.time_limit_s.unwrap_or(needed_s),
+        log: args.log.clone(),
+        instance: args.instance,
     })
 }
 

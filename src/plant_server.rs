@@ -24,7 +24,7 @@ use crate::feed::{FrameSink, NoFeed, PlantFrame};
 use crate::plant_edge::{self, FrameBuilder};
 
 /// The plant's MAVLink component id on the HIL link (the autopilot ignores it).
-const PLANT_COMPONENT_ID: u8 = 51;
+pub(crate) const PLANT_COMPONENT_ID: u8 = 51;
 /// Wall-clock silence after which the latest frame is sent again.
 const RESEND_AFTER: Duration = Duration::from_millis(20);
 /// A new peer's HEARTBEAT takes over the pairing once the old autopilot was silent this long.

@@ -216,6 +216,7 @@ impl Sim {
         let out = self.pilot.step(&frame);
         sink.autopilot_frame(&AutopilotFrame {
             input: &frame.input,
+            esc: frame.esc.as_ref(),
             core: self.pilot.core(),
             vehicle: match &self.pilot {
                 Pilot::Vehicle(v) => Some(v),

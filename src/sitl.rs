@@ -15,7 +15,6 @@ pub(crate) mod child;
 pub(crate) mod command_lines;
 pub(crate) mod pair;
 pub(crate) mod ready;
-mod signals;
 
 use std::time::{Duration, Instant};
 
@@ -23,7 +22,7 @@ pub(crate) use pair::Pair;
 use ready::Transport;
 
 use crate::cli::SitlArgs;
-use crate::ports;
+use crate::{ports, signals};
 
 /// Wall-clock period of the supervision loop.
 const POLL: Duration = Duration::from_millis(50);

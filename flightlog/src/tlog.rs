@@ -146,6 +146,29 @@ impl<'a> Reader<'a> {
     }
 }
 
+/// The MAVLink frames in one datagram, each whole, in order. Bytes that start no frame (a
+/// peer's garbage) are passed over up to the next frame marker; a frame cut off ends the
+/// datagram's frames.
+pub fn split_frames(datagram: &[u8]) -> impl Iterator<Item = &[u8]> {
+    let mut at = 0;
+    std::iter::from_fn(move || {
+        loop {
+            let rest = datagram.get(at..).filter(|r| !r.is_empty())?;
+            match frame_len(rest) {
+                Ok(len) if len <= rest.len() => {
+                    at += len;
+                    return Some(&rest[..len]);
+                }
+                Ok(_) => return None,
+                Err(_) => {
+                    let next = rest[1..].iter().position(|&b| b == STX_V1 || b == STX_V2)?;
+                    at += 1 + next;
+                }
+            }
+        }
+    })
+}
+
 type StopAt = fn(usize) -> Stop;
 
 /// A frame's whole length from its first header bytes.

@@ -163,3 +163,29 @@ fn messages_outside_the_common_dialect_are_counted_apart() {
     assert_eq!(reader.messages().count(), records.len() - 1);
     assert_eq!((reader.bad_crc(), reader.undecodable()), (0, 1));
 }
+
+#[test]
+fn a_datagram_splits_into_its_frames_past_garbage() {
+    use mavlink::dialects::common::{HEARTBEAT_DATA, MavMessage};
+    let header = mavlink::MavHeader {
+        system_id: 1,
+        component_id: 1,
+        sequence: 7,
+    };
+    let mut one = Vec::new();
+    mavlink::write_v2_msg(
+        &mut one,
+        header,
+        &MavMessage::HEARTBEAT(HEARTBEAT_DATA::default()),
+    )
+    .unwrap();
+    let mut datagram = vec![0x00, 0x42];
+    datagram.extend_from_slice(&one);
+    datagram.extend_from_slice(&one);
+    // A third frame cut off: not a frame.
+    datagram.extend_from_slice(&one[..5]);
+    let frames: Vec<&[u8]> = flightlog::tlog::split_frames(&datagram).collect();
+    assert_eq!(frames, vec![&one[..], &one[..]]);
+    assert_eq!(flightlog::tlog::split_frames(&[]).count(), 0);
+    assert_eq!(flightlog::tlog::split_frames(&[1, 2, 3]).count(), 0);
+}

@@ -169,3 +169,30 @@ fn writer_refuses_what_readers_could_not_read() {
     // Changed parameters are fine after data.
     w.param_i32("SYS_AUTOSTART", 1).unwrap();
 }
+
+#[test]
+fn nested_formats_read_back_flattened() {
+    use flightlog::ulog::{Format, Log, Row, Type, Writer};
+    let report = Format::new("esc_report").field(Type::I32, "esc_rpm");
+    let status = Format::new("esc_status")
+        .field(Type::U8, "esc_count")
+        .nested(&report, 2, "esc");
+    assert_eq!(
+        status.to_ulog_string(),
+        "esc_status:uint64_t timestamp;uint8_t esc_count;esc_report[2] esc;"
+    );
+    let mut w = Writer::new(Vec::new(), 0).unwrap();
+    w.format(&report).unwrap();
+    w.format(&status).unwrap();
+    let id = w.subscribe("esc_status", 0).unwrap();
+    let mut row = Row::new(1000);
+    row.push_u8(2);
+    for rpm in [5000, 5100] {
+        row.push_u64(1000).push_i32(rpm);
+    }
+    w.data(id, &row).unwrap();
+    let log = Log::parse(&w.into_inner().unwrap()).unwrap();
+    let d = log.dataset("esc_status", 0).unwrap();
+    assert_eq!(d.column("esc[0].esc_rpm"), Some(&[5000.0][..]));
+    assert_eq!(d.column("esc[1].esc_rpm"), Some(&[5100.0][..]));
+}

@@ -11,6 +11,8 @@ use sim_plant::Plant;
 
 use super::Flight;
 use super::report::{Recorder, Report, ReportHead, TruthSample};
+use crate::flight_log::files::{self, LogFiles};
+use crate::flight_log::{FlightLog, LogStart};
 use crate::sim::Sim;
 
 /// Flies `flight` on `plant` (built from the command line, at home on the ground).
@@ -36,13 +38,23 @@ pub fn fly(flight: &Flight, plant: Plant, frame_period_us: u64) -> Report {
     }
     vehicle.set_rally(flight.plan.rally.clone());
     vehicle.set_mission(flight.plan.mission.clone());
+    let mut log = match &flight.log {
+        Some(dir) => match open_log(dir, flight, &sim) {
+            Ok(log) => Some(log),
+            Err(e) => return refused(flight, start, e),
+        },
+        None => None,
+    };
     let mut phase = Phase::WaitReady;
     let mut last_touchdown = None;
     let stopped = loop {
         // The plant's own touchdown is exact and looked at every frame; the rest at 50 Hz,
         // the rate the two-process flight hears the truth at.
         for _ in 0..FRAMES_PER_LOOK {
-            sim.step();
+            match &mut log {
+                Some(log) => sim.step_with(log),
+                None => sim.step(),
+            }
             let td = sim.plant_mut().last_touchdown();
             if td != last_touchdown {
                 last_touchdown = td;
@@ -63,6 +75,9 @@ pub fn fly(flight: &Flight, plant: Plant, frame_period_us: u64) -> Report {
         rec.power(t_s, truth.battery.voltage_v, truth.battery.current_a);
         let v = sim.vehicle_mut().expect("the whole vehicle");
         for n in v.take_notices() {
+            if let Some(log) = &mut log {
+                log.notice(micros(t_s), &n);
+            }
             rec.message(t_s, &n.text);
         }
         for e in v.take_nav_events() {
@@ -105,7 +120,35 @@ pub fn fly(flight: &Flight, plant: Plant, frame_period_us: u64) -> Report {
             ));
         }
     };
+    if let Some(log) = log {
+        let path = log.path().display().to_string();
+        if let Err(e) = log.close() {
+            return rec.report(head(flight, start), Some(format!("the log {path}: {e}")));
+        }
+    }
     rec.report(head(flight, start), stopped)
+}
+
+fn micros(t_s: f64) -> u64 {
+    (t_s * 1e6).round() as u64
+}
+
+/// `--log DIR`'s ULog for this flight (no ground-station links in process: no `.tlog`).
+fn open_log(dir: &std::path::Path, flight: &Flight, sim: &Sim) -> Result<FlightLog, String> {
+    let unix_s = files::unix_now_s();
+    let file = LogFiles::create_in(dir, flight.instance, unix_s)?.ulog;
+    let store = autopilot::params::ParamStore::new(flight.params.clone());
+    FlightLog::create(
+        &file,
+        &LogStart {
+            system_id: crate::ports::system_id(flight.instance),
+            airframe_name: &flight.autopilot_airframe.name,
+            rotor_count: flight.autopilot_airframe.rotors.len(),
+            params: &store,
+            unix_us: unix_s * 1_000_000,
+            start_us: (sim.time_s() * 1e6) as u64,
+        },
+    )
 }
 
 fn head(flight: &Flight, start: Instant) -> ReportHead {

@@ -57,7 +57,8 @@ pub fn fly(flight: &Flight, plant_args: PlantArgs) -> Result<Report, Failed> {
         plant_args.instance
     ));
     let _ = std::fs::remove_file(&params);
-    let args = sitl_args(plant_args, params.clone())?;
+    let mut args = sitl_args(plant_args, params.clone())?;
+    args.links.log = flight.log.clone();
     let result = run(flight, &exe, &args);
     let _ = std::fs::remove_file(&params);
     result

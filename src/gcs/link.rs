@@ -114,6 +114,11 @@ impl GcsLink {
         }
     }
 
+    /// Hands every datagram of this link to `tap` too (a `.tlog` recorder).
+    pub fn set_tap(&mut self, tap: Option<Box<dyn mavlink_io::Tap>>) {
+        self.link.set_tap(tap);
+    }
+
     /// Installs (or removes) a signing key.
     pub fn set_signing(&mut self, key: Option<[u8; 32]>, link_id: u8) {
         self.link.set_signing(key.map(|k| Signing::new(k, link_id)));

@@ -73,11 +73,13 @@ pub fn autopilot(args: &SitlArgs) -> Vec<OsString> {
     for o in &l.param_overrides {
         flag("param", format!("{}={}", o.name, o.value));
     }
-    if let Some(path) = &l.params {
-        // A path need not be UTF-8, so this one is built as an OsString.
-        let mut arg = OsString::from("--params=");
-        arg.push(path);
-        out.push(arg);
+    // A path need not be UTF-8, so these are built as OsStrings.
+    for (flag, path) in [("--params=", &l.params), ("--log=", &l.log)] {
+        if let Some(path) = path {
+            let mut arg = OsString::from(flag);
+            arg.push(path);
+            out.push(arg);
+        }
     }
     out
 }

@@ -102,11 +102,42 @@ impl Type {
     }
 }
 
+/// What a written field's elements are: a scalar, or another format nested in this one
+/// (PX4's `esc_report[8] esc` in `esc_status`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum FieldType {
+    /// A scalar type.
+    Scalar(Type),
+    /// Another format's rows.
+    Nested {
+        /// The nested format's name.
+        format: String,
+        /// Bytes of one element.
+        size_bytes: usize,
+    },
+}
+
+impl FieldType {
+    fn size_bytes(&self) -> usize {
+        match self {
+            FieldType::Scalar(t) => t.size_bytes(),
+            FieldType::Nested { size_bytes, .. } => *size_bytes,
+        }
+    }
+
+    fn name(&self) -> &str {
+        match self {
+            FieldType::Scalar(t) => t.c_name(),
+            FieldType::Nested { format, .. } => format,
+        }
+    }
+}
+
 /// One field of a format: a scalar or a fixed-length array of one.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Field {
     /// Element type.
-    pub ty: Type,
+    pub ty: FieldType,
     /// Array length, `None` for a scalar.
     pub array_len: Option<usize>,
     /// Field name.
@@ -140,7 +171,7 @@ impl Format {
     /// Appends a scalar field.
     pub fn field(mut self, ty: Type, name: &str) -> Format {
         self.fields.push(Field {
-            ty,
+            ty: FieldType::Scalar(ty),
             array_len: None,
             name: name.to_owned(),
         });
@@ -150,7 +181,21 @@ impl Format {
     /// Appends an array field, e.g. `float[4] q`.
     pub fn array(mut self, ty: Type, len: usize, name: &str) -> Format {
         self.fields.push(Field {
-            ty,
+            ty: FieldType::Scalar(ty),
+            array_len: Some(len),
+            name: name.to_owned(),
+        });
+        self
+    }
+
+    /// Appends `len` elements of the format `inner` (whose own format must be written too),
+    /// e.g. `esc_report[8] esc`; readers flatten them as `esc[0].esc_rpm`.
+    pub fn nested(mut self, inner: &Format, len: usize, name: &str) -> Format {
+        self.fields.push(Field {
+            ty: FieldType::Nested {
+                format: inner.name.clone(),
+                size_bytes: inner.size_bytes(),
+            },
             array_len: Some(len),
             name: name.to_owned(),
         });
@@ -176,7 +221,7 @@ impl Format {
     pub fn to_ulog_string(&self) -> String {
         let mut s = format!("{}:", self.name);
         for f in &self.fields {
-            s.push_str(f.ty.c_name());
+            s.push_str(f.ty.name());
             if let Some(n) = f.array_len {
                 s.push_str(&format!("[{n}]"));
             }

@@ -1,15 +1,17 @@
 //! A ULog writer on its own thread behind a bounded queue, for the flight loop.
 //!
-//! The producer never blocks and never allocates per record: records are fixed-size and go
-//! through `try_send` on a `sync_channel`, whose slots are allocated once. A record that finds
-//! the queue full is dropped and counted; the next record that gets through carries the
-//! gap, and the thread writes a dropout ('O') for it before that record, so every drop shows
-//! in the file.
+//! The producer never blocks and never allocates per record: records are fixed-size and
+//! gather in a batch, which goes through `try_send` on a `sync_channel` when full; the
+//! thread hands each emptied batch back for reuse, so after the first few no batch is
+//! allocated either. One hand-over per [`BATCH_RECORDS`] records keeps the thread's wake-ups
+//! (a futex each) off the flight loop's cost. A batch that finds the queue full is dropped
+//! and counted; the next record that gets through carries the gap, and the thread writes a
+//! dropout ('O') for it before that record, so every drop shows in the file.
 
 use std::io::Write;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
+use std::sync::mpsc::{Receiver, Sender, SyncSender, TrySendError, channel, sync_channel};
 use std::thread::JoinHandle;
 
 use super::{Error, Level, MsgId, ParamValue, Row, Writer};
@@ -17,6 +19,9 @@ use super::{Error, Level, MsgId, ParamValue, Row, Writer};
 /// Longest logged string or parameter name a record carries; longer text is cut.
 /// PX4 caps its logged strings at 128 bytes too.
 pub const TEXT_BYTES: usize = 128;
+
+/// Records per hand-over to the thread.
+pub const BATCH_RECORDS: usize = 64;
 
 /// Records written and dropped.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -73,6 +78,18 @@ struct Gap {
 }
 
 impl Gap {
+    /// Two gaps as one (a dropped record may carry the gap before it).
+    fn merge(a: Option<Gap>, b: Option<Gap>) -> Option<Gap> {
+        match (a, b) {
+            (Some(a), Some(b)) => Some(Gap {
+                count: a.count + b.count,
+                first_us: a.first_us.min(b.first_us),
+                last_us: a.last_us.max(b.last_us),
+            }),
+            (a, b) => a.or(b),
+        }
+    }
+
     fn add(gap: Option<Gap>, time_us: u64) -> Gap {
         match gap {
             None => Gap {
@@ -98,11 +115,19 @@ impl Gap {
 struct Envelope {
     gap: Option<Gap>,
     record: Record,
+    /// The record's time (a row's timestamp), to date it should it be dropped.
+    time_us: u64,
 }
+
+/// Records handed over together.
+type Batch = Vec<Envelope>;
 
 /// The producer's handle on a logger thread.
 pub struct Logger {
-    tx: Option<SyncSender<Envelope>>,
+    tx: Option<SyncSender<Batch>>,
+    /// Emptied batches the thread hands back.
+    spare: Receiver<Batch>,
+    batch: Batch,
     thread: Option<JoinHandle<Result<(), Error>>>,
     written: Arc<AtomicU64>,
     dropouts: Arc<AtomicU64>,
@@ -116,12 +141,13 @@ pub struct Logger {
 
 impl Logger {
     /// Moves `writer` (definitions and any subscriptions written) to a thread behind a queue
-    /// of `queue_len` records (at least 1).
+    /// of about `queue_len` records (at least one batch).
     pub fn spawn<W: Write + Send + 'static>(
         writer: Writer<W>,
         queue_len: usize,
     ) -> Result<Logger, Error> {
-        let (tx, rx) = sync_channel(queue_len.max(1));
+        let (tx, rx) = sync_channel(queue_len.div_ceil(BATCH_RECORDS).max(1));
+        let (give_back, spare) = channel();
         let written = Arc::new(AtomicU64::new(0));
         let dropouts = Arc::new(AtomicU64::new(0));
         let row_sizes = (0..writer.next_msg_id().0)
@@ -135,9 +161,11 @@ impl Logger {
         let (w, d) = (written.clone(), dropouts.clone());
         let thread = std::thread::Builder::new()
             .name("ulog".into())
-            .spawn(move || run(writer, rx, &w, &d))?;
+            .spawn(move || run(writer, rx, &give_back, &w, &d))?;
         Ok(Logger {
             tx: Some(tx),
+            spare,
+            batch: Vec::with_capacity(BATCH_RECORDS),
             thread: Some(thread),
             written,
             dropouts,
@@ -149,18 +177,56 @@ impl Logger {
     }
 
     fn send(&mut self, time_us: u64, record: Record) {
-        let Some(tx) = &self.tx else { return };
-        let envelope = Envelope {
+        if self.tx.is_none() {
+            return;
+        }
+        self.batch.push(Envelope {
             gap: self.gap.take(),
             record,
-        };
-        match tx.try_send(envelope) {
-            Ok(()) => {}
-            Err(TrySendError::Full(e) | TrySendError::Disconnected(e)) => {
-                self.gap = Some(Gap::add(e.gap, time_us));
+            time_us,
+        });
+        if self.batch.len() >= BATCH_RECORDS {
+            self.hand_over();
+        }
+    }
+
+    /// Sends the batch without waiting; a full queue drops it, its records counted into the
+    /// gap the next record carries.
+    fn hand_over(&mut self) {
+        let Some(tx) = &self.tx else { return };
+        if self.batch.is_empty() {
+            return;
+        }
+        let next = self
+            .spare
+            .try_recv()
+            .unwrap_or_else(|_| Vec::with_capacity(BATCH_RECORDS));
+        let batch = std::mem::replace(&mut self.batch, next);
+        if let Err(TrySendError::Full(mut lost) | TrySendError::Disconnected(mut lost)) =
+            tx.try_send(batch)
+        {
+            for e in lost.drain(..) {
+                let gap = Gap::merge(self.gap.take(), e.gap);
+                self.gap = Some(Gap::add(gap, e.time_us));
                 self.dropped += 1;
             }
+            // Reused rather than dropped: the batch now gathering is the spare it took.
+            let _ = std::mem::replace(&mut self.batch, lost);
+            self.batch.clear();
         }
+    }
+
+    /// Hands the records gathered so far to the thread now (they are otherwise handed over
+    /// a batch at a time), waiting for queue space: not for the flight loop's hot path.
+    pub fn flush(&mut self) -> Result<(), Error> {
+        let Some(tx) = &self.tx else {
+            return Err(Error::LoggerStopped);
+        };
+        if !self.batch.is_empty() {
+            let batch = std::mem::take(&mut self.batch);
+            tx.send(batch).map_err(|_| Error::LoggerStopped)?;
+        }
+        Ok(())
     }
 
     /// Queues a data row; a row whose size is not its format's is refused here.
@@ -204,12 +270,14 @@ impl Logger {
             .ok_or_else(|| Error::UnknownTopic(topic.to_owned()))?;
         let id = u16::try_from(self.row_sizes.len()).map_err(|_| Error::TooManySubscriptions)?;
         let id = MsgId(id);
+        self.flush()?;
         let tx = self.tx.as_ref().ok_or(Error::LoggerStopped)?;
         let envelope = Envelope {
             gap: self.gap.take(),
             record: Record::Subscribe(id, multi_id, Text::new(topic)),
+            time_us: 0,
         };
-        tx.send(envelope).map_err(|_| Error::LoggerStopped)?;
+        tx.send(vec![envelope]).map_err(|_| Error::LoggerStopped)?;
         self.row_sizes.push(size);
         Ok(id)
     }
@@ -230,12 +298,14 @@ impl Logger {
     }
 
     fn shutdown(&mut self) -> Result<Stats, Error> {
+        let _ = self.flush();
         if let Some(tx) = self.tx.take() {
             // Blocking: closing may wait for the queue, the gap must reach the file.
-            let _ = tx.send(Envelope {
+            let _ = tx.send(vec![Envelope {
                 gap: self.gap.take(),
                 record: Record::Close,
-            });
+                time_us: 0,
+            }]);
         }
         let result = match self.thread.take() {
             Some(t) => t.join().unwrap_or(Err(Error::LoggerStopped)),
@@ -253,27 +323,31 @@ impl Drop for Logger {
 
 fn run<W: Write>(
     mut writer: Writer<W>,
-    rx: Receiver<Envelope>,
+    rx: Receiver<Batch>,
+    give_back: &Sender<Batch>,
     written: &AtomicU64,
     dropouts: &AtomicU64,
 ) -> Result<(), Error> {
-    for Envelope { gap, record } in rx {
-        if let Some(gap) = gap {
-            writer.dropout(gap.duration_ms())?;
-            dropouts.fetch_add(1, Ordering::Relaxed);
-        }
-        match record {
-            Record::Data(id, row) => writer.data(id, &row)?,
-            Record::Log(level, t, text) => writer.log(level, t, text.as_str())?,
-            Record::Param(name, value) => writer.param(name.as_str(), value)?,
-            Record::Subscribe(id, multi_id, topic) => {
-                writer.subscribe_as(id, topic.as_str(), multi_id)?;
+    for mut batch in rx {
+        for Envelope { gap, record, .. } in batch.drain(..) {
+            if let Some(gap) = gap {
+                writer.dropout(gap.duration_ms())?;
+                dropouts.fetch_add(1, Ordering::Relaxed);
             }
-            Record::Close => break,
+            match record {
+                Record::Data(id, row) => writer.data(id, &row)?,
+                Record::Log(level, t, text) => writer.log(level, t, text.as_str())?,
+                Record::Param(name, value) => writer.param(name.as_str(), value)?,
+                Record::Subscribe(id, multi_id, topic) => {
+                    writer.subscribe_as(id, topic.as_str(), multi_id)?;
+                }
+                Record::Close => return writer.flush(),
+            }
+            if !matches!(record, Record::Subscribe(..)) {
+                written.fetch_add(1, Ordering::Relaxed);
+            }
         }
-        if !matches!(record, Record::Subscribe(..)) {
-            written.fetch_add(1, Ordering::Relaxed);
-        }
+        let _ = give_back.send(batch);
     }
     writer.flush()
 }

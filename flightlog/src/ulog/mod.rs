@@ -13,7 +13,7 @@ mod row;
 mod writer;
 
 pub use dataset::Dataset;
-pub use format::{Field, Format, FormatField, Type};
+pub use format::{Field, FieldType, Format, FormatField, Type};
 pub use logger::{Logger, Stats};
 pub use reader::{ChangedParam, Damage, Dropout, Log, Logged, Value};
 pub use row::{ROW_BYTES, Row};

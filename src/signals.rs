@@ -1,4 +1,5 @@
-//! SIGINT and SIGTERM to the launcher become a request to stop, read by its supervision loop.
+//! SIGINT and SIGTERM become a request to stop, read by the process's own loop (the launcher's
+//! supervision, the autopilot's serve loop, which closes its logs first).
 
 use std::sync::atomic::{AtomicI32, Ordering};
 
