@@ -105,7 +105,8 @@ fn run(flight: &Flight, exe: &std::path::Path, args: &SitlArgs) -> Result<Report
         .map_err(|e| Failed::NoSitl(e.to_string()))?;
         follow(flight, &mut api, &mut truth, &mut pair, start)
     })();
-    pair.kill();
+    // SIGTERM first: the autopilot closes its logs before it goes.
+    pair.stop();
     result
 }
 
