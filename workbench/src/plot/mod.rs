@@ -1,4 +1,5 @@
 //! PNG plots with `plotters`, drawn with the font embedded in the binary (no system font
 //! libraries).
 
+pub mod flight;
 pub mod font;
