@@ -44,9 +44,10 @@ fn draw_panel<DB: DrawingBackend>(
     t_range: Range<f64>,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let band = panel.band.as_ref();
-    let band_values = band
-        .iter()
-        .flat_map(|b| b.half_width.values.iter().flat_map(|&h| [h, -h]));
+    // The estimator's σ is huge until it converges: the band's 90th percentile sets the
+    // axis, not its start, and the band is cut at the axis.
+    let band_extent = band.and_then(|b| style::percentile(&b.half_width.values, 0.9));
+    let band_values = band_extent.into_iter().flat_map(|h| [h, -h]);
     let line_values = panel
         .lines
         .iter()
@@ -69,7 +70,7 @@ fn draw_panel<DB: DrawingBackend>(
         .margin(MARGIN_PX)
         .x_label_area_size(X_LABELS_PX)
         .y_label_area_size(95)
-        .build_cartesian_2d(t_range, y_range)?;
+        .build_cartesian_2d(t_range, y_range.clone())?;
     chart
         .configure_mesh()
         .x_desc("time (s)")
@@ -86,8 +87,14 @@ fn draw_panel<DB: DrawingBackend>(
 
     if let Some(b) = band {
         let s = &b.half_width;
-        let upper = s.t_s.iter().zip(&s.values).map(|(&t, &h)| (t, h));
-        let lower = s.t_s.iter().zip(&s.values).rev().map(|(&t, &h)| (t, -h));
+        let (lo, hi) = (y_range.start, y_range.end);
+        let upper = s.t_s.iter().zip(&s.values).map(|(&t, &h)| (t, h.min(hi)));
+        let lower = s
+            .t_s
+            .iter()
+            .zip(&s.values)
+            .rev()
+            .map(|(&t, &h)| (t, (-h).max(lo)));
         chart
             .draw_series(std::iter::once(Polygon::new(
                 upper.chain(lower).collect::<Vec<_>>(),

@@ -103,6 +103,14 @@ pub fn range(values: impl IntoIterator<Item = f64>) -> std::ops::Range<f64> {
     lo - pad..hi + pad
 }
 
+/// The `q` quantile (0..1) of the finite `values`, nearest rank; None when there are none.
+pub fn percentile(values: &[f64], q: f64) -> Option<f64> {
+    let mut sorted: Vec<f64> = values.iter().copied().filter(|v| v.is_finite()).collect();
+    sorted.sort_by(f64::total_cmp);
+    let last = sorted.len().checked_sub(1)?;
+    Some(sorted[((q.clamp(0.0, 1.0) * last as f64).round() as usize).min(last)])
+}
+
 /// `range` raised at the top so that the top `fraction` of the panel is free of data, for
 /// the legend to sit in without hiding a line.
 pub fn with_headroom(r: std::ops::Range<f64>, fraction: f64) -> std::ops::Range<f64> {
@@ -135,6 +143,14 @@ mod tests {
         assert_eq!(tick_formatter(6000.0..6300.0, 6)(&6100.0), "6100");
         assert_eq!(tick_formatter(-0.2..0.2, 6)(&-1e-17), "0.00");
         assert_eq!(tick_formatter(0.0..20.0, 8)(&5.0), "5");
+    }
+
+    #[test]
+    fn a_percentile_ignores_the_tail() {
+        let mut values: Vec<f64> = (0..100).map(f64::from).collect();
+        values[0] = 1e6;
+        assert_eq!(percentile(&values, 0.9), Some(90.0));
+        assert_eq!(percentile(&[f64::NAN], 0.9), None);
     }
 
     #[test]

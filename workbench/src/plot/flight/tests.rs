@@ -128,7 +128,12 @@ fn the_estimator_error_is_estimate_minus_interpolated_truth() {
         "{north:?}"
     );
     assert!(csv["down_error_m"].iter().all(|&(_, e)| e.abs() < 1e-9));
-    assert!(csv["north_2sigma_m"].iter().all(|&(_, h)| h == 2.0 * EPH_M));
+    let two_sigma = &csv["north_2sigma_m"];
+    assert!(
+        two_sigma
+            .iter()
+            .all(|&(t, h)| h == if t < 1.0 { 100.0 } else { 2.0 * EPH_M })
+    );
     assert!(csv["v_down_2sigma_mps"].iter().all(|&(_, h)| h == 0.4));
 }
 

@@ -1,6 +1,6 @@
 //! A flight with known signals, held in memory: a 20 s climb at 1 m/s while flying north at
 //! 2 m/s and yawing 90° in the first 10 s, with truth sampled at other instants than the
-//! estimate and a constant estimator error.
+//! estimate and a constant estimator error, whose reported accuracy starts unconverged.
 
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
@@ -69,7 +69,8 @@ impl Synthetic {
         s.set(lpos, "vx", &est, |_| 2.0);
         s.set(lpos, "vy", &est, |_| 0.0);
         s.set(lpos, "vz", &est, |_| -1.0);
-        s.set(lpos, "eph", &est, |_| EPH_M);
+        // Unconverged for the first second, as after a real estimator's start.
+        s.set(lpos, "eph", &est, |t| if t < 1.0 { 50.0 } else { EPH_M });
         s.set(lpos, "epv", &est, |_| 0.5);
         s.set(lpos, "evh", &est, |_| 0.1);
         s.set(lpos, "evv", &est, |_| 0.2);
