@@ -44,19 +44,36 @@ pub struct Written {
 /// A plot drawn, or why not.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Outcome {
+    /// The PNG and the CSV of its series, beside it.
     Drawn { png: PathBuf, csv: PathBuf },
+    /// Nothing written: what the log lacked.
     Skipped { reason: String },
+}
+
+impl std::fmt::Display for Written {
+    /// One line for the command line: `states: DIR/states.png, DIR/states.csv` or
+    /// `motors: skipped (why)`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.outcome {
+            Outcome::Drawn { png, csv } => {
+                write!(f, "{}: {}, {}", self.plot, png.display(), csv.display())
+            }
+            Outcome::Skipped { reason } => write!(f, "{}: skipped ({reason})", self.plot),
+        }
+    }
 }
 
 /// What stopped the plots.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    #[error("{path}: {source}")]
+    /// The output folder or a CSV could not be written.
+    #[error("{}: {source}", path.display())]
     Io {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error("drawing {path}: {message}")]
+    /// Plotters failed to draw or save a PNG.
+    #[error("drawing {}: {message}", path.display())]
     Draw { path: PathBuf, message: String },
 }
 

@@ -11,8 +11,11 @@ use super::topics::{Column, Topics};
 /// One series as drawn: its name and its finite samples.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Series {
+    /// `topic.field` for a raw series, a dot-free name with its unit last when derived.
     pub name: String,
+    /// Sample times, s from the log's start.
     pub t_s: Vec<f64>,
+    /// The values drawn, one per time.
     pub values: Vec<f64>,
 }
 

@@ -203,6 +203,24 @@ fn a_log_without_truth_or_setpoints_skips_those_plots_with_reasons() {
     assert!(skipped(&written, "loop_position").contains("trajectory_setpoint.position"));
     assert!(skipped(&written, "motors").contains("actuator_motors"));
     assert!(!dir.join("motors.png").exists() && !dir.join("motors.csv").exists());
+    let line = written
+        .iter()
+        .find(|w| w.plot == "motors")
+        .unwrap()
+        .to_string();
+    assert!(
+        line.starts_with("motors: skipped (no finite actuator_motors"),
+        "{line}"
+    );
+    let line = written
+        .iter()
+        .find(|w| w.plot == "states")
+        .unwrap()
+        .to_string();
+    assert!(
+        line.starts_with("states: ") && line.ends_with("states.csv"),
+        "{line}"
+    );
     // What remains is drawn without truth: the estimate alone.
     let states = read_csv(drawn(&written, "states").1);
     assert!(states.contains_key("altitude_m") && !states.contains_key("altitude_truth_m"));

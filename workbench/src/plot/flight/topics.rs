@@ -6,7 +6,9 @@
 /// One logged field: its samples and their times, seconds from the log's start.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Column {
+    /// Sample times, s from the log's start, increasing.
     pub t_s: Vec<f64>,
+    /// The field's values, one per time, in PX4's units.
     pub values: Vec<f64>,
 }
 
