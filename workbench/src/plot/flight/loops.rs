@@ -14,7 +14,7 @@ const SETPOINT: &str = "trajectory_setpoint";
 fn figure(
     title: &str,
     setpoint_topic: &str,
-    axes: [&str; 3],
+    y_labels: [&str; 3],
     setpoint: [Option<Series>; 3],
     response: [Option<Series>; 3],
 ) -> Result<Figure, String> {
@@ -24,8 +24,9 @@ fn figure(
     let panels = setpoint
         .into_iter()
         .zip(response)
-        .zip(axes)
+        .zip(y_labels)
         .map(|((sp, r), y_label)| {
+            // A panel's title is its quantity: the y label without its unit.
             let axis = y_label.split(" (").next().unwrap_or(y_label);
             // The setpoint last, on top: it is drawn dashed.
             Panel::new(axis, y_label)
@@ -91,7 +92,7 @@ pub fn position_loop(src: &dyn Topics) -> Result<Figure, String> {
     figure(
         "Position loop: setpoint and response",
         "trajectory_setpoint.position",
-        ["north (m)", "east (m)", "altitude, up (m)"],
+        ["north (m)", "east (m)", "altitude (m)"],
         north_east_up(src, SETPOINT, fields, "altitude", Who::Setpoint, "m"),
         position(src, "vehicle_local_position", Who::Estimate),
     )

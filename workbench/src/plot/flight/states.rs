@@ -25,7 +25,7 @@ pub fn figure(src: &dyn Topics) -> Result<Figure, String> {
             [
                 ("north", "north (m)"),
                 ("east", "east (m)"),
-                ("altitude", "altitude, up (m)"),
+                ("altitude", "altitude (m)"),
             ],
         ),
         (
