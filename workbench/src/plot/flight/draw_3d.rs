@@ -13,7 +13,7 @@ use super::style;
 use crate::plot::font;
 
 /// (north, east, up) points of a series triple, cut to the shortest.
-fn points(s: &[Series; 3]) -> impl Iterator<Item = (f64, f64, f64)> + '_ {
+fn points(s: &[Series; 3]) -> impl Iterator<Item = (f64, f64, f64)> + Clone + '_ {
     let [n, e, u] = s;
     n.values
         .iter()
@@ -55,7 +55,7 @@ fn draw_inner(
     let mut chart = ChartBuilder::on(&root)
         .caption(&fig.title, style::title())
         .margin(30)
-        .build_cartesian_3d(north, up, east)?;
+        .build_cartesian_3d(north, up.clone(), east)?;
     chart.with_projection(|mut p| {
         p.pitch = 0.45;
         p.yaw = 0.65;
@@ -72,6 +72,14 @@ fn draw_inner(
         .z_formatter(&|v| format!("E {v:.0} m"))
         .draw()?;
 
+    // Each track's shadow on the floor first, for depth: a path alone floats.
+    for track in &fig.tracks {
+        let floor = points(&track.ned_up).map(|(n, e, _)| (n, up.start, e));
+        chart.draw_series(LineSeries::new(
+            floor,
+            RGBColor(150, 150, 150).stroke_width(2),
+        ))?;
+    }
     for track in &fig.tracks {
         let stroke = style::stroke(track.role);
         let at = points(&track.ned_up).map(|(n, e, u)| (n, u, e));
@@ -82,7 +90,13 @@ fn draw_inner(
     }
     for (i, marks) in fig.marks.iter().enumerate() {
         // Past the estimate's and the setpoint's colours.
-        let fill = style::colour(Role::Channel(i + 2)).filled();
+        let colour = style::colour(Role::Channel(i + 2));
+        let fill = colour.filled();
+        if marks.numbered {
+            // Numbered points are a route (mission items in the order flown): join them.
+            let route = points(&marks.ned_up).map(|(n, e, u)| (n, u, e));
+            chart.draw_series(DashedLineSeries::new(route, 10, 8, colour.stroke_width(1)))?;
+        }
         chart
             .draw_series(points(&marks.ned_up).enumerate().map(|(k, (n, e, u))| {
                 let label = if marks.numbered {
