@@ -76,7 +76,9 @@ pub fn figure(src: &dyn Topics) -> Result<Figure, String> {
         })
         .collect();
     if panels.iter().all(|p| p.lines.is_empty()) {
-        return Err(format!("no {ESTIMATE} samples while {TRUTH} was logged"));
+        return Err(format!(
+            "no {ESTIMATE} sample inside the time span of {TRUTH}"
+        ));
     }
     Ok(Figure::Grid(Grid {
         title: "Estimator error against truth, with the estimator's ±2σ".into(),

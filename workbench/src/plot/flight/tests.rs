@@ -252,3 +252,23 @@ fn a_panel_missing_its_topic_draws_the_rest() {
     let attitude = read_csv(drawn(&written, "loop_attitude").1);
     assert!(attitude.contains_key("yaw_sp_deg") && !attitude.contains_key("yaw_deg"));
 }
+
+#[test]
+fn single_samples_draw_without_panicking() {
+    let mut src = Synthetic::default();
+    let once = [3.0];
+    for field in ["x", "y", "z", "vx", "eph", "ref_lat", "ref_lon", "ref_alt"] {
+        src.set("vehicle_local_position", field, &once, |_| 47.0);
+    }
+    for field in ["latitude", "longitude", "altitude"] {
+        src.set("navigator_mission_item", field, &once, |_| 47.0);
+    }
+    src.set("vehicle_local_position_groundtruth", "x", &once, |_| 47.0);
+    let dir = OutDir::new("single");
+    let written = plot_all(&src, &dir).unwrap();
+    drawn(&written, "states");
+    let path = read_csv(drawn(&written, "trajectory_3d").1);
+    assert_eq!(path["waypoint_up_m"], vec![(3.0, 0.0)]);
+    // One truth sample cannot be interpolated: no error to draw.
+    assert!(skipped(&written, "estimator_error").contains("time span"));
+}
