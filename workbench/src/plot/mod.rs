@@ -1,5 +1,6 @@
 //! PNG plots with `plotters`, drawn with the font embedded in the binary (no system font
 //! libraries).
 
+pub mod flight;
 pub mod font;
 pub mod histogram;
