@@ -45,6 +45,20 @@ pub enum Command {
     /// `upload FILE`, `download FILE`, `clear`; exit 0 done, 1 the vehicle refused, 2 bad
     /// file or argument, 3 no vehicle answered within the timeout.
     Mission(MissionCommand),
+    /// PNG plots of a flight from a ULog or a `.tlog`: the 12 states, the 3-D path, each
+    /// loop's setpoint against its response, the motors, the estimator's error against truth;
+    /// beside each PNG the CSV of the series it drew. Exit 0 written, 2 bad file.
+    Plot(PlotArgs),
+}
+
+/// Options of `quadsitl plot`.
+#[derive(Debug, Args, Clone)]
+pub struct PlotArgs {
+    /// The log: a ULog (`--log`'s `.ulg`, or PX4's) or a `.tlog`.
+    pub log: PathBuf,
+    /// Where the PNGs and CSVs go (created if missing); default `LOG_plots/` beside the log.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
 }
 
 /// `quadsitl mission` and its actions.

@@ -18,6 +18,7 @@ pub mod params_file;
 pub mod plant_cmd;
 pub mod plant_edge;
 pub mod plant_server;
+pub mod plot_cmd;
 pub mod ports;
 pub mod replay;
 pub(crate) mod signals;

@@ -90,10 +90,13 @@ pub struct FlightLog {
     last_home: Option<Home>,
     /// The mission's items as last logged.
     last_mission: Option<missions::Mission>,
-    /// The estimator's origin as of the latest frame: the truth's local frame.
-    origin: Option<Geodetic>,
-    /// The first truth's position, the truth's frame until the estimator has an origin.
-    first_truth: Option<Geodetic>,
+    /// The truth's local frame: horizontally the estimator's origin; vertically where the
+    /// vehicle truly was when the estimator set it (its local z is zero there, while the
+    /// origin's altitude carries that GPS fix's error). The first truth's position until then.
+    reference: Option<Geodetic>,
+    /// Whether `reference` is the estimator's origin yet.
+    referenced_to_origin: bool,
+    last_truth: Option<Geodetic>,
     last_truth_us: Option<u64>,
     /// In process: when the plant's truth is next logged.
     next_plant_truth_us: u64,
@@ -156,8 +159,9 @@ impl FlightLog {
             was_armed: false,
             last_home: None,
             last_mission: None,
-            origin: None,
-            first_truth: None,
+            reference: None,
+            referenced_to_origin: false,
+            last_truth: None,
             last_truth_us: None,
             next_plant_truth_us: 0,
         })
@@ -220,12 +224,8 @@ impl FlightLog {
                 alt_amsl_m: m_from_mm(m.alt),
             },
         };
-        let reference = *self
-            .origin
-            .as_ref()
-            .or(self.first_truth.as_ref())
-            .unwrap_or(&sample.position);
-        self.first_truth.get_or_insert(sample.position);
+        self.last_truth = Some(sample.position);
+        let reference = *self.reference.get_or_insert(sample.position);
         let t = sample.time_us;
         let ids = [
             self.due(topic("vehicle_local_position_groundtruth"), t),
@@ -361,7 +361,15 @@ impl FrameSink for FlightLog {
         let time_us = input.imu.time_us;
         let estimate = frame.core.estimate();
         let trace = frame.core.trace();
-        self.origin = estimate.origin;
+        if let (false, Some(o), Some(truth)) =
+            (self.referenced_to_origin, estimate.origin, self.last_truth)
+        {
+            self.referenced_to_origin = true;
+            self.reference = Some(Geodetic {
+                alt_amsl_m: truth.alt_amsl_m,
+                ..o
+            });
+        }
         self.write_if_due("sensor_combined", time_us, || {
             Some(topics::sensor_combined(input, 4000))
         });
