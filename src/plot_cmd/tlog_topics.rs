@@ -122,7 +122,7 @@ impl TlogTopics {
                     t.push("vehicle_global_position", "alt", s, m_from_mm(g.alt));
                 }
                 MavMessage::SERVO_OUTPUT_RAW(o) => {
-                    let s = at((o.time_usec / 1000) as u32);
+                    let s = at(o.time_usec / 1000);
                     let raw = [
                         o.servo1_raw,
                         o.servo2_raw,
