@@ -44,10 +44,19 @@ pub fn run(args: &BenchArgs) -> i32 {
          default telemetry on the GCS and API links, both drained by the bench's client",
         args.instance
     );
-    let two = table(runs, "two-process", || two_process::fly_once(&exe, args));
-    let two = match two {
-        Ok(medians) => medians,
-        Err(e) => return failed(e),
+    let (two, logged) = if args.log {
+        println!("each flight without logs, then with --log, alternately");
+        match paired_tables(runs, &exe, args) {
+            Ok((two, logged)) => (two, Some(logged)),
+            Err(e) => return failed(e),
+        }
+    } else {
+        match table(runs, "two-process", || {
+            two_process::fly_once(&exe, args, false)
+        }) {
+            Ok(medians) => (medians, None),
+            Err(e) => return failed(e),
+        }
     };
 
     println!();
@@ -59,7 +68,34 @@ pub fn run(args: &BenchArgs) -> i32 {
         Err(e) => return failed(e),
     };
     report::summary(runs, &two, &one);
+    if let Some(logged) = logged {
+        report::logging(runs, &two, &logged);
+    }
     0
+}
+
+/// The two-process flights without and with `--log`, alternately (so a machine's drift
+/// touches both alike): both tables, then both medians.
+fn paired_tables(
+    runs: u32,
+    exe: &std::path::Path,
+    args: &BenchArgs,
+) -> Result<(report::Medians, report::Medians), String> {
+    let (mut plain, mut logged) = (Vec::new(), Vec::new());
+    report::header::<two_process::Run>();
+    for k in 1..=runs {
+        for (log, flown, label) in [(false, &mut plain, "plain"), (true, &mut logged, "--log")] {
+            let run = two_process::fly_once(exe, args, log)
+                .map_err(|e| format!("two-process {label} run {k}: {e}"))?;
+            report::row(&format!("{k} {label}"), &run);
+            flown.push(run);
+        }
+    }
+    print!("without logs: ");
+    let plain = report::medians(&plain);
+    print!("with --log:   ");
+    let logged = report::medians(&logged);
+    Ok((plain, logged))
 }
 
 /// Flies `runs` flights with `fly`, printing the table of `kind` row by row, then the

@@ -223,6 +223,10 @@ pub struct BenchArgs {
     /// (e.g. one with `imu_count = 3`).
     #[arg(long, default_value = "quad-x")]
     pub airframe: String,
+    /// Also fly each two-process flight with `--log` (into a temporary directory), the two
+    /// kinds alternately, and report what logging costs.
+    #[arg(long)]
+    pub log: bool,
 }
 
 /// Options of `quadsitl sitl`: the plant's, and the autopilot's that are not the plant's too.

@@ -70,22 +70,33 @@ impl Processes for Pair {
     }
 }
 
-/// Flies one flight of the bench's airframe on its instance with `exe` as the two children.
-pub fn fly_once(exe: &Path, bench: &BenchArgs) -> Result<Run, String> {
+/// Flies one flight of the bench's airframe on its instance with `exe` as the two children,
+/// with `--log` into a temporary directory (removed after) when `log`.
+pub fn fly_once(exe: &Path, bench: &BenchArgs, log: bool) -> Result<Run, String> {
     let params = params_path(bench.instance);
+    let log_dir = log.then(|| params.with_extension("logs"));
     // A parameter file left by an earlier run would change the vehicle.
     let _ = std::fs::remove_file(&params);
-    let result = fly_with_params(exe, bench, &params);
+    let result = fly_with_params(exe, bench, &params, log_dir.as_deref());
     let _ = std::fs::remove_file(&params);
+    if let Some(dir) = &log_dir {
+        let _ = std::fs::remove_dir_all(dir);
+    }
     result
 }
 
-fn fly_with_params(exe: &Path, bench: &BenchArgs, params: &Path) -> Result<Run, String> {
+fn fly_with_params(
+    exe: &Path,
+    bench: &BenchArgs,
+    params: &Path,
+    log_dir: Option<&Path>,
+) -> Result<Run, String> {
     let hold_s = bench.hold_s;
     // Bound before the autopilot starts, so its first telemetry already arrives.
     let (mut ends, gcs_sink) = Endpoints::bind(bench.instance)?;
     let mut args = sitl_args(bench.instance, gcs_sink, params, &bench.airframe)?;
     args.links.stream_budget = bench.stream_budget;
+    args.links.log = log_dir.map(Path::to_path_buf);
     // As `quadsitl sitl --speed max` runs them: both children on one CPU.
     let mut pair = Pair::start_plant(exe, &args)?;
     // `pair` is killed on every way out of here (Child's Drop kills too); SIGKILL by PID:
