@@ -272,6 +272,8 @@ fn the_readme_fly_lines_run_as_written() {
     let lines: Vec<&str> = readme
         .lines()
         .filter(|l| l.starts_with("target/release/quadsitl fly "))
+        // The flight-log section's line runs with its `plot` line (test_flight_logs.py).
+        .filter(|l| !l.contains("--log"))
         .collect();
     assert_eq!(lines.len(), 3, "{lines:?}");
     for line in lines {

@@ -262,3 +262,23 @@ def test_fly_in_process_writes_a_ulog_with_truth(quadsitl_bin, repo_root, tmp_pa
     items = log.get_dataset("navigator_mission_item").data
     # Each item with a position (the closing return has none).
     assert len(items["latitude"]) >= 4
+
+
+def test_readme_log_lines_run_as_written(quadsitl_bin, repo_root, tmp_path):
+    """The README's flight-log example (a `fly --log` line and a `plot` line), run by the
+    shell in a scratch directory where `target/release/quadsitl` and `missions/` are this
+    checkout's."""
+    readme = (repo_root / "README.md").read_text()
+    section = readme.split("## Flight logs", 1)[1].split("```sh", 1)[1].split("```", 1)[0]
+    lines = [line for line in section.splitlines() if line.strip()]
+    assert [line.split()[1] for line in lines] == ["fly", "plot"], lines
+    (tmp_path / "target" / "release").mkdir(parents=True)
+    (tmp_path / "target" / "release" / "quadsitl").symlink_to(quadsitl_bin)
+    (tmp_path / "missions").symlink_to(repo_root / "missions")
+    for line in lines:
+        done = subprocess.run(["bash", "-c", line], cwd=tmp_path, capture_output=True,
+                              text=True, timeout=120)
+        assert done.returncode == 0, f"{line}: {done.stderr}"
+    (ulg,) = list((tmp_path / "logs").glob("*_i0.ulg"))
+    assert NAME.match(ulg.name)
+    assert len(list((tmp_path / "plots").glob("*.png"))) == 8

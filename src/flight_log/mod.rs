@@ -279,7 +279,8 @@ impl FlightLog {
             .iter()
             .any(|n| time_us >= self.topics[topic(n)].next_us);
         let home_changed = v.home() != self.last_home;
-        let mission_changed = self.last_mission.as_ref() != Some(v.mission());
+        // Logged once home is known: their altitudes may be above it.
+        let mission_changed = v.home().is_some() && self.last_mission.as_ref() != Some(v.mission());
         if !(status_due || home_changed || mission_changed) {
             return;
         }
@@ -310,35 +311,42 @@ impl FlightLog {
         }
     }
 
-    /// One `navigator_mission_item` row per item with a position.
+    /// One `navigator_mission_item` row per item that goes somewhere (a takeoff or landing
+    /// without a position: above or at home). Logged once home is known.
     fn mission_items(&mut self, time_us: u64, mission: &missions::Mission, home: Option<Home>) {
+        use missions::MissionItem as I;
+        let Some(home) = home.map(|h| h.position) else {
+            return;
+        };
         let id = self.topics[topic("navigator_mission_item")].id;
         let count = mission.items.len() as u16;
+        let at = |lat_lon: Option<(f64, f64)>, alt_amsl_m: f64| {
+            let (lat_deg, lon_deg) = lat_lon.unwrap_or((home.lat_deg, home.lon_deg));
+            Geodetic {
+                lat_deg,
+                lon_deg,
+                alt_amsl_m,
+            }
+        };
         for (seq, item) in mission.items.iter().enumerate() {
-            let raw = item.to_raw();
-            let home_pos = home.map(|h| h.position);
-            let (lat, lon) = match (raw.lat_deg, raw.lon_deg, home_pos) {
-                (la, lo, _) if la.is_finite() && lo.is_finite() && (la, lo) != (0.0, 0.0) => {
-                    (la, lo)
+            let to = match item {
+                I::Waypoint(w) => {
+                    let p = &w.position;
+                    at(Some((p.lat_deg, p.lon_deg)), p.alt.amsl_m(home.alt_amsl_m))
                 }
-                (_, _, Some(h)) => (h.lat_deg, h.lon_deg),
+                I::LoiterTime { position: p, .. } => {
+                    at(Some((p.lat_deg, p.lon_deg)), p.alt.amsl_m(home.alt_amsl_m))
+                }
+                I::Takeoff {
+                    alt, lat_lon_deg, ..
+                } => at(*lat_lon_deg, alt.amsl_m(home.alt_amsl_m)),
+                I::Land { lat_lon_deg, .. } => at(*lat_lon_deg, home.alt_amsl_m),
                 _ => continue,
             };
-            // MAV_FRAME_GLOBAL_RELATIVE_ALT(_INT): above home.
-            let relative = matches!(raw.frame, 3 | 6);
-            let alt = match (relative, home_pos) {
-                (true, Some(h)) => h.alt_amsl_m + raw.z,
-                (true, None) => f64::NAN,
-                (false, _) => raw.z,
-            };
-            let at = Geodetic {
-                lat_deg: lat,
-                lon_deg: lon,
-                alt_amsl_m: alt,
-            };
+            let nav_cmd = item.to_raw().command;
             self.write(
                 id,
-                &topics::mission_item(time_us, seq as u16, count, raw.command, &at),
+                &topics::mission_item(time_us, seq as u16, count, nav_cmd, &to),
             );
         }
     }
