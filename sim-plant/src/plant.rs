@@ -494,4 +494,10 @@ impl Plant {
     pub fn gps_latency_us(&self) -> u64 {
         self.sensors.gps_latency_us()
     }
+
+    /// Adds a constant `gyro_radps` and `accel_mps2` (body FRD) to every IMU's bias: a
+    /// Monte Carlo trial's calibration error, which the autopilot must find by itself.
+    pub fn offset_imu_biases(&mut self, gyro_radps: &Vector3<f64>, accel_mps2: &Vector3<f64>) {
+        self.sensors.offset_imu_biases(gyro_radps, accel_mps2);
+    }
 }

@@ -250,3 +250,36 @@ fn same_seed_same_run_bit_for_bit() {
     assert_eq!(run(7), run(7));
     assert_ne!(run(7), run(8));
 }
+
+#[test]
+fn an_imu_bias_offset_shifts_every_imus_reading_by_exactly_it() {
+    // Default sensors on three IMUs: the same seed with and without the offset differ by the
+    // offset alone (to within the 16-bit quantization), on every IMU, and keep doing so.
+    let mut c = config(SensorPreset::Default);
+    c.airframe.imu_count = 3;
+    let hover = Plant::hovering_state(&c, Vector3::new(0.0, 0.0, -10.0));
+    let mut plain = Plant::new(c.clone(), hover);
+    let mut offset = Plant::new(c, hover);
+    let gyro = Vector3::new(0.01, -0.02, 0.005);
+    let accel = Vector3::new(0.2, 0.0, -0.3);
+    offset.offset_imu_biases(&gyro, &accel);
+    let (gyro_lsb, accel_lsb) = (
+        2000f64.to_radians() / 32768.0,
+        16.0 * GRAVITY_MPS2 / 32768.0,
+    );
+    for k in 1..=500u64 {
+        let (a, b) = (plain.sample_sensors(), offset.sample_sensors());
+        assert_eq!(b.imus().len(), 3);
+        for (ia, ib) in a.imus().iter().zip(b.imus()) {
+            let dg = ib.gyro_radps.unwrap() - ia.gyro_radps.unwrap() - gyro;
+            let da = ib.accel_mps2.unwrap() - ia.accel_mps2.unwrap() - accel;
+            assert!(dg.amax() <= 1.01 * gyro_lsb, "frame {k}: gyro off by {dg}");
+            assert!(
+                da.amax() <= 1.01 * accel_lsb,
+                "frame {k}: accel off by {da}"
+            );
+        }
+        plain.advance_to(k * 4000);
+        offset.advance_to(k * 4000);
+    }
+}

@@ -23,6 +23,9 @@ pub(crate) struct Triad {
     bias_gm: GaussMarkov,
     bias_step_us: u64,
     bias_pending_us: u64,
+    /// A constant offset on top of the bias process (a Monte Carlo draw of a mounting or
+    /// calibration error): the Gauss–Markov bias decays toward zero, this does not.
+    offset: Vector3<f64>,
     /// White σ per sample for the step length `dt_us` (ND/√dt), cached.
     dt_us: u64,
     white_sigma: f64,
@@ -41,6 +44,7 @@ impl Triad {
             bias_gm,
             bias_step_us: ((config.bias_tau_s * 1e3) as u64).min(MAX_BIAS_STEP_US),
             bias_pending_us: 0,
+            offset: Vector3::zeros(),
             dt_us: 0,
             white_sigma: 0.0,
         }
@@ -59,11 +63,16 @@ impl Triad {
                 .step3(&self.bias, self.bias_pending_us, &mut self.rng);
             self.bias_pending_us = 0;
         }
-        let mut reading = truth + self.bias;
+        let mut reading = truth + self.bias + self.offset;
         if self.white_sigma > 0.0 {
             reading += self.white_sigma * rng::normal3(&mut self.rng);
         }
         self.adc.read3(&reading)
+    }
+
+    /// Adds `offset` (the triad's unit, body FRD) to the constant part of its error.
+    pub(crate) fn offset_bias(&mut self, offset: &Vector3<f64>) {
+        self.offset += offset;
     }
 
     /// The full scale ±, in the triad's unit (for Garbage).

@@ -170,6 +170,14 @@ impl SensorSuite {
         }
     }
 
+    /// Adds a constant `gyro_radps` and `accel_mps2` (body FRD) to every IMU's bias.
+    pub fn offset_imu_biases(&mut self, gyro_radps: &Vector3<f64>, accel_mps2: &Vector3<f64>) {
+        for unit in &mut self.imus {
+            unit.gyro.offset_bias(gyro_radps);
+            unit.accel.offset_bias(accel_mps2);
+        }
+    }
+
     /// The GPS latency in effect, µs (for the autopilot's EKF2_GPS_DELAY).
     pub fn gps_latency_us(&self) -> u64 {
         self.gps.latency_us()
