@@ -12,6 +12,7 @@ pub mod flight_log;
 pub mod fly;
 pub mod gcs;
 pub mod init;
+pub mod judge;
 pub mod mavlink_client;
 pub mod mission_cmd;
 pub mod params_file;

@@ -132,7 +132,8 @@ impl Sim {
     }
 
     /// A closed loop flown by the whole vehicle (commander, navigator, flight core), on the
-    /// ground unless `options` start it in the air.
+    /// ground unless `options` start it in the air: then armed and holding where it first
+    /// fixes its position ([`Vehicle::start_airborne`]).
     pub fn with_vehicle(
         plant_airframe: &Airframe,
         autopilot_airframe: &Airframe,
@@ -142,7 +143,10 @@ impl Sim {
     ) -> Sim {
         let (plant, frame_period_us) =
             Sim::plant(plant_airframe, seed, &options, &mut params.flight.ekf);
-        let vehicle = Vehicle::new(autopilot_airframe, params);
+        let mut vehicle = Vehicle::new(autopilot_airframe, params);
+        if let Some(h) = options.start_altitude_m {
+            vehicle.start_airborne(h);
+        }
         Sim::assemble(plant, Pilot::Vehicle(Box::new(vehicle)), frame_period_us)
     }
 

@@ -87,6 +87,15 @@ impl LandDetector {
         }
     }
 
+    /// Airborne now, the ground `height_above_ground_m` below the local origin (a vehicle
+    /// that starts in the air, whose origin is where it first fixes its position).
+    pub fn set_airborne(&mut self, height_above_ground_m: f64) {
+        self.landed = false;
+        self.still.reset();
+        self.ground_contact = false;
+        self.ground_d_m = Some(height_above_ground_m);
+    }
+
     /// Whether the vehicle is on the ground.
     pub fn landed(&self) -> bool {
         self.landed

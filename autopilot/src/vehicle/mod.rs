@@ -3,6 +3,7 @@
 //! second clock SPEC §4 names (`client_us`: wall time in a process, simulated time
 //! in-process) comes with every call that waits on a person or a client.
 
+mod airborne;
 mod commands;
 mod geofence;
 mod manual;
@@ -66,6 +67,9 @@ pub struct Vehicle {
     landed_after_flight: Sustained,
     /// The failsafe acting now, if any.
     failsafe: Option<FailsafeAction>,
+    /// Started in the air and no valid position yet: position loss cannot be judged before
+    /// the estimator first had a position (on the ground, arming waits for one).
+    awaiting_first_position: bool,
     /// The geofence (uploaded with mission_type FENCE) and its watch.
     fence: Fence,
     geofence: GeofenceMonitor,
@@ -118,6 +122,7 @@ impl Vehicle {
             flown_since_arm: false,
             landed_after_flight: Sustained::default(),
             failsafe: None,
+            awaiting_first_position: false,
             fence: Fence::default(),
             geofence: GeofenceMonitor::default(),
             battery_level: BatteryLevel::Ok,

@@ -19,7 +19,8 @@ pub(super) fn flags(v: &Vehicle) -> FailsafeFlags {
     let offboard_lost = v.offboard_sp.is_none_or(|s| {
         secs(v.client_us.saturating_sub(s.client_us)) > v.params.commander.com_of_loss_t
     });
-    let position_lost = v.health.position_lost(v.params.commander.com_pos_fs_delay);
+    let position_lost =
+        !v.awaiting_first_position && v.health.position_lost(v.params.commander.com_pos_fs_delay);
     FailsafeFlags {
         armed: v.armed,
         landed: v.land.landed(),
@@ -57,6 +58,7 @@ impl Vehicle {
         }
         self.follow_resets(&est);
         let changes = self.health.on_estimate(&est);
+        self.awaiting_first_position &= !est.flags.horiz_pos_valid;
         if changes.attitude_fault_began {
             self.notice(
                 Severity::Critical,
