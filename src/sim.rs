@@ -236,6 +236,37 @@ impl Sim {
         self.plant.advance_to(time_us + self.frame_period_us);
     }
 
+    /// Holds the plant where it is — the state put back after every frame, as a hand holds a
+    /// vehicle still — until the autopilot's estimate is valid ([`Sim::estimate_valid`]),
+    /// then lets go; at most `limit_s` of simulated time. For a run that starts in the air:
+    /// the estimator needs seconds to align, and without it the controllers fly blind on the
+    /// nominal hover thrust, which a dispersed plant's weight does not match. Returns whether
+    /// the estimate was valid in time (the plant is let go either way).
+    pub fn hold_until_estimated(&mut self, limit_s: f64) -> bool {
+        self.hold_until_estimated_with(limit_s, &mut NoFeed)
+    }
+
+    /// [`Sim::hold_until_estimated`], feeding `sink` every frame.
+    pub fn hold_until_estimated_with(&mut self, limit_s: f64, sink: &mut impl FrameSink) -> bool {
+        let held = *self.plant.state();
+        let end_us = self.plant.time_us() + (limit_s * 1e6).round() as u64;
+        while !self.estimate_valid() {
+            if self.plant.time_us() >= end_us {
+                return false;
+            }
+            self.step_with(sink);
+            self.plant.set_state(held);
+        }
+        true
+    }
+
+    /// Whether the autopilot's estimate is valid on every axis: attitude, velocity,
+    /// horizontal position and height.
+    pub fn estimate_valid(&self) -> bool {
+        let f = self.estimate().flags;
+        f.attitude_valid && f.velocity_valid && f.horiz_pos_valid && f.alt_valid
+    }
+
     /// Run whole frames for `seconds` of simulated time.
     pub fn run_for(&mut self, seconds: f64) {
         let end = self.plant.time_us() + (seconds * 1e6).round() as u64;

@@ -18,7 +18,7 @@ impl Vehicle {
         self.landed_after_flight.reset();
         self.mode = Mode::Loiter;
         self.nav_setpoint = None;
-        self.awaiting_first_position = true;
+        self.awaiting_estimate = true;
         // The local origin is the first fix, taken up here: the ground is below it.
         self.land.set_airborne(height_above_ground_m);
         self.notice(Severity::Info, "Armed (started in the air): holding");

@@ -67,9 +67,10 @@ pub struct Vehicle {
     landed_after_flight: Sustained,
     /// The failsafe acting now, if any.
     failsafe: Option<FailsafeAction>,
-    /// Started in the air and no valid position yet: position loss cannot be judged before
-    /// the estimator first had a position (on the ground, arming waits for one).
-    awaiting_first_position: bool,
+    /// Started in the air and the estimate not yet valid on every axis: position loss cannot
+    /// be judged before the estimator first had a position, nor a rotor by the body's
+    /// response before it knows the body's attitude (on the ground, arming waits for both).
+    awaiting_estimate: bool,
     /// The geofence (uploaded with mission_type FENCE) and its watch.
     fence: Fence,
     geofence: GeofenceMonitor,
@@ -122,7 +123,7 @@ impl Vehicle {
             flown_since_arm: false,
             landed_after_flight: Sustained::default(),
             failsafe: None,
-            awaiting_first_position: false,
+            awaiting_estimate: false,
             fence: Fence::default(),
             geofence: GeofenceMonitor::default(),
             battery_level: BatteryLevel::Ok,
@@ -356,7 +357,9 @@ impl Vehicle {
     /// In the air and a metre clear of where it last stood: gear contact makes torques no
     /// rotor does, so the rotor monitor and the IMU vote judge the body only there.
     pub(super) fn clear_of_ground(&self, est: &Estimate) -> bool {
-        !self.land.landed() && self.land.height_above_ground_m(est.pos_ned_m.z) > CLEAR_OF_GROUND_M
+        !self.awaiting_estimate
+            && !self.land.landed()
+            && self.land.height_above_ground_m(est.pos_ned_m.z) > CLEAR_OF_GROUND_M
     }
 
     fn system_state(&self, est: &Estimate) -> SystemState {

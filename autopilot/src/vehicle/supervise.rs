@@ -20,7 +20,7 @@ pub(super) fn flags(v: &Vehicle) -> FailsafeFlags {
         secs(v.client_us.saturating_sub(s.client_us)) > v.params.commander.com_of_loss_t
     });
     let position_lost =
-        !v.awaiting_first_position && v.health.position_lost(v.params.commander.com_pos_fs_delay);
+        !v.awaiting_estimate && v.health.position_lost(v.params.commander.com_pos_fs_delay);
     FailsafeFlags {
         armed: v.armed,
         landed: v.land.landed(),
@@ -58,7 +58,9 @@ impl Vehicle {
         }
         self.follow_resets(&est);
         let changes = self.health.on_estimate(&est);
-        self.awaiting_first_position &= !est.flags.horiz_pos_valid;
+        let f = est.flags;
+        self.awaiting_estimate &=
+            !(f.attitude_valid && f.velocity_valid && f.horiz_pos_valid && f.alt_valid);
         if changes.attitude_fault_began {
             self.notice(
                 Severity::Critical,
