@@ -41,6 +41,11 @@ pub enum Command {
     /// mission completed and the vehicle landed intact, 1 when not, 2 for a bad file or
     /// argument, 3 when the SITL did not start.
     Fly(FlyArgs),
+    /// A Monte Carlo campaign: N in-process trials of a scenario on dispersed plants, on all
+    /// cores, written to `--out` (trials.jsonl, shard.json, summary.json, hist_*.png); exit 0
+    /// when every trial passed, 1 when some failed, 2 for bad input. `montecarlo merge DIR…`
+    /// joins the shards of one campaign.
+    Montecarlo(MontecarloCommand),
     /// Mission, fence and rally files to and from a MAVLink vehicle: `validate FILE`,
     /// `upload FILE`, `download FILE`, `clear`; exit 0 done, 1 the vehicle refused, 2 bad
     /// file or argument, 3 no vehicle answered within the timeout.
@@ -187,6 +192,95 @@ pub struct FlyArgs {
     /// `sitl --log` does.
     #[arg(long, value_name = "DIR")]
     pub log: Option<PathBuf>,
+}
+
+/// `quadsitl montecarlo [merge]`.
+#[derive(Debug, Args, Clone)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct MontecarloCommand {
+    #[command(subcommand)]
+    pub action: Option<MontecarloAction>,
+    #[command(flatten)]
+    pub run: MontecarloArgs,
+}
+
+/// What `quadsitl montecarlo` does besides running a campaign.
+#[derive(Debug, Subcommand, Clone)]
+pub enum MontecarloAction {
+    /// Joins the shard directories of one campaign into the unsharded run's output; refuses
+    /// (exit 2, naming it) a shard missing, twice, or of another campaign.
+    Merge(MergeArgs),
+}
+
+/// Options of `quadsitl montecarlo merge`.
+#[derive(Debug, Args, Clone)]
+pub struct MergeArgs {
+    /// The shards' directories.
+    #[arg(required = true, value_name = "DIR")]
+    pub dirs: Vec<PathBuf>,
+    /// Where the merged campaign goes (default `montecarlo-<scenario>`).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+}
+
+/// Options of a `quadsitl montecarlo` campaign.
+#[derive(Debug, Args, Clone)]
+pub struct MontecarloArgs {
+    /// N, the trials of the whole campaign (every shard gives the same N).
+    #[arg(long)]
+    pub trials: Option<u64>,
+    /// hover | step | attitude-recovery | mission:FILE | motor-failure | gps-loss | wind.
+    #[arg(long)]
+    pub scenario: Option<String>,
+    /// Simulated seconds per trial (the scenario's own length when absent).
+    #[arg(long = "duration", value_name = "S")]
+    pub duration_s: Option<f64>,
+    /// What is dispersed: NAME=σ,… (mass, ixx, iyy, izz, kt, kq, tau_motor relative;
+    /// gyro_bias rad/s, accel_bias m/s²) or `none`; default mass=0.15, ixx/iyy/izz=0.25,
+    /// kt=0.2.
+    #[arg(long, value_name = "NAME=σ,…")]
+    pub disperse: Option<String>,
+    /// ideal | default | noisy.
+    #[arg(long, default_value = "default")]
+    pub sensors: SensorPreset,
+    /// Mean wind N,E,D: the air's velocity in NED, m/s (toward); default calm (`wind`:
+    /// 0,5,0).
+    #[arg(long, allow_hyphen_values = true)]
+    pub wind: Option<Triple>,
+    /// Dryden turbulence: none | light | moderate | severe (default none; `wind`: moderate).
+    #[arg(long)]
+    pub gusts: Option<Gusts>,
+    /// A fault on every trial's timeline, as on `sitl` (repeatable); replaces the
+    /// scenario's own (motor-failure: motor1-off@10, gps-loss: gps-off@25).
+    #[arg(long = "fault", value_name = "SPEC", allow_hyphen_values = true)]
+    pub faults: Vec<String>,
+    /// quad-x | hexa-x | FILE: the autopilot's model, and the plant's before dispersion.
+    #[arg(long, default_value = "quad-x")]
+    pub airframe: String,
+    /// The campaign seed every trial's seed derives from.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Fly shard i of n (0-based; trials k with k mod n = i); absent: the one the Slurm
+    /// array or Kubernetes Indexed Job environment names, else the whole campaign.
+    #[arg(long, value_name = "i/n")]
+    pub shard: Option<String>,
+    /// n, the shard count, for a Kubernetes Indexed Job (its completions), whose
+    /// environment gives only the index.
+    #[arg(long, value_name = "n")]
+    pub shards: Option<u64>,
+    /// The output directory (default `montecarlo-<scenario>`); with `--replay`, the
+    /// campaign's.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Fly trial K of the campaign in `--out` again and print its outcome as JSON.
+    #[arg(long, value_name = "K")]
+    pub replay: Option<u64>,
+    /// With `--replay`: write the trial's ULog into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub log: Option<PathBuf>,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_name = "T")]
+    pub threads: Option<usize>,
 }
 
 /// Options of `quadsitl bench`.

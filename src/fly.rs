@@ -6,7 +6,7 @@
 //! Exit codes: 0 the mission completed and the vehicle landed intact; 1 it did not (refused,
 //! failsafe, time limit, crash); 2 bad file or arguments; 3 the SITL did not start.
 
-mod in_process;
+pub mod in_process;
 pub mod path;
 pub mod report;
 mod two_process;

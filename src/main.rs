@@ -2,8 +2,10 @@
 
 use clap::Parser;
 
-use quadsitl::cli::{self, Cli, Command, PlantAction, PlantArgs, SitlArgs, fail};
-use quadsitl::{autopilot_server, bench, fly, mission_cmd, plant_cmd, plant_server, replay, sitl};
+use quadsitl::cli::{self, Cli, Command, MontecarloAction, PlantAction, PlantArgs, SitlArgs, fail};
+use quadsitl::{
+    autopilot_server, bench, fly, mission_cmd, montecarlo, plant_cmd, plant_server, replay, sitl,
+};
 
 fn main() {
     let cli = Cli::try_parse().unwrap_or_else(|e| one_line(e));
@@ -18,6 +20,10 @@ fn main() {
         Some(Command::Bench(args)) => std::process::exit(bench::run(&args)),
         Some(Command::Fly(args)) => std::process::exit(fly::run(&args)),
         Some(Command::Mission(m)) => std::process::exit(mission_cmd::run(&m)),
+        Some(Command::Montecarlo(m)) => std::process::exit(match &m.action {
+            Some(MontecarloAction::Merge(args)) => montecarlo::merge(args),
+            None => montecarlo::run(&m.run),
+        }),
         Some(Command::Plant(p)) => match p.action {
             Some(PlantAction::Replay(r)) => replay(r),
             None => serve_plant(&p.serve),

@@ -13,6 +13,12 @@ use crate::plant_server::ServeOptions;
 /// The plant and how to serve it, from the command line.
 pub fn build(args: &PlantArgs) -> Result<(Plant, ServeOptions), String> {
     let airframe = crate::cli::load_airframe(&args.airframe).map_err(|e| e.to_string())?;
+    build_on(args, airframe)
+}
+
+/// As [`build`], the plant's airframe given instead of `--airframe` (a Monte Carlo trial's
+/// dispersed one).
+pub fn build_on(args: &PlantArgs, airframe: Airframe) -> Result<(Plant, ServeOptions), String> {
     let Triple([decl, incl, strength]) = args.mag_field;
     if !(strength > 0.0 && strength < 2.0 && (-90.0..=90.0).contains(&incl)) {
         return Err(format!(
