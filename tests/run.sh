@@ -24,6 +24,16 @@ if [[ ! -x $venv/bin/python || ! -f $stamp || $requirements -nt $stamp ]]; then
     touch "$stamp"
 fi
 
+# GNU parallel runs the Monte Carlo shard test (tests/montecarlo_cli.rs).
+if ! command -v parallel > /dev/null; then
+    if command -v apt-get > /dev/null; then
+        apt-get install -y parallel
+    else
+        echo "tests/run.sh: install GNU parallel (the Monte Carlo shard test runs it)" >&2
+        exit 2
+    fi
+fi
+
 cargo build --release
 cargo test --workspace --release
 # pytest's exit code stands: 5 (no test collected) fails the run like any other failure.
