@@ -13,6 +13,7 @@
 //! not counted. The figures are reported, not asserted: exit code 0 when every flight
 //! completed, 1 with a message when one did not.
 
+mod campaign;
 mod client;
 mod cpu;
 mod in_process;
@@ -23,6 +24,9 @@ use crate::cli::BenchArgs;
 
 /// Runs the benchmark; returns the exit code.
 pub fn run(args: &BenchArgs) -> i32 {
+    if args.campaign {
+        return campaign::run(args.trials, args.runs);
+    }
     let exe = match std::env::current_exe() {
         Ok(exe) => exe,
         Err(e) => return failed(format!("cannot find this executable to start: {e}")),

@@ -303,6 +303,14 @@ pub struct BenchArgs {
     /// (e.g. one with `imu_count = 3`).
     #[arg(long, default_value = "quad-x")]
     pub airframe: String,
+    /// Instead of the flights: the Monte Carlo hover campaign (20 s trials started in the
+    /// air, default sensors and dispersion, all cores), `--runs` times; wall time, CPU per
+    /// simulated second and parallel efficiency.
+    #[arg(long)]
+    pub campaign: bool,
+    /// With `--campaign`: the campaign's trials.
+    #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
+    pub trials: u64,
 }
 
 /// Options of `quadsitl sitl`: the plant's, and the autopilot's that are not the plant's too.

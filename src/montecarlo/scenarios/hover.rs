@@ -66,9 +66,12 @@ pub fn fly(run: &TrialRun, bound_m: f64) -> Result<TrialOutcome, String> {
             n += 1;
         }
     }
+    let sim_time_s = f.sim.time_s();
     f.finish()?;
     let mut v = Verdict::default();
     v.metric("peak_tilt_deg", peak_tilt);
+    // All the simulated time the trial took, the held start included (what it cost).
+    v.metric("sim_time_s", sim_time_s);
     if n > 0 {
         v.metric("hold_error_max_m", worst_m);
         v.metric("tracking_rms_m", (sum_sq / n as f64).sqrt());
