@@ -381,3 +381,50 @@ fn one_nominal_trial_of_each_scenario_passes() {
         );
     }
 }
+
+/// The command lines of the README's "Monte Carlo campaigns" and "On a cluster" sections,
+/// exactly as written there, in order.
+const README_COMMANDS: &[&str] = &[
+    "quadsitl montecarlo --trials 20 --scenario hover --duration 10 --out mc-hover",
+    "quadsitl montecarlo --replay 3 --out mc-hover --log mc-logs",
+    "quadsitl montecarlo --trials 4 --scenario motor-failure --disperse none --out mc-motor",
+    "quadsitl montecarlo --trials 20 --scenario hover --duration 10 --shard 0/2 --out mc-hover-0",
+    "quadsitl montecarlo --trials 20 --scenario hover --duration 10 --shard 1/2 --out mc-hover-1",
+    "quadsitl montecarlo merge mc-hover-0 mc-hover-1 --out mc-hover-merged",
+    "parallel quadsitl montecarlo --trials 20 --scenario hover --duration 10 --shard {}/4 --out mc-par-{} ::: 0 1 2 3",
+    "quadsitl montecarlo merge mc-par-0 mc-par-1 mc-par-2 mc-par-3 --out mc-hover-parallel",
+    "SLURM_ARRAY_TASK_ID=0 SLURM_ARRAY_TASK_COUNT=2 quadsitl montecarlo --trials 20 --scenario hover --duration 10 --out mc-slurm-0",
+    "JOB_COMPLETION_INDEX=1 quadsitl montecarlo --trials 20 --scenario hover --duration 10 --shards 2 --out mc-k8s-1",
+    "quadsitl montecarlo merge mc-slurm-0 mc-k8s-1 --out mc-cluster",
+];
+
+/// The README's commands run as written (by bash, `quadsitl` on the PATH), each exiting 0;
+/// every merge gives exactly the unsharded summary.
+#[test]
+fn the_readme_commands_run_as_written() {
+    let dir = scratch("mc-readme");
+    let bin = Path::new(env!("CARGO_BIN_EXE_quadsitl")).parent().unwrap();
+    let path = format!(
+        "{}:{}",
+        bin.display(),
+        std::env::var("PATH").unwrap_or_default()
+    );
+    for line in README_COMMANDS {
+        let out = Command::new("bash")
+            .args(["-c", line])
+            .current_dir(dir.path())
+            .env("PATH", &path)
+            .env_remove("SLURM_ARRAY_TASK_ID")
+            .env_remove("SLURM_ARRAY_TASK_COUNT")
+            .env_remove("JOB_COMPLETION_INDEX")
+            .output()
+            .expect("bash runs");
+        assert_eq!(code(&out), 0, "{line}: {}{}", stdout(&out), stderr(&out));
+    }
+    let summary = |d: &str| std::fs::read_to_string(dir.path().join(d).join("summary.json"));
+    let whole = summary("mc-hover").unwrap();
+    for merged in ["mc-hover-merged", "mc-hover-parallel", "mc-cluster"] {
+        assert_eq!(summary(merged).unwrap(), whole, "{merged}");
+    }
+    assert!(dir.path().join("mc-logs").read_dir().unwrap().count() > 0);
+}
