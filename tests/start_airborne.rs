@@ -16,12 +16,26 @@ const JUDGE_SETTLED_S: f64 = 5.0;
 /// Largest judged and raw distance from the hold point over `seconds`, and whether the
 /// vehicle stayed armed in AUTO.LOITER throughout.
 fn hold_from_the_air(seed: u64, seconds: f64) -> (f64, f64, bool) {
-    let af = airframe::quad_x();
+    hold_on(&airframe::quad_x(), false, seed, seconds)
+}
+
+/// As [`hold_from_the_air`] on `plant` (the vehicle flying the nominal quad-x), the plant
+/// held still until the estimate is valid when `held`; `seconds` count from the release.
+fn hold_on(plant: &airframe::Airframe, held: bool, seed: u64, seconds: f64) -> (f64, f64, bool) {
     let options = SimOptions {
         start_altitude_m: Some(10.0),
         ..SimOptions::default()
     };
-    let mut sim = Sim::with_vehicle(&af, &af, VehicleParams::default(), seed, options);
+    let nominal = airframe::quad_x();
+    let mut sim = Sim::with_vehicle(plant, &nominal, VehicleParams::default(), seed, options);
+    if held {
+        assert!(
+            sim.hold_until_estimated(15.0),
+            "seed {seed}: a valid estimate"
+        );
+    }
+    let start_s = sim.time_s();
+    let seconds = start_s + seconds;
     let mut gps = GpsError::default_sensors();
     let (mut worst, mut worst_raw, mut held) = (0.0f64, 0.0f64, true);
     let mut hold_point = None;
@@ -29,13 +43,13 @@ fn hold_from_the_air(seed: u64, seconds: f64) -> (f64, f64, bool) {
         gps.step(&mut sim);
         let v = sim.vehicle_mut().unwrap();
         held &= v.armed() && v.mode() == Mode::Loiter;
-        // The hold point is where the estimate first has a local origin: its zero.
+        // The hold point is where the estimate first has a local origin.
         if hold_point.is_none() {
-            hold_point = sim.local_origin_in_plant_ned();
+            hold_point = sim.estimated_pos_in_plant_ned();
         }
         // The judge's low-pass starts from one fix, white noise and all: it has settled after
         // its time constant (5 s), as the hovers of `flight_quality` settle 10 s before theirs.
-        if let Some(p) = hold_point.filter(|_| sim.time_s() >= JUDGE_SETTLED_S) {
+        if let Some(p) = hold_point.filter(|_| sim.time_s() >= start_s + JUDGE_SETTLED_S) {
             worst = worst.max((gps.judged_pos_ned_m(&sim) - p).norm());
         }
         if let Some(p) = hold_point {
@@ -88,4 +102,22 @@ fn a_vehicle_started_in_the_air_says_so_and_is_not_landed() {
     );
     assert_eq!(landed_frames, 0);
     assert!((-sim.truth().state.pos_ned_m.z - 10.0).abs() < 1.0);
+}
+
+/// A plant 30 % stronger than the vehicle's model (kT × 1.3, as a Monte Carlo draw may be),
+/// started in the air: let go the moment it starts, it climbs on the nominal hover thrust for
+/// the seconds the estimator aligns (printed); held until the estimate is valid, it holds
+/// within the 1 m bound like the nominal plant.
+#[test]
+fn a_plant_held_until_the_estimate_is_valid_holds_whatever_its_thrust() {
+    let mut strong = airframe::quad_x();
+    strong.rotor.kt *= 1.3;
+    let (free, free_raw, _) = hold_on(&strong, false, 1, 20.0);
+    println!("kT × 1.3, let go at once: within {free:.2} m (raw {free_raw:.2} m)");
+    for seed in [1, 2] {
+        let (worst, raw, held) = hold_on(&strong, true, seed, 20.0);
+        println!("kT × 1.3, held first, seed {seed}: within {worst:.3} m (raw {raw:.3} m)");
+        assert!(held, "seed {seed}: disarmed or left AUTO.LOITER");
+        assert!(worst < 1.0, "seed {seed}: {worst:.3} m from the hold point");
+    }
 }

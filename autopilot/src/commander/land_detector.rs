@@ -195,6 +195,19 @@ mod tests {
     }
 
     #[test]
+    fn set_airborne_is_in_the_air_with_the_ground_below_and_lands_as_ever() {
+        let mut d = LandDetector::new(LandDetectorParams::default());
+        d.set_airborne(10.0);
+        assert!(!d.landed());
+        assert_eq!(d.height_above_ground_m(0.0), 10.0);
+        // Hovering at the origin: still flying; touching down: landed after a second.
+        assert!(!d.update(&input(0.0, true, 0.0, 0.0, 0.22)));
+        assert!(!d.update(&input(1.5, true, 0.0, 0.0, 0.22)));
+        assert!(!d.update(&input(2.0, true, 0.0, 10.0, 0.05)));
+        assert!(d.update(&input(3.0, true, 0.0, 10.0, 0.05)));
+    }
+
+    #[test]
     fn a_landing_that_stops_descending_is_landed_despite_hover_thrust() {
         let mut d = LandDetector::new(LandDetectorParams::default());
         d.update(&input(0.0, true, -1.0, -3.0, 0.3));
