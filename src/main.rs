@@ -2,9 +2,10 @@
 
 use clap::Parser;
 
-use quadsitl::cli::{self, Cli, Command, PlantAction, PlantArgs, SitlArgs, fail};
+use quadsitl::cli::{self, Cli, Command, MontecarloAction, PlantAction, PlantArgs, SitlArgs, fail};
 use quadsitl::{
-    autopilot_server, bench, fly, mission_cmd, plant_cmd, plant_server, plot_cmd, replay, sitl,
+    autopilot_server, bench, fly, mission_cmd, montecarlo, plant_cmd, plant_server, plot_cmd,
+    replay, sitl,
 };
 
 fn main() {
@@ -21,6 +22,10 @@ fn main() {
         Some(Command::Fly(args)) => std::process::exit(fly::run(&args)),
         Some(Command::Mission(m)) => std::process::exit(mission_cmd::run(&m)),
         Some(Command::Plot(p)) => std::process::exit(plot_cmd::run(&p.log, p.out.as_deref())),
+        Some(Command::Montecarlo(m)) => std::process::exit(match &m.action {
+            Some(MontecarloAction::Merge(args)) => montecarlo::merge(args),
+            None => montecarlo::run(&m.run),
+        }),
         Some(Command::Plant(p)) => match p.action {
             Some(PlantAction::Replay(r)) => replay(r),
             None => serve_plant(&p.serve),

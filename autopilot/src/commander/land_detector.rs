@@ -87,6 +87,15 @@ impl LandDetector {
         }
     }
 
+    /// Airborne now, the ground `height_above_ground_m` below the local origin (a vehicle
+    /// that starts in the air, whose origin is where it first fixes its position).
+    pub fn set_airborne(&mut self, height_above_ground_m: f64) {
+        self.landed = false;
+        self.still.reset();
+        self.ground_contact = false;
+        self.ground_d_m = Some(height_above_ground_m);
+    }
+
     /// Whether the vehicle is on the ground.
     pub fn landed(&self) -> bool {
         self.landed
@@ -183,6 +192,19 @@ mod tests {
         assert!(!d.update(&input(3.0, true, 0.0, 0.0, 0.05)));
         assert!(!d.update(&input(3.9, true, 0.0, 0.0, 0.05)));
         assert!(d.update(&input(4.0, true, 0.0, 0.0, 0.05)));
+    }
+
+    #[test]
+    fn set_airborne_is_in_the_air_with_the_ground_below_and_lands_as_ever() {
+        let mut d = LandDetector::new(LandDetectorParams::default());
+        d.set_airborne(10.0);
+        assert!(!d.landed());
+        assert_eq!(d.height_above_ground_m(0.0), 10.0);
+        // Hovering at the origin: still flying; touching down: landed after a second.
+        assert!(!d.update(&input(0.0, true, 0.0, 0.0, 0.22)));
+        assert!(!d.update(&input(1.5, true, 0.0, 0.0, 0.22)));
+        assert!(!d.update(&input(2.0, true, 0.0, 10.0, 0.05)));
+        assert!(d.update(&input(3.0, true, 0.0, 10.0, 0.05)));
     }
 
     #[test]

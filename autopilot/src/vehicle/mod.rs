@@ -3,6 +3,7 @@
 //! second clock SPEC §4 names (`client_us`: wall time in a process, simulated time
 //! in-process) comes with every call that waits on a person or a client.
 
+mod airborne;
 mod commands;
 mod geofence;
 mod manual;
@@ -66,6 +67,10 @@ pub struct Vehicle {
     landed_after_flight: Sustained,
     /// The failsafe acting now, if any.
     failsafe: Option<FailsafeAction>,
+    /// Started in the air and the estimate not yet valid on every axis: position loss cannot
+    /// be judged before the estimator first had a position, nor a rotor by the body's
+    /// response before it knows the body's attitude (on the ground, arming waits for both).
+    awaiting_estimate: bool,
     /// The geofence (uploaded with mission_type FENCE) and its watch.
     fence: Fence,
     geofence: GeofenceMonitor,
@@ -118,6 +123,7 @@ impl Vehicle {
             flown_since_arm: false,
             landed_after_flight: Sustained::default(),
             failsafe: None,
+            awaiting_estimate: false,
             fence: Fence::default(),
             geofence: GeofenceMonitor::default(),
             battery_level: BatteryLevel::Ok,
@@ -351,7 +357,9 @@ impl Vehicle {
     /// In the air and a metre clear of where it last stood: gear contact makes torques no
     /// rotor does, so the rotor monitor and the IMU vote judge the body only there.
     pub(super) fn clear_of_ground(&self, est: &Estimate) -> bool {
-        !self.land.landed() && self.land.height_above_ground_m(est.pos_ned_m.z) > CLEAR_OF_GROUND_M
+        !self.awaiting_estimate
+            && !self.land.landed()
+            && self.land.height_above_ground_m(est.pos_ned_m.z) > CLEAR_OF_GROUND_M
     }
 
     fn system_state(&self, est: &Estimate) -> SystemState {
