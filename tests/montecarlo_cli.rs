@@ -383,20 +383,24 @@ fn one_nominal_trial_of_each_scenario_passes() {
 }
 
 /// The command lines of the README's "Monte Carlo campaigns" and "On a cluster" sections,
-/// exactly as written there, in order.
-const README_COMMANDS: &[&str] = &[
-    "quadsitl montecarlo --trials 20 --scenario hover --duration 10 --out mc-hover",
-    "quadsitl montecarlo --replay 3 --out mc-hover --log mc-logs",
-    "quadsitl montecarlo --trials 4 --scenario motor-failure --disperse none --out mc-motor",
-    "quadsitl montecarlo --trials 20 --scenario hover --duration 10 --shard 0/2 --out mc-hover-0",
-    "quadsitl montecarlo --trials 20 --scenario hover --duration 10 --shard 1/2 --out mc-hover-1",
-    "quadsitl montecarlo merge mc-hover-0 mc-hover-1 --out mc-hover-merged",
-    "parallel quadsitl montecarlo --trials 20 --scenario hover --duration 10 --shard {}/4 --out mc-par-{} ::: 0 1 2 3",
-    "quadsitl montecarlo merge mc-par-0 mc-par-1 mc-par-2 mc-par-3 --out mc-hover-parallel",
-    "SLURM_ARRAY_TASK_ID=0 SLURM_ARRAY_TASK_COUNT=2 quadsitl montecarlo --trials 20 --scenario hover --duration 10 --out mc-slurm-0",
-    "JOB_COMPLETION_INDEX=1 quadsitl montecarlo --trials 20 --scenario hover --duration 10 --shards 2 --out mc-k8s-1",
-    "quadsitl montecarlo merge mc-slurm-0 mc-k8s-1 --out mc-cluster",
-];
+/// exactly as written there (their `sh` blocks), in order.
+fn readme_commands() -> Vec<String> {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
+        .expect("README.md");
+    let section = readme
+        .split("## Monte Carlo campaigns")
+        .nth(1)
+        .expect("a Monte Carlo section")
+        .split("\n## ")
+        .next()
+        .unwrap_or_default();
+    let mut lines = Vec::new();
+    for block in section.split("```sh\n").skip(1) {
+        let body = block.split("```").next().unwrap_or_default();
+        lines.extend(body.lines().filter(|l| !l.trim().is_empty()).map(str::to_owned));
+    }
+    lines
+}
 
 /// The README's commands run as written (by bash, `quadsitl` on the PATH), each exiting 0;
 /// every merge gives exactly the unsharded summary.
@@ -409,7 +413,9 @@ fn the_readme_commands_run_as_written() {
         bin.display(),
         std::env::var("PATH").unwrap_or_default()
     );
-    for line in README_COMMANDS {
+    let commands = readme_commands();
+    assert_eq!(commands.len(), 11, "{commands:?}");
+    for line in &commands {
         let out = Command::new("bash")
             .args(["-c", line])
             .current_dir(dir.path())

@@ -27,7 +27,9 @@ fi
 # GNU parallel runs the Monte Carlo shard test (tests/montecarlo_cli.rs).
 if ! command -v parallel > /dev/null; then
     if command -v apt-get > /dev/null; then
-        apt-get install -y parallel
+        export DEBIAN_FRONTEND=noninteractive
+        apt-get install -y -qq parallel > /dev/null \
+            || { apt-get update -qq && apt-get install -y -qq parallel > /dev/null; }
     else
         echo "tests/run.sh: install GNU parallel (the Monte Carlo shard test runs it)" >&2
         exit 2
