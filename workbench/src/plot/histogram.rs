@@ -70,6 +70,9 @@ pub fn draw(path: &Path, metric: &str, passed: &[f64], failed: &[f64]) -> Result
         .enumerate()
         .flat_map(|(i, (&p, &f))| {
             let (x0, x1) = bins.edges(i);
+            // A sliver of white between neighbours, so equal bars read as bars.
+            let gap = (x1 - x0) * 0.03;
+            let (x0, x1) = (x0 + gap, x1 - gap);
             [
                 Rectangle::new([(x0, 0), (x1, p)], PASSED.filled()),
                 Rectangle::new([(x0, p), (x1, p + f)], FAILED.filled()),
