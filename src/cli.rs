@@ -49,6 +49,10 @@ pub enum Command {
     /// loop's setpoint against its response, the motors, the estimator's error against truth;
     /// beside each PNG the CSV of the series it drew. Exit 0 written, 2 bad file.
     Plot(PlotArgs),
+    /// The control engineer's workbench: `trim`, `linearize`, `lqr`, `discretize` on the
+    /// plant's own equations of motion; text, or `--json`. Exit 0 done, 2 bad input or no
+    /// solution (one line saying why).
+    Analyze(crate::analyze_cmd::AnalyzeCommand),
 }
 
 /// Options of `quadsitl plot`.

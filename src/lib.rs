@@ -2,6 +2,7 @@
 //! command-line front end, and the in-process closed loop that tests, benchmarks and
 //! Monte Carlo use. The executable is `src/main.rs`.
 
+pub mod analyze_cmd;
 pub mod autopilot_edge;
 pub mod autopilot_server;
 pub mod bench;

@@ -4,7 +4,8 @@ use clap::Parser;
 
 use quadsitl::cli::{self, Cli, Command, PlantAction, PlantArgs, SitlArgs, fail};
 use quadsitl::{
-    autopilot_server, bench, fly, mission_cmd, plant_cmd, plant_server, plot_cmd, replay, sitl,
+    analyze_cmd, autopilot_server, bench, fly, mission_cmd, plant_cmd, plant_server, plot_cmd,
+    replay, sitl,
 };
 
 fn main() {
@@ -20,6 +21,7 @@ fn main() {
         Some(Command::Bench(args)) => std::process::exit(bench::run(&args)),
         Some(Command::Fly(args)) => std::process::exit(fly::run(&args)),
         Some(Command::Mission(m)) => std::process::exit(mission_cmd::run(&m)),
+        Some(Command::Analyze(a)) => std::process::exit(analyze_cmd::run(&a)),
         Some(Command::Plot(p)) => std::process::exit(plot_cmd::run(&p.log, p.out.as_deref())),
         Some(Command::Plant(p)) => match p.action {
             Some(PlantAction::Replay(r)) => replay(r),
