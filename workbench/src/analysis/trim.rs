@@ -154,7 +154,7 @@ pub fn trim(
         yaw_rad,
     };
     let weight_n = plant.airframe.mass_kg * airframe::frames::GRAVITY_MPS2;
-    let mut z = initial_guess(plant, &velocity_ned_mps, yaw_rad);
+    let mut z = initial_guess(plant, &velocity_ned_mps, yaw_rad).map_err(fail)?;
     // Unknowns in their natural sizes: angles in rad, thrust in N, torques as thrust × arm.
     let arm_m = plant.model.hub_reach_m.max(1e-3);
     let scale = SVector::<f64, 6>::from([
@@ -207,24 +207,47 @@ pub fn trim(
     finish(&p, &z, iterations).map_err(fail)
 }
 
-/// Thrust balancing weight and drag (linear and rotor drag at hover rotor speed), and the
-/// tilt that points it.
-fn initial_guess(plant: &AnalysisPlant, v: &Vector3<f64>, yaw_rad: f64) -> SVector<f64, 6> {
+/// Thrust balancing weight and drag, and the tilt that points it: linear drag on every
+/// axis, rotor drag (at hover rotor speed) only on the horizontal ones, as near level.
+fn initial_guess(
+    plant: &AnalysisPlant,
+    v: &Vector3<f64>,
+    yaw_rad: f64,
+) -> Result<SVector<f64, 6>, String> {
     let a = &plant.airframe;
-    let drag = a.linear_drag_n_per_mps
-        + if a.effects.rotor_drag {
-            a.rotor.rotor_drag_ns_per_m_rad * a.rotor_count() as f64 * a.hover_omega_radps()
-        } else {
-            0.0
-        };
+    let rotor_drag = if a.effects.rotor_drag {
+        a.rotor.rotor_drag_ns_per_m_rad * a.rotor_count() as f64 * a.hover_omega_radps()
+    } else {
+        0.0
+    };
+    let drag = Vector3::new(
+        a.linear_drag_n_per_mps + rotor_drag,
+        a.linear_drag_n_per_mps + rotor_drag,
+        a.linear_drag_n_per_mps,
+    );
     // Thrust vector (NED) = drag·v − m·g·e_D, seen in the yaw-aligned frame.
-    let t_ned = v * drag - Vector3::new(0.0, 0.0, a.mass_kg * airframe::frames::GRAVITY_MPS2);
+    let t_ned =
+        v.component_mul(&drag) - Vector3::new(0.0, 0.0, a.mass_kg * airframe::frames::GRAVITY_MPS2);
+    if t_ned.z >= 0.0 {
+        return Err(format!(
+            "the drag ({:.2} N up) outweighs the vehicle ({:.2} N): the rotors would have to push down",
+            t_ned.z + a.mass_kg * airframe::frames::GRAVITY_MPS2,
+            a.mass_kg * airframe::frames::GRAVITY_MPS2
+        ));
+    }
     let t = UnitQuaternion::from_euler_angles(0.0, 0.0, yaw_rad).inverse_transform_vector(&t_ned);
     // Body z points against the thrust: z_B = (cφ·sθ, −sφ, cφ·cθ) at zero yaw.
     let zb = -t / t.norm();
     let roll = (-zb.y).clamp(-1.0, 1.0).asin();
     let pitch = zb.x.atan2(zb.z);
-    SVector::<f64, 6>::from([roll, pitch, t.norm(), 0.0, 0.0, 0.0])
+    Ok(SVector::<f64, 6>::from([
+        roll,
+        pitch,
+        t.norm(),
+        0.0,
+        0.0,
+        0.0,
+    ]))
 }
 
 fn finish(p: &Problem, z: &SVector<f64, 6>, iterations: usize) -> Result<Trim, String> {
