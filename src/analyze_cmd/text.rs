@@ -71,8 +71,7 @@ fn matrix(out: &mut String, title: &str, m: &DMatrix<f64>, rows: &[String], cols
 
 /// Names without their units, so columns stay narrow (the units are in the JSON).
 fn short(name: &str) -> String {
-    let s: String = name.chars().take(12).collect();
-    s
+    name.chars().take(12).collect()
 }
 
 fn linear_text(out: &mut String, lin: &Linear) {

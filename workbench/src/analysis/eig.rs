@@ -39,8 +39,8 @@ fn null_weights(m: DMatrix<Complex<f64>>) -> Vec<f64> {
     let tol = 1e-7 * sv.max().max(1.0);
     let imin = sv.imin();
     let mut w = vec![0.0; n];
-    for k in 0..sv.len() {
-        if sv[k] <= tol || k == imin {
+    for (k, &s) in sv.iter().enumerate() {
+        if s <= tol || k == imin {
             for (j, wj) in w.iter_mut().enumerate() {
                 *wj += vt[(k, j)].norm_sqr();
             }

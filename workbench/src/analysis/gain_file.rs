@@ -104,13 +104,13 @@ impl GainFile {
                 g.inputs.len()
             ));
         }
-        let numbers =
+        let mut numbers =
             g.k.iter()
                 .flatten()
                 .chain(&g.trim.rotor_radps)
                 .chain(&g.trim.velocity_ned_mps)
                 .chain(&g.trim.attitude_wxyz);
-        if numbers.into_iter().any(|v| !v.is_finite()) {
+        if numbers.any(|v| !v.is_finite()) {
             return Err("a number in k or trim is not finite".into());
         }
         Ok(g)

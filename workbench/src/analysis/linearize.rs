@@ -96,9 +96,7 @@ impl Linearizer<'_> {
         out.rows_mut(6, 3).copy_from(&dtheta_dot);
         out.rows_mut(9, 3).copy_from(&d.rate_body_radps);
         if self.motors {
-            for i in 0..nr {
-                out[12 + i] = d.rotor_radps[i];
-            }
+            out.rows_mut(12, nr).copy_from_slice(&d.rotor_radps[..nr]);
         }
         out
     }

@@ -44,6 +44,11 @@ pub fn care_residual(
     r.norm() / (atp.norm() + pa.norm() + pgp.norm() + q.norm()).max(f64::MIN_POSITIVE)
 }
 
+/// `new < old`, false for a NaN: the one comparison every acceptance test here makes.
+pub(crate) fn improves(new: f64, old: f64) -> bool {
+    new < old
+}
+
 /// log|det Z| from its LU factors, or None when singular.
 fn log_abs_det(z: &DMatrix<f64>) -> Option<f64> {
     let u = z.clone().lu().u();
@@ -133,13 +138,13 @@ pub fn lqr(
             break;
         };
         let next_residual = care_residual(a, &g, q, &next);
-        if !(next_residual < residual) {
+        if !improves(next_residual, residual) {
             break;
         }
         p = next;
         residual = next_residual;
     }
-    if !(residual < RESIDUAL_LIMIT) {
+    if !improves(residual, RESIDUAL_LIMIT) {
         return Err(AnalysisError::RiccatiResidual {
             equation: "continuous algebraic Riccati equation",
             residual,
@@ -148,14 +153,9 @@ pub fn lqr(
     }
     let k = &r_inv * b.transpose() * &p;
     let closed_loop = eigenvalues(&(a - b * &k), "A − BK")?;
-    if closed_loop.iter().any(|l| !(l.re < 0.0)) {
+    if let Some(l) = closed_loop.iter().find(|l| !improves(l.re, 0.0)) {
         return Err(AnalysisError::NotStabilizable {
-            eigenvalue: checks::format_complex(closed_loop.iter().copied().fold(
-                Complex::new(f64::NEG_INFINITY, 0.0),
-                |m, l| {
-                    if l.re > m.re { l } else { m }
-                },
-            )),
+            eigenvalue: checks::format_complex(*l),
         });
     }
     Ok(Lqr {

@@ -12,7 +12,7 @@ use super::checks::{self, Time};
 use super::eig::eigenvalues;
 use super::error::AnalysisError;
 use super::lyapunov::stein;
-use super::riccati_care::{Lqr, RESIDUAL_LIMIT};
+use super::riccati_care::{Lqr, RESIDUAL_LIMIT, improves};
 
 /// ‖AᵀPA − P − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q‖_F over the sum of the terms' norms.
 pub fn dare_residual(
@@ -102,13 +102,13 @@ pub fn dlqr(
             break;
         };
         let next_residual = dare_residual(a, b, q, r, &next);
-        if !(next_residual < residual) {
+        if !improves(next_residual, residual) {
             break;
         }
         p = next;
         residual = next_residual;
     }
-    if !(residual < RESIDUAL_LIMIT) {
+    if !improves(residual, RESIDUAL_LIMIT) {
         return Err(AnalysisError::RiccatiResidual {
             equation: "discrete algebraic Riccati equation",
             residual,
@@ -117,7 +117,7 @@ pub fn dlqr(
     }
     let k = gain(a, b, r, &p).ok_or(AnalysisError::Singular("R + BᵀPB"))?;
     let closed_loop = eigenvalues(&(a - b * &k), "Φ − ΓK")?;
-    if let Some(l) = closed_loop.iter().find(|l| !(l.norm() < 1.0)) {
+    if let Some(l) = closed_loop.iter().find(|l| !improves(l.norm(), 1.0)) {
         return Err(AnalysisError::NotStabilizable {
             eigenvalue: checks::format_complex(*l),
         });
