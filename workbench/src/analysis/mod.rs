@@ -17,6 +17,7 @@ pub mod gain_file;
 pub mod linearize;
 pub mod lyapunov;
 pub mod plant_point;
+mod polish;
 pub mod riccati_care;
 pub mod riccati_dare;
 pub mod trim;

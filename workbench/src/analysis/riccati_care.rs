@@ -13,9 +13,9 @@ use super::checks::{self, Time};
 use super::eig::eigenvalues;
 use super::error::AnalysisError;
 use super::lyapunov::lyapunov;
+use super::polish::{improves, polish};
 
-/// The residual the solution must reach, relative to the sizes of its terms.
-pub const RESIDUAL_LIMIT: f64 = 1e-9;
+pub use super::polish::RESIDUAL_LIMIT;
 
 /// A solved LQR design.
 #[derive(Debug, Clone)]
@@ -42,11 +42,6 @@ pub fn care_residual(
     let pgp = p * g * p;
     let r = &atp + &pa - &pgp + q;
     r.norm() / (atp.norm() + pa.norm() + pgp.norm() + q.norm()).max(f64::MIN_POSITIVE)
-}
-
-/// `new < old`, false for a NaN: the one comparison every acceptance test here makes.
-pub(crate) fn improves(new: f64, old: f64) -> bool {
-    new < old
 }
 
 /// log|det Z| from its LU factors, or None when singular.
@@ -125,32 +120,17 @@ pub fn lqr(
     h.view_mut((n, 0), (n, n)).copy_from(&-q);
     h.view_mut((n, n), (n, n)).copy_from(&-a.transpose());
     let w = matrix_sign(&h)?;
-    let mut p = p_from_sign(&w, n)?;
-    let mut residual = care_residual(a, &g, q, &p);
+    let first = p_from_sign(&w, n)?;
     // Newton–Kleinman: with K = R⁻¹BᵀP, (A − BK)ᵀP⁺ + P⁺(A − BK) + Q + KᵀRK = 0.
-    for _ in 0..6 {
-        if residual < 1e-15 {
-            break;
-        }
-        let k = &r_inv * b.transpose() * &p;
-        let ac = a - b * &k;
-        let Ok(next) = lyapunov(&ac, &(q + k.transpose() * r * &k)) else {
-            break;
-        };
-        let next_residual = care_residual(a, &g, q, &next);
-        if !improves(next_residual, residual) {
-            break;
-        }
-        p = next;
-        residual = next_residual;
-    }
-    if !improves(residual, RESIDUAL_LIMIT) {
-        return Err(AnalysisError::RiccatiResidual {
-            equation: "continuous algebraic Riccati equation",
-            residual,
-            limit: RESIDUAL_LIMIT,
-        });
-    }
+    let (p, residual) = polish(
+        "continuous algebraic Riccati equation",
+        first,
+        |p| care_residual(a, &g, q, p),
+        |p| {
+            let k = &r_inv * b.transpose() * p;
+            lyapunov(&(a - b * &k), &(q + k.transpose() * r * &k)).ok()
+        },
+    )?;
     let k = &r_inv * b.transpose() * &p;
     let closed_loop = eigenvalues(&(a - b * &k), "A − BK")?;
     if let Some(l) = closed_loop.iter().find(|l| !improves(l.re, 0.0)) {

@@ -12,7 +12,8 @@ use super::checks::{self, Time};
 use super::eig::eigenvalues;
 use super::error::AnalysisError;
 use super::lyapunov::stein;
-use super::riccati_care::{Lqr, RESIDUAL_LIMIT, improves};
+use super::polish::{improves, polish};
+use super::riccati_care::Lqr;
 
 /// ‖AᵀPA − P − AᵀPB(R + BᵀPB)⁻¹BᵀPA + Q‖_F over the sum of the terms' norms.
 pub fn dare_residual(
@@ -89,32 +90,17 @@ pub fn dlqr(
         .ok_or_else(|| AnalysisError::RNotPd("Cholesky fails".into()))?
         .inverse();
     let g = b * &r_inv * b.transpose();
-    let mut p = sda(a, &g, q)?;
-    let mut residual = dare_residual(a, b, q, r, &p);
+    let first = sda(a, &g, q)?;
     // Hewer: with K from P, (A − BK)ᵀP⁺(A − BK) − P⁺ + Q + KᵀRK = 0.
-    for _ in 0..6 {
-        if residual < 1e-15 {
-            break;
-        }
-        let Some(k) = gain(a, b, r, &p) else { break };
-        let ac = a - b * &k;
-        let Ok(next) = stein(&ac, &(q + k.transpose() * r * &k)) else {
-            break;
-        };
-        let next_residual = dare_residual(a, b, q, r, &next);
-        if !improves(next_residual, residual) {
-            break;
-        }
-        p = next;
-        residual = next_residual;
-    }
-    if !improves(residual, RESIDUAL_LIMIT) {
-        return Err(AnalysisError::RiccatiResidual {
-            equation: "discrete algebraic Riccati equation",
-            residual,
-            limit: RESIDUAL_LIMIT,
-        });
-    }
+    let (p, residual) = polish(
+        "discrete algebraic Riccati equation",
+        first,
+        |p| dare_residual(a, b, q, r, p),
+        |p| {
+            let k = gain(a, b, r, p)?;
+            stein(&(a - b * &k), &(q + k.transpose() * r * &k)).ok()
+        },
+    )?;
     let k = gain(a, b, r, &p).ok_or(AnalysisError::Singular("R + BᵀPB"))?;
     let closed_loop = eigenvalues(&(a - b * &k), "Φ − ΓK")?;
     if let Some(l) = closed_loop.iter().find(|l| !improves(l.norm(), 1.0)) {
