@@ -4,7 +4,7 @@
 use nalgebra::DMatrix;
 use serde_json::Value;
 use workbench::analysis::discretize::zoh_matrices;
-use workbench::analysis::riccati_care::lqr;
+use workbench::analysis::riccati_care::{Lqr, lqr};
 use workbench::analysis::riccati_dare::dlqr;
 
 const FIXTURES: &str = include_str!("fixtures/lqr_fixtures.json");
@@ -27,31 +27,46 @@ fn cases() -> Vec<Value> {
     doc["cases"].as_array().expect("cases").clone()
 }
 
-#[test]
-fn care_matches_scipy_and_python_control() {
+/// The worst relative error of one solver's P and K against SciPy's and python-control's
+/// over every case; `solve` gets (A, B, Q, R), with A and B read from `ab`'s keys and the
+/// references from `refs` (SciPy P, SciPy K, python-control K, python-control S).
+fn worst_against_references(
+    ab: [&str; 2],
+    refs: [&str; 4],
+    solve: impl Fn(&DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>, &DMatrix<f64>) -> Lqr,
+) -> f64 {
     let mut worst = 0.0_f64;
     for c in cases() {
         let (a, b, q, r) = (
-            matrix(&c["a"]),
-            matrix(&c["b"]),
+            matrix(&c[ab[0]]),
+            matrix(&c[ab[1]]),
             matrix(&c["q"]),
             matrix(&c["r"]),
         );
-        let ours = lqr(&a, &b, &q, &r).unwrap_or_else(|e| panic!("{}: {e}", c["name"]));
-        for (what, err) in [
-            ("scipy P", rel(&ours.p, &matrix(&c["care_p"]))),
-            ("scipy K", rel(&ours.k, &matrix(&c["care_k"]))),
-            ("control.lqr K", rel(&ours.k, &matrix(&c["control_lqr_k"]))),
-            ("control.lqr S", rel(&ours.p, &matrix(&c["control_lqr_s"]))),
+        let ours = solve(&a, &b, &q, &r);
+        let mut case_worst = 0.0_f64;
+        for (key, err) in [
+            (refs[0], rel(&ours.p, &matrix(&c[refs[0]]))),
+            (refs[1], rel(&ours.k, &matrix(&c[refs[1]]))),
+            (refs[2], rel(&ours.k, &matrix(&c[refs[2]]))),
+            (refs[3], rel(&ours.p, &matrix(&c[refs[3]]))),
         ] {
-            assert!(
-                err < MATCH,
-                "{} {what}: relative error {err:.2e}",
-                c["name"]
-            );
-            worst = worst.max(err);
+            assert!(err < MATCH, "{} {key}: relative error {err:.2e}", c["name"]);
+            case_worst = case_worst.max(err);
         }
+        println!("{}: P and K within {case_worst:.2e}", c["name"]);
+        worst = worst.max(case_worst);
     }
+    worst
+}
+
+#[test]
+fn care_matches_scipy_and_python_control() {
+    let worst = worst_against_references(
+        ["a", "b"],
+        ["care_p", "care_k", "control_lqr_k", "control_lqr_s"],
+        |a, b, q, r| lqr(a, b, q, r).expect("CARE solves"),
+    );
     println!("CARE: worst relative error against SciPy/python-control {worst:.2e}");
 }
 
@@ -73,34 +88,10 @@ fn zoh_matches_scipy_expm() {
 
 #[test]
 fn dare_matches_scipy_and_python_control() {
-    let mut worst = 0.0_f64;
-    for c in cases() {
-        let (phi, gamma, q, r) = (
-            matrix(&c["phi"]),
-            matrix(&c["gamma"]),
-            matrix(&c["q"]),
-            matrix(&c["r"]),
-        );
-        let ours = dlqr(&phi, &gamma, &q, &r).unwrap_or_else(|e| panic!("{}: {e}", c["name"]));
-        for (what, err) in [
-            ("scipy P", rel(&ours.p, &matrix(&c["dare_p"]))),
-            ("scipy K", rel(&ours.k, &matrix(&c["dare_k"]))),
-            (
-                "control.dlqr K",
-                rel(&ours.k, &matrix(&c["control_dlqr_k"])),
-            ),
-            (
-                "control.dlqr S",
-                rel(&ours.p, &matrix(&c["control_dlqr_s"])),
-            ),
-        ] {
-            assert!(
-                err < MATCH,
-                "{} {what}: relative error {err:.2e}",
-                c["name"]
-            );
-            worst = worst.max(err);
-        }
-    }
+    let worst = worst_against_references(
+        ["phi", "gamma"],
+        ["dare_p", "dare_k", "control_dlqr_k", "control_dlqr_s"],
+        |a, b, q, r| dlqr(a, b, q, r).expect("DARE solves"),
+    );
     println!("DARE: worst relative error against SciPy/python-control {worst:.2e}");
 }
