@@ -56,7 +56,7 @@ pub enum AnalysisError {
     #[error("{0}: the matrix is singular")]
     Singular(&'static str),
     /// Trim found no equilibrium.
-    #[error("no trim at velocity {velocity_ned_mps:?} m/s NED: {why}")]
+    #[error("no trim at velocity N,E,D = {} m/s: {why}", triple(.velocity_ned_mps))]
     NoTrim {
         /// The velocity asked for.
         velocity_ned_mps: [f64; 3],
@@ -77,4 +77,9 @@ pub enum AnalysisError {
     /// An eigenvalue computation that did not converge.
     #[error("the eigenvalues of {0} did not converge")]
     Eigen(&'static str),
+}
+
+/// `n,e,d` as the command line writes a velocity.
+fn triple(v: &[f64; 3]) -> String {
+    format!("{},{},{}", v[0], v[1], v[2])
 }
