@@ -134,3 +134,35 @@ fn with_the_motors_the_rotor_states_lag_by_tau_and_spin_up_torques_yaw() {
     assert_eq!(at_lag, 4, "{lag:?}");
     assert_eq!(controllability_rank(&ss.a, &ss.b), 16);
 }
+
+#[test]
+fn rotor_drag_above_the_cg_makes_the_hover_oscillation_unstable() {
+    // Forward speed → rotor drag at hubs 2 cm above the CG → nose-up moment → thrust tilts
+    // back: speed stability that, through the attitude integrator, oscillates and grows
+    // (the classic hover mode of helicopters).
+    let mut a = airframe::quad_x();
+    let p = AnalysisPlant::new(&a);
+    let t = trim(&p, Vector3::zeros(), 0.0).expect("hover");
+    let eig = eigenvalues(&linearize(&p, &t, false).a, "A").expect("eig");
+    let unstable: Vec<_> = eig
+        .iter()
+        .filter(|l| l.re > 0.0 && l.im.abs() > 0.0)
+        .collect();
+    assert_eq!(unstable.len(), 4, "{eig:?}");
+    assert!(
+        unstable
+            .iter()
+            .all(|l| (l.re - 0.6184).abs() < 1e-3 && (l.im.abs() - 1.5454).abs() < 1e-3)
+    );
+    let vd_pole = -a.linear_drag_n_per_mps / a.mass_kg;
+    assert!(
+        eig.iter()
+            .any(|l| (l.re - vd_pole).abs() < 1e-9 && l.im == 0.0)
+    );
+    // Without rotor drag nothing couples velocity back into attitude: no mode grows.
+    a.effects.rotor_drag = false;
+    let p = AnalysisPlant::new(&a);
+    let t = trim(&p, Vector3::zeros(), 0.0).expect("hover");
+    let eig = eigenvalues(&linearize(&p, &t, false).a, "A").expect("eig");
+    assert!(eig.iter().all(|l| l.re < 1e-6), "{eig:?}");
+}

@@ -22,7 +22,7 @@ pub fn eigenvalues(
 #[derive(Debug, Clone)]
 pub struct Mode {
     pub eigenvalue: Complex<f64>,
-    /// The states its eigenvector lives in, most first (each with ≥ 10 % of the weight).
+    /// The states its eigenvector lives in, most first (each with ≥ 5 % participation).
     pub states: Vec<String>,
     /// A reading of it: "integrator", "pole, τ = … s", "oscillation, ωn … ζ …".
     pub meaning: String,
@@ -107,8 +107,8 @@ fn reading(lam: Complex<f64>, states: &[String], snap: f64) -> String {
     if lam.im.abs() < snap {
         let tag = match groups.first().copied() {
             Some("velocity") => "drag pole",
-            Some("body rate") => "rate damping pole",
-            Some("motor") => "motor lag pole",
+            Some("body rate") => "damping pole",
+            Some("motor") => "lag pole",
             _ => "pole",
         };
         return format!(
@@ -125,7 +125,7 @@ fn reading(lam: Complex<f64>, states: &[String], snap: f64) -> String {
 }
 
 /// Each eigenvalue of `a` with the states that take part in it (from `names`, each with at
-/// least 10 % participation, most first) and a reading.
+/// least 5 % participation, most first) and a reading.
 pub fn modes(a: &DMatrix<f64>, names: &[String]) -> Result<Vec<Mode>, AnalysisError> {
     let snap = f64::EPSILON.sqrt() * a.amax().max(1.0);
     let mut out = Vec::new();
@@ -135,7 +135,7 @@ pub fn modes(a: &DMatrix<f64>, names: &[String]) -> Result<Vec<Mode>, AnalysisEr
             if lam.im.abs() < snap { 0.0 } else { lam.im },
         );
         let w = participation(a, lam);
-        let mut idx: Vec<usize> = (0..w.len()).filter(|&i| w[i] >= 0.1).collect();
+        let mut idx: Vec<usize> = (0..w.len()).filter(|&i| w[i] >= 0.05).collect();
         idx.sort_by(|&i, &j| w[j].total_cmp(&w[i]));
         let states: Vec<String> = idx.iter().map(|&i| names[i].clone()).collect();
         let meaning = reading(lam, &states, snap);
