@@ -15,9 +15,13 @@ use super::trim::Trim;
 /// A linear model ẋ = A·x + B·u with its state and input names (units in the names).
 #[derive(Debug, Clone)]
 pub struct StateSpace {
+    /// n×n: the state matrix (or Φ of a discrete model).
     pub a: DMatrix<f64>,
+    /// n×m: the input matrix (or Γ).
     pub b: DMatrix<f64>,
+    /// The state order, units in the names.
     pub states: Vec<String>,
+    /// The input order: `cmd_M1_radps`…, physical rotor order (not HIL channels).
     pub inputs: Vec<String>,
 }
 

@@ -14,7 +14,9 @@ pub const ANALYSIS_ALTITUDE_M: f64 = 100.0;
 /// The airframe and its plant model, arranged for the analyses.
 #[derive(Debug, Clone)]
 pub struct AnalysisPlant {
+    /// The airframe as loaded (names, limits, geometry).
     pub airframe: Airframe,
+    /// The plant's model of it, with the airframe's own effects switched as the file says.
     pub model: Model,
 }
 
