@@ -4,8 +4,8 @@ use clap::Parser;
 
 use quadsitl::cli::{self, Cli, Command, MontecarloAction, PlantAction, PlantArgs, SitlArgs, fail};
 use quadsitl::{
-    autopilot_server, bench, fly, mission_cmd, montecarlo, plant_cmd, plant_server, plot_cmd,
-    replay, sitl,
+    analyze_cmd, autopilot_server, bench, fly, mission_cmd, montecarlo, plant_cmd, plant_server,
+    plot_cmd, replay, sitl,
 };
 
 fn main() {
@@ -21,6 +21,7 @@ fn main() {
         Some(Command::Bench(args)) => std::process::exit(bench::run(&args)),
         Some(Command::Fly(args)) => std::process::exit(fly::run(&args)),
         Some(Command::Mission(m)) => std::process::exit(mission_cmd::run(&m)),
+        Some(Command::Analyze(a)) => std::process::exit(analyze_cmd::run(&a)),
         Some(Command::Plot(p)) => std::process::exit(plot_cmd::run(&p.log, p.out.as_deref())),
         Some(Command::Montecarlo(m)) => std::process::exit(match &m.action {
             Some(MontecarloAction::Merge(args)) => montecarlo::merge(args),

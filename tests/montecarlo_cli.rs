@@ -397,7 +397,11 @@ fn readme_commands() -> Vec<String> {
     let mut lines = Vec::new();
     for block in section.split("```sh\n").skip(1) {
         let body = block.split("```").next().unwrap_or_default();
-        lines.extend(body.lines().filter(|l| !l.trim().is_empty()).map(str::to_owned));
+        lines.extend(
+            body.lines()
+                .filter(|l| !l.trim().is_empty())
+                .map(str::to_owned),
+        );
     }
     lines
 }
