@@ -6,16 +6,25 @@ use std::process::{Command, Output};
 
 use serde_json::Value;
 
-/// The README's `analyze` lines, exactly as written there (run in a scratch directory, so
-/// `--out` writes beside nothing else).
-const README_LINES: [&str; 6] = [
-    "quadsitl analyze trim",
-    "quadsitl analyze trim --velocity 5,0,0 --json",
-    "quadsitl analyze linearize --airframe hexa-x",
-    "quadsitl analyze lqr --out quad-x-lqr.toml",
-    "quadsitl analyze lqr --motors --q 4,4,4,1,1,1,25,25,25,1,1,1,0,0,0,0 --json",
-    "quadsitl analyze discretize --rate 250",
-];
+/// The README's `analyze` lines, exactly as written there (the workbench section's first
+/// `sh` block), run in a scratch directory, so `--out` writes beside nothing else.
+fn readme_lines() -> Vec<String> {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
+        .expect("README.md");
+    let section = readme
+        .split("## The control engineer's workbench: analyze")
+        .nth(1)
+        .expect("the workbench section");
+    let block = section.split("```sh\n").nth(1).expect("its sh block");
+    block
+        .split("```")
+        .next()
+        .unwrap_or_default()
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(str::to_owned)
+        .collect()
+}
 
 /// A scratch directory for one test, removed on drop.
 struct Scratch(PathBuf);
@@ -80,7 +89,9 @@ fn figure(text: &str, label: &str) -> f64 {
 #[test]
 fn the_readme_lines_run_as_written() {
     let s = Scratch::new("readme");
-    for line in README_LINES {
+    let lines = readme_lines();
+    assert_eq!(lines.len(), 6, "{lines:?}");
+    for line in &lines {
         ok(&s.0, line);
     }
     let gain = std::fs::read_to_string(s.0.join("quad-x-lqr.toml")).expect("gain file written");
