@@ -55,7 +55,7 @@ impl GpsError {
     /// Take in the present frame: its truth, and the fix it carried, if any.
     pub fn observe(&mut self, sim: &mut Sim) {
         let now_s = sim.time_s();
-        self.history.push_back((now_s, sim.truth().state.pos_ned_m));
+        self.history.push_back((now_s, sim.true_state().pos_ned_m));
         if self.history.len() > HISTORY {
             self.history.pop_front();
         }
@@ -106,6 +106,6 @@ impl GpsError {
     /// horizontally by the GPS's slow error (vertically the baro is the height reference).
     pub fn judged_pos_ned_m(&self, sim: &Sim) -> Vector3<f64> {
         let w = self.wander_m();
-        sim.truth().state.pos_ned_m + Vector3::new(w.x, w.y, 0.0)
+        sim.true_state().pos_ned_m + Vector3::new(w.x, w.y, 0.0)
     }
 }

@@ -280,6 +280,12 @@ impl Sim {
         self.plant.time_us() as f64 * 1e-6
     }
 
+    /// The plant's state alone (for judging; the autopilot never reads it): what
+    /// [`Sim::truth`] gives as `state`, without evaluating the forces for the rest.
+    pub fn true_state(&self) -> &sim_plant::dynamics::state::State {
+        self.plant.state()
+    }
+
     /// Ground truth (for judging; the autopilot never reads it).
     pub fn truth(&self) -> Truth {
         self.plant.truth()

@@ -35,7 +35,7 @@ pub fn fly(run: &TrialRun) -> Result<TrialOutcome, String> {
     // campaign and a trial replays its own.
     let heading_rad = (run.trial.seed >> 11) as f64 / (1u64 << 53) as f64 * std::f64::consts::TAU;
     let axis = Unit::new_normalize(Vector3::new(heading_rad.cos(), heading_rad.sin(), 0.0));
-    let mut x = f.sim.truth().state;
+    let mut x = *f.sim.true_state();
     let upset = UnitQuaternion::from_axis_angle(&axis, UPSET_DEG.to_radians());
     x.att = *(x.attitude() * upset).quaternion();
     f.sim.plant_mut().set_state(x);
@@ -48,7 +48,7 @@ pub fn fly(run: &TrialRun) -> Result<TrialOutcome, String> {
         let t = f.sim.time_s() - t0;
         let tilt = tilt_deg(&f.sim);
         peak_tilt = peak_tilt.max(tilt);
-        lowest = lowest.min(-f.sim.truth().state.pos_ned_m.z);
+        lowest = lowest.min(-f.sim.true_state().pos_ned_m.z);
         if tilt >= LEVEL_DEG || !tilt.is_finite() {
             level_since = None;
         } else if level_since.is_none() {

@@ -49,7 +49,7 @@ pub fn fly(run: &TrialRun, bound_m: f64) -> Result<TrialOutcome, String> {
             hold_point = f.sim.estimated_pos_in_plant_ned();
         }
         let Some(p) = hold_point else { continue };
-        let truth = f.sim.truth().state.pos_ned_m;
+        let truth = f.sim.true_state().pos_ned_m;
         if !(truth - p).norm().is_finite() || (truth - p).norm() > DIVERGED_M || peak_tilt > 90.0 {
             diverged = true;
             break;

@@ -302,5 +302,5 @@ impl Verdict {
 
 /// The true angle of the thrust axis from vertical, deg.
 fn tilt_deg(sim: &Sim) -> f64 {
-    crate::fly::tilt_deg(&sim.truth().state.attitude())
+    crate::fly::tilt_deg(&sim.true_state().attitude())
 }

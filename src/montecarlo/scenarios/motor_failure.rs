@@ -26,7 +26,7 @@ pub fn fly(run: &TrialRun) -> Result<TrialOutcome, String> {
         let t = f.sim.time_s();
         if detected_s.is_none() && notices.iter().any(|n| n.text.contains("lost at")) {
             detected_s = Some(t);
-            alt_at_detection = Some(-f.sim.truth().state.pos_ned_m.z);
+            alt_at_detection = Some(-f.sim.true_state().pos_ned_m.z);
         }
         let truth = f.sim.truth();
         // The height kept through the switch to three rotors: lost in the first second.

@@ -39,7 +39,7 @@ pub fn fly(run: &TrialRun) -> Result<TrialOutcome, String> {
     let mut gps = GpsError::default_sensors();
     let judged = |f: &super::Flight, gps: &GpsError| {
         if ideal {
-            f.sim.truth().state.pos_ned_m
+            f.sim.true_state().pos_ned_m
         } else {
             gps.judged_pos_ned_m(&f.sim)
         }
