@@ -157,7 +157,8 @@ impl Write for Failing {
 
 #[test]
 fn io_error_comes_back_from_close() {
-    let mut w = Writer::new(Failing(5), 0).unwrap();
+    // The definitions' four writes succeed; the rows' first (one batch) fails.
+    let mut w = Writer::new(Failing(4), 0).unwrap();
     w.format(&rate()).unwrap();
     let id = w.subscribe("vehicle_angular_velocity", 0).unwrap();
     let mut logger = Logger::spawn(w, 4).unwrap();

@@ -100,6 +100,16 @@ pub struct FlightLog {
     last_truth_us: Option<u64>,
     /// In process: when the plant's truth is next logged.
     next_plant_truth_us: u64,
+    /// The earliest time a periodic autopilot topic is due.
+    next_due_us: u64,
+}
+
+impl FlightLog {
+    /// Whether the estimator's origin has come and the truth's frame not yet moved onto it.
+    fn origin_pending(&self, frame: &AutopilotFrame) -> bool {
+        // (The estimate is copied only until then.)
+        !self.referenced_to_origin && frame.core.estimate().origin.is_some()
+    }
 }
 
 /// Index of a topic in [`topics::TOPICS`], by name (a typo fails every test that logs).
@@ -164,6 +174,7 @@ impl FlightLog {
             last_truth: None,
             last_truth_us: None,
             next_plant_truth_us: 0,
+            next_due_us: 0,
         })
     }
 
@@ -278,12 +289,12 @@ impl FlightLog {
         let status_due = ["battery_status", "vehicle_status", "vehicle_land_detected"]
             .iter()
             .any(|n| time_us >= self.topics[topic(n)].next_us);
+        if !status_due {
+            return;
+        }
         let home_changed = v.home() != self.last_home;
         // Logged once home is known: their altitudes may be above it.
         let mission_changed = v.home().is_some() && self.last_mission.as_ref() != Some(v.mission());
-        if !(status_due || home_changed || mission_changed) {
-            return;
-        }
         let s = v.status();
         if s.armed && !self.was_armed {
             self.armed_since_us = time_us;
@@ -367,6 +378,13 @@ impl FrameSink for FlightLog {
     fn autopilot_frame(&mut self, frame: &AutopilotFrame) {
         let input = frame.input;
         let time_us = input.imu.time_us;
+        // Most frames have nothing due: they cost a comparison, not a copy of the estimate.
+        // (A new home or mission is looked for with the vehicle's periodic topics.)
+        let sensed = input.gps.is_some() || frame.esc.is_some();
+        if time_us < self.next_due_us && !sensed && !self.origin_pending(frame) {
+            self.drain_events();
+            return;
+        }
         let estimate = frame.core.estimate();
         let trace = frame.core.trace();
         if let (false, Some(o), Some(truth)) =
@@ -441,6 +459,13 @@ impl FrameSink for FlightLog {
         if let Some(v) = frame.vehicle {
             self.vehicle_topics(time_us, v);
         }
+        self.next_due_us = self
+            .topics
+            .iter()
+            .filter(|s| s.interval_us > 0)
+            .map(|s| s.next_us)
+            .min()
+            .unwrap_or(0);
         self.drain_events();
     }
 }

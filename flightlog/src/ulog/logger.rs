@@ -1,12 +1,13 @@
 //! A ULog writer on its own thread behind a bounded queue, for the flight loop.
 //!
-//! The producer never blocks and never allocates per record: records are fixed-size and
-//! gather in a batch, which goes through `try_send` on a `sync_channel` when full; the
-//! thread hands each emptied batch back for reuse, so after the first few no batch is
-//! allocated either. One hand-over per [`BATCH_RECORDS`] records keeps the thread's wake-ups
-//! (a futex each) off the flight loop's cost. A batch that finds the queue full is dropped
-//! and counted; the next record that gets through carries the gap, and the thread writes a
-//! dropout ('O') for it before that record, so every drop shows in the file.
+//! The producer never blocks and, once warm, never allocates: each record is encoded at once
+//! as the ULog message it will be, into a batch of bytes; a full batch goes through
+//! `try_send` on a `sync_channel`, and the thread writes it out whole and hands the emptied
+//! buffer back for reuse. Rows take only their own bytes (no fixed-size slots, so the flight
+//! loop's caches are not flooded), and one hand-over per [`BATCH_BYTES`] keeps the thread's
+//! wake-ups off the loop's cost. A batch that finds the queue full is dropped and counted;
+//! a dropout ('O') for the gap goes ahead of the next batch that gets through, so every drop
+//! shows in the file.
 
 use std::io::Write;
 use std::sync::Arc;
@@ -14,14 +15,15 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{Receiver, Sender, SyncSender, TrySendError, channel, sync_channel};
 use std::thread::JoinHandle;
 
-use super::{Error, Level, MsgId, ParamValue, Row, Writer};
+use super::writer::{dropout_message, encode_message, param_key};
+use super::{Error, Level, MsgId, ParamValue, Row, Writer, msg};
 
 /// Longest logged string or parameter name a record carries; longer text is cut.
 /// PX4 caps its logged strings at 128 bytes too.
 pub const TEXT_BYTES: usize = 128;
 
-/// Records per hand-over to the thread.
-pub const BATCH_RECORDS: usize = 64;
+/// Bytes gathered before a hand-over to the thread (some hundreds of rows).
+pub const BATCH_BYTES: usize = 16 * 1024;
 
 /// Records written and dropped.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -34,39 +36,13 @@ pub struct Stats {
     pub dropouts: u64,
 }
 
-#[derive(Clone, Copy)]
-struct Text {
-    len: u8,
-    buf: [u8; TEXT_BYTES],
-}
-
-impl Text {
-    fn new(s: &str) -> Text {
-        let mut n = s.len().min(TEXT_BYTES);
-        while !s.is_char_boundary(n) {
-            n -= 1;
-        }
-        let mut buf = [0; TEXT_BYTES];
-        buf[..n].copy_from_slice(&s.as_bytes()[..n]);
-        Text { len: n as u8, buf }
+/// `s` cut to at most [`TEXT_BYTES`] at a character boundary.
+fn cut(s: &str) -> &str {
+    let mut n = s.len().min(TEXT_BYTES);
+    while !s.is_char_boundary(n) {
+        n -= 1;
     }
-
-    fn as_str(&self) -> &str {
-        // Cut at a char boundary in `new`, so always valid.
-        std::str::from_utf8(&self.buf[..usize::from(self.len)]).unwrap_or("")
-    }
-}
-
-// Every record is as big as a row on purpose: fixed-size slots are what keeps the
-// producer free of allocation, and boxing the row would allocate per record.
-#[allow(clippy::large_enum_variant)]
-enum Record {
-    Data(MsgId, Row),
-    Log(Level, u64, Text),
-    Param(Text, ParamValue),
-    Subscribe(MsgId, u8, Text),
-    /// Last record: the gap still pending when the logger closed.
-    Close,
+    &s[..n]
 }
 
 /// Records dropped in a row: how many and the span of their timestamps.
@@ -78,29 +54,18 @@ struct Gap {
 }
 
 impl Gap {
-    /// Two gaps as one (a dropped record may carry the gap before it).
-    fn merge(a: Option<Gap>, b: Option<Gap>) -> Option<Gap> {
-        match (a, b) {
-            (Some(a), Some(b)) => Some(Gap {
-                count: a.count + b.count,
-                first_us: a.first_us.min(b.first_us),
-                last_us: a.last_us.max(b.last_us),
-            }),
-            (a, b) => a.or(b),
-        }
-    }
-
-    fn add(gap: Option<Gap>, time_us: u64) -> Gap {
+    /// The gap `gap` grown by `count` records dated `first_us..=last_us`.
+    fn add(gap: Option<Gap>, count: u64, first_us: u64, last_us: u64) -> Gap {
         match gap {
             None => Gap {
-                count: 1,
-                first_us: time_us,
-                last_us: time_us,
+                count,
+                first_us,
+                last_us,
             },
             Some(g) => Gap {
-                count: g.count + 1,
-                first_us: g.first_us.min(time_us),
-                last_us: g.last_us.max(time_us),
+                count: g.count + count,
+                first_us: g.first_us.min(first_us),
+                last_us: g.last_us.max(last_us),
             },
         }
     }
@@ -112,15 +77,46 @@ impl Gap {
     }
 }
 
-struct Envelope {
-    gap: Option<Gap>,
-    record: Record,
-    /// The record's time (a row's timestamp), to date it should it be dropped.
-    time_us: u64,
+/// Encoded messages handed over together.
+struct Batch {
+    bytes: Vec<u8>,
+    /// Records in `bytes` (a dropout or a subscription is not one).
+    records: u64,
+    /// Dropout messages in `bytes`.
+    dropouts: u64,
+    /// The span of the records' times, to date the batch should it be dropped.
+    first_us: u64,
+    last_us: u64,
+    /// The last batch: the thread flushes and ends.
+    close: bool,
 }
 
-/// Records handed over together.
-type Batch = Vec<Envelope>;
+impl Batch {
+    fn with_capacity(bytes: usize) -> Batch {
+        Batch {
+            bytes: Vec::with_capacity(bytes),
+            records: 0,
+            dropouts: 0,
+            first_us: u64::MAX,
+            last_us: 0,
+            close: false,
+        }
+    }
+
+    fn clear(&mut self) {
+        self.bytes.clear();
+        self.records = 0;
+        self.dropouts = 0;
+        self.first_us = u64::MAX;
+        self.last_us = 0;
+    }
+
+    fn dated(&mut self, time_us: u64) {
+        self.records += 1;
+        self.first_us = self.first_us.min(time_us);
+        self.last_us = self.last_us.max(time_us);
+    }
+}
 
 /// The producer's handle on a logger thread.
 pub struct Logger {
@@ -141,12 +137,14 @@ pub struct Logger {
 
 impl Logger {
     /// Moves `writer` (definitions and any subscriptions written) to a thread behind a queue
-    /// of about `queue_len` records (at least one batch).
+    /// of about `queue_len` records (at least two batches).
     pub fn spawn<W: Write + Send + 'static>(
         writer: Writer<W>,
         queue_len: usize,
     ) -> Result<Logger, Error> {
-        let (tx, rx) = sync_channel(queue_len.div_ceil(BATCH_RECORDS).max(1));
+        // A row is some 50 to 100 bytes: `queue_len` records in batches of BATCH_BYTES.
+        let batches = (queue_len * 64).div_ceil(BATCH_BYTES).max(2);
+        let (tx, rx) = sync_channel(batches);
         let (give_back, spare) = channel();
         let written = Arc::new(AtomicU64::new(0));
         let dropouts = Arc::new(AtomicU64::new(0));
@@ -165,7 +163,7 @@ impl Logger {
         Ok(Logger {
             tx: Some(tx),
             spare,
-            batch: Vec::with_capacity(BATCH_RECORDS),
+            batch: Batch::with_capacity(BATCH_BYTES + 1024),
             thread: Some(thread),
             written,
             dropouts,
@@ -176,54 +174,71 @@ impl Logger {
         })
     }
 
-    fn send(&mut self, time_us: u64, record: Record) {
+    /// Encodes one message into the batch; hands the batch over once it is full.
+    fn push(&mut self, time_us: u64, ty: u8, parts: &[&[u8]]) -> Result<(), Error> {
         if self.tx.is_none() {
+            return Err(Error::LoggerStopped);
+        }
+        encode_message(&mut self.batch.bytes, ty, parts)?;
+        self.batch.dated(time_us);
+        if self.batch.bytes.len() >= BATCH_BYTES {
+            self.hand_over();
+        }
+        Ok(())
+    }
+
+    /// Sends the batch without waiting. A full queue drops it, its records counted into the
+    /// gap; the gap's dropout goes ahead of the next batch that gets through.
+    fn hand_over(&mut self) {
+        let Some(tx) = &self.tx else { return };
+        if self.batch.records == 0 && self.batch.bytes.is_empty() {
             return;
         }
-        self.batch.push(Envelope {
-            gap: self.gap.take(),
-            record,
-            time_us,
-        });
-        if self.batch.len() >= BATCH_RECORDS {
-            self.hand_over();
+        let mut next = self
+            .spare
+            .try_recv()
+            .unwrap_or_else(|_| Batch::with_capacity(BATCH_BYTES + 1024));
+        next.clear();
+        if let Some(gap) = self.gap.take() {
+            // Ahead of this batch's rows, as its own message: moving the rows is not needed.
+            let mut lead = Batch::with_capacity(16);
+            lead.dropouts = dropout_message(&mut lead.bytes, gap.duration_ms());
+            if tx.try_send(lead).is_err() {
+                self.lose_batch(Some(gap));
+                self.batch = next;
+                return;
+            }
+        }
+        let batch = std::mem::replace(&mut self.batch, next);
+        if let Err(TrySendError::Full(lost) | TrySendError::Disconnected(lost)) = tx.try_send(batch)
+        {
+            self.gap = Some(Gap::add(None, lost.records, lost.first_us, lost.last_us));
+            self.dropped += lost.records;
         }
     }
 
-    /// Sends the batch without waiting; a full queue drops it, its records counted into the
-    /// gap the next record carries.
-    fn hand_over(&mut self) {
-        let Some(tx) = &self.tx else { return };
-        if self.batch.is_empty() {
-            return;
-        }
-        let next = self
-            .spare
-            .try_recv()
-            .unwrap_or_else(|_| Vec::with_capacity(BATCH_RECORDS));
-        let batch = std::mem::replace(&mut self.batch, next);
-        if let Err(TrySendError::Full(mut lost) | TrySendError::Disconnected(mut lost)) =
-            tx.try_send(batch)
-        {
-            for e in lost.drain(..) {
-                let gap = Gap::merge(self.gap.take(), e.gap);
-                self.gap = Some(Gap::add(gap, e.time_us));
-                self.dropped += 1;
-            }
-            // Reused rather than dropped: the batch now gathering is the spare it took.
-            let _ = std::mem::replace(&mut self.batch, lost);
-            self.batch.clear();
-        }
+    /// The batch gathering now is lost, and the gap before it still pending.
+    fn lose_batch(&mut self, gap: Option<Gap>) {
+        let b = &self.batch;
+        self.dropped += b.records;
+        let (first, last) = (b.first_us.min(b.last_us), b.last_us);
+        self.gap = Some(match gap {
+            Some(g) => Gap::add(Some(g), b.records, first, last),
+            None => Gap::add(None, b.records, first, last),
+        });
     }
 
     /// Hands the records gathered so far to the thread now (they are otherwise handed over
     /// a batch at a time), waiting for queue space: not for the flight loop's hot path.
     pub fn flush(&mut self) -> Result<(), Error> {
-        let Some(tx) = &self.tx else {
-            return Err(Error::LoggerStopped);
-        };
-        if !self.batch.is_empty() {
-            let batch = std::mem::take(&mut self.batch);
+        let tx = self.tx.as_ref().ok_or(Error::LoggerStopped)?;
+        if let Some(gap) = self.gap.take() {
+            let mut lead = Batch::with_capacity(16);
+            lead.dropouts = dropout_message(&mut lead.bytes, gap.duration_ms());
+            tx.send(lead).map_err(|_| Error::LoggerStopped)?;
+        }
+        if !self.batch.bytes.is_empty() {
+            let batch = std::mem::replace(&mut self.batch, Batch::with_capacity(BATCH_BYTES));
             tx.send(batch).map_err(|_| Error::LoggerStopped)?;
         }
         Ok(())
@@ -242,21 +257,33 @@ impl Logger {
                 want,
             });
         }
-        self.send(row.timestamp_us(), Record::Data(id, *row));
-        Ok(())
+        self.push(
+            row.timestamp_us(),
+            msg::DATA,
+            &[&id.0.to_le_bytes(), row.as_bytes()],
+        )
     }
 
     /// Queues a logged string (cut to [`TEXT_BYTES`]).
     pub fn log(&mut self, level: Level, timestamp_us: u64, text: &str) {
-        self.send(
+        let _ = self.push(
             timestamp_us,
-            Record::Log(level, timestamp_us, Text::new(text)),
+            msg::LOGGING,
+            &[
+                &[level.to_byte()],
+                &timestamp_us.to_le_bytes(),
+                cut(text).as_bytes(),
+            ],
         );
     }
 
     /// Queues a changed parameter; `time_us` only dates a drop.
     pub fn param(&mut self, time_us: u64, name: &str, value: ParamValue) {
-        self.send(time_us, Record::Param(Text::new(name), value));
+        let (key, bytes) = param_key(cut(name), value);
+        let Ok(key_len) = u8::try_from(key.len()) else {
+            return;
+        };
+        let _ = self.push(time_us, msg::PARAM, &[&[key_len], key.as_bytes(), &bytes]);
     }
 
     /// Subscribes a topic whose format the writer had; waits for queue space, since rows
@@ -269,17 +296,20 @@ impl Logger {
             .map(|&(_, size)| size)
             .ok_or_else(|| Error::UnknownTopic(topic.to_owned()))?;
         let id = u16::try_from(self.row_sizes.len()).map_err(|_| Error::TooManySubscriptions)?;
-        let id = MsgId(id);
+        if id == u16::MAX {
+            return Err(Error::TooManySubscriptions);
+        }
         self.flush()?;
+        let mut b = Batch::with_capacity(64);
+        encode_message(
+            &mut b.bytes,
+            msg::SUBSCRIBE,
+            &[&[multi_id], &id.to_le_bytes(), cut(topic).as_bytes()],
+        )?;
         let tx = self.tx.as_ref().ok_or(Error::LoggerStopped)?;
-        let envelope = Envelope {
-            gap: self.gap.take(),
-            record: Record::Subscribe(id, multi_id, Text::new(topic)),
-            time_us: 0,
-        };
-        tx.send(vec![envelope]).map_err(|_| Error::LoggerStopped)?;
+        tx.send(b).map_err(|_| Error::LoggerStopped)?;
         self.row_sizes.push(size);
-        Ok(id)
+        Ok(MsgId(id))
     }
 
     /// Counts so far.
@@ -301,11 +331,9 @@ impl Logger {
         let _ = self.flush();
         if let Some(tx) = self.tx.take() {
             // Blocking: closing may wait for the queue, the gap must reach the file.
-            let _ = tx.send(vec![Envelope {
-                gap: self.gap.take(),
-                record: Record::Close,
-                time_us: 0,
-            }]);
+            let mut last = Batch::with_capacity(0);
+            last.close = true;
+            let _ = tx.send(last);
         }
         let result = match self.thread.take() {
             Some(t) => t.join().unwrap_or(Err(Error::LoggerStopped)),
@@ -328,24 +356,12 @@ fn run<W: Write>(
     written: &AtomicU64,
     dropouts: &AtomicU64,
 ) -> Result<(), Error> {
-    for mut batch in rx {
-        for Envelope { gap, record, .. } in batch.drain(..) {
-            if let Some(gap) = gap {
-                writer.dropout(gap.duration_ms())?;
-                dropouts.fetch_add(1, Ordering::Relaxed);
-            }
-            match record {
-                Record::Data(id, row) => writer.data(id, &row)?,
-                Record::Log(level, t, text) => writer.log(level, t, text.as_str())?,
-                Record::Param(name, value) => writer.param(name.as_str(), value)?,
-                Record::Subscribe(id, multi_id, topic) => {
-                    writer.subscribe_as(id, topic.as_str(), multi_id)?;
-                }
-                Record::Close => return writer.flush(),
-            }
-            if !matches!(record, Record::Subscribe(..)) {
-                written.fetch_add(1, Ordering::Relaxed);
-            }
+    for batch in rx {
+        writer.raw(&batch.bytes)?;
+        written.fetch_add(batch.records, Ordering::Relaxed);
+        dropouts.fetch_add(batch.dropouts, Ordering::Relaxed);
+        if batch.close {
+            break;
         }
         let _ = give_back.send(batch);
     }
@@ -358,9 +374,9 @@ mod tests {
 
     #[test]
     fn gaps_last_at_least_a_millisecond_rounded_up() {
-        let one = Gap::add(None, 5_000);
+        let one = Gap::add(None, 1, 5_000, 5_000);
         assert_eq!((one.count, one.duration_ms()), (1, 1));
-        let three = Gap::add(Some(Gap::add(Some(one), 7_500)), 4_000);
+        let three = Gap::add(Some(one), 2, 4_000, 7_500);
         assert_eq!(
             (three.count, three.first_us, three.last_us),
             (3, 4_000, 7_500)
@@ -371,10 +387,9 @@ mod tests {
     #[test]
     fn long_text_is_cut_at_a_char_boundary() {
         let s = "é".repeat(TEXT_BYTES);
-        let t = Text::new(&s);
-        assert_eq!(t.as_str().len(), TEXT_BYTES);
-        let t = Text::new(&format!("x{s}"));
-        assert_eq!(t.as_str().len(), TEXT_BYTES - 1);
-        assert!(t.as_str().starts_with("xé"));
+        assert_eq!(cut(&s).len(), TEXT_BYTES);
+        let x = format!("x{s}");
+        assert_eq!(cut(&x).len(), TEXT_BYTES - 1);
+        assert!(cut(&x).starts_with("xé"));
     }
 }

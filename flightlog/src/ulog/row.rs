@@ -1,7 +1,8 @@
 //! One 'D' payload built in place: a fixed inline buffer, so a row costs no heap allocation.
 
-/// Largest row a [`Row`] holds; PX4's biggest common topics are about 200 bytes.
-pub const ROW_BYTES: usize = 512;
+/// Largest row a [`Row`] holds; PX4's biggest common topics are about 200 bytes, the
+/// largest here (`esc_status`, eight nested reports) 170.
+pub const ROW_BYTES: usize = 256;
 
 /// A data row packed in its format's field order, timestamp first.
 ///

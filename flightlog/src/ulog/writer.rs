@@ -41,16 +41,16 @@ impl<W: Write> Writer<W> {
     }
 
     fn message(&mut self, ty: u8, parts: &[&[u8]]) -> Result<(), Error> {
-        let size: usize = parts.iter().map(|p| p.len()).sum();
-        let size16 = u16::try_from(size).map_err(|_| Error::TooLong(size))?;
         self.scratch.clear();
-        self.scratch.extend_from_slice(&size16.to_le_bytes());
-        self.scratch.push(ty);
-        for p in parts {
-            self.scratch.extend_from_slice(p);
-        }
-        debug_assert_eq!(self.scratch.len(), MSG_HEADER_BYTES + size);
+        encode_message(&mut self.scratch, ty, parts)?;
         self.out.write_all(&self.scratch)?;
+        Ok(())
+    }
+
+    /// Writes messages already encoded (the logger's batches, in the data section).
+    pub(crate) fn raw(&mut self, bytes: &[u8]) -> Result<(), Error> {
+        self.in_data = true;
+        self.out.write_all(bytes)?;
         Ok(())
     }
 
@@ -100,14 +100,8 @@ impl<W: Write> Writer<W> {
 
     /// Writes a parameter: its initial value before data, a change after (PX4 does both).
     pub fn param(&mut self, name: &str, value: ParamValue) -> Result<(), Error> {
-        match value {
-            ParamValue::I32(v) => {
-                self.key_value(msg::PARAM, &format!("int32_t {name}"), &v.to_le_bytes())
-            }
-            ParamValue::F32(v) => {
-                self.key_value(msg::PARAM, &format!("float {name}"), &v.to_le_bytes())
-            }
-        }
+        let (key, bytes) = param_key(name, value);
+        self.key_value(msg::PARAM, &key, &bytes)
     }
 
     /// Writes a `float` parameter.
@@ -203,12 +197,9 @@ impl<W: Write> Writer<W> {
     /// Writes a dropout ('O'): `duration_ms` of data lost (0 is written as 1, so the gap
     /// shows); gaps over 65.535 s take several messages.
     pub fn dropout(&mut self, duration_ms: u32) -> Result<(), Error> {
-        let mut left = duration_ms.max(1);
-        while left > 0 {
-            let part = left.min(u32::from(u16::MAX));
-            self.message(msg::DROPOUT, &[&(part as u16).to_le_bytes()])?;
-            left -= part;
-        }
+        self.scratch.clear();
+        dropout_message(&mut self.scratch, duration_ms);
+        self.out.write_all(&self.scratch)?;
         Ok(())
     }
 
@@ -222,5 +213,41 @@ impl<W: Write> Writer<W> {
     pub fn into_inner(mut self) -> Result<W, Error> {
         self.flush()?;
         Ok(self.out)
+    }
+}
+
+/// Appends one message (`u16 size`, `u8 type`, the parts) to `buf`.
+pub(crate) fn encode_message(buf: &mut Vec<u8>, ty: u8, parts: &[&[u8]]) -> Result<(), Error> {
+    let size: usize = parts.iter().map(|p| p.len()).sum();
+    let size16 = u16::try_from(size).map_err(|_| Error::TooLong(size))?;
+    let start = buf.len();
+    buf.extend_from_slice(&size16.to_le_bytes());
+    buf.push(ty);
+    for p in parts {
+        buf.extend_from_slice(p);
+    }
+    debug_assert_eq!(buf.len() - start, MSG_HEADER_BYTES + size);
+    Ok(())
+}
+
+/// Appends the dropout messages ('O') for `duration_ms` of lost data (0 is written as 1, so
+/// the gap shows; gaps over 65.535 s take several); returns how many.
+pub(crate) fn dropout_message(buf: &mut Vec<u8>, duration_ms: u32) -> u64 {
+    let (mut left, mut n) = (duration_ms.max(1), 0);
+    while left > 0 {
+        let part = left.min(u32::from(u16::MAX));
+        // Two bytes of body always fit a message.
+        let _ = encode_message(buf, msg::DROPOUT, &[&(part as u16).to_le_bytes()]);
+        left -= part;
+        n += 1;
+    }
+    n
+}
+
+/// A parameter's key (`int32_t NAME` or `float NAME`) and value bytes.
+pub(crate) fn param_key(name: &str, value: ParamValue) -> (String, [u8; 4]) {
+    match value {
+        ParamValue::I32(v) => (format!("int32_t {name}"), v.to_le_bytes()),
+        ParamValue::F32(v) => (format!("float {name}"), v.to_le_bytes()),
     }
 }
