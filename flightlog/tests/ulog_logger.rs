@@ -81,13 +81,15 @@ fn roomy_queue_writes_everything_in_order() {
 
 #[test]
 fn tiny_queue_drops_and_every_drop_is_a_dropout() {
+    // A disk that takes 20 ms a write, and rows ten times faster than it can take them:
+    // the queue (two batches) fills at once, and most batches are dropped.
     let sink = Shared {
-        delay: Duration::from_micros(200),
+        delay: Duration::from_millis(20),
         ..Shared::default()
     };
     let (w, id) = writer(sink.clone());
     let mut logger = Logger::spawn(w, 2).unwrap();
-    let sent = 2000u64;
+    let sent = 20_000u64;
     for i in 0..sent {
         // 1 ms apart, as a 1 kHz loop would log.
         logger.data(id, &row(i * 1000)).unwrap();
