@@ -139,18 +139,7 @@ fn replay(args: &MontecarloArgs, index: u64) -> Result<i32, String> {
         .map_err(|e| format!("--replay {index}: {e}"))?;
     let runner = Runner::new(&campaign)?;
     let outcome = runner.fly(&trial, args.log.as_deref());
-    let record = TrialRecord {
-        index,
-        seed: trial.seed,
-        draw: trial.draw,
-        passed: outcome.passed,
-        reason: outcome.reason,
-        metrics: outcome
-            .metrics
-            .into_iter()
-            .filter(|(_, v)| v.is_finite())
-            .collect(),
-    };
+    let record = TrialRecord::of(&trial, outcome);
     let json = serde_json::to_string(&record).map_err(|e| e.to_string())?;
     println!("{json}");
     Ok(if record.passed {

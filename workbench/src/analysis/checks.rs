@@ -94,6 +94,16 @@ pub fn riccati_inputs(
     Ok(())
 }
 
+/// R⁻¹ by its Cholesky factor (R was checked positive definite by [`riccati_inputs`]; a
+/// factorization that still fails says so).
+pub fn r_inverse(r: &DMatrix<f64>) -> Result<DMatrix<f64>, AnalysisError> {
+    Ok(r
+        .clone()
+        .cholesky()
+        .ok_or_else(|| AnalysisError::RNotPd("Cholesky fails".into()))?
+        .inverse())
+}
+
 /// `re±imi`, for messages.
 pub fn format_complex(z: Complex<f64>) -> String {
     if z.im == 0.0 {

@@ -108,11 +108,7 @@ pub fn lqr(
     checks::riccati_inputs(a, b, q, r)?;
     checks::stabilizable(a, b, Time::Continuous)?;
     let n = a.nrows();
-    let r_inv = r
-        .clone()
-        .cholesky()
-        .ok_or_else(|| AnalysisError::RNotPd("Cholesky fails".into()))?
-        .inverse();
+    let r_inv = checks::r_inverse(r)?;
     let g = b * &r_inv * b.transpose();
     let mut h = DMatrix::zeros(2 * n, 2 * n);
     h.view_mut((0, 0), (n, n)).copy_from(a);

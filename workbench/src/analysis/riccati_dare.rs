@@ -84,11 +84,7 @@ pub fn dlqr(
 ) -> Result<Lqr, AnalysisError> {
     checks::riccati_inputs(a, b, q, r)?;
     checks::stabilizable(a, b, Time::Discrete)?;
-    let r_inv = r
-        .clone()
-        .cholesky()
-        .ok_or_else(|| AnalysisError::RNotPd("Cholesky fails".into()))?
-        .inverse();
+    let r_inv = checks::r_inverse(r)?;
     let g = b * &r_inv * b.transpose();
     let first = sda(a, &g, q)?;
     // Hewer: with K from P, (A − BK)ᵀP⁺(A − BK) − P⁺ + Q + KᵀRK = 0.

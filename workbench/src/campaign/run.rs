@@ -64,6 +64,25 @@ pub struct TrialRecord {
     pub metrics: BTreeMap<String, f64>,
 }
 
+impl TrialRecord {
+    /// The record of `trial` flown to `outcome`; a non-finite figure is left out (JSON has
+    /// no NaN).
+    pub fn of(trial: &Trial, outcome: TrialOutcome) -> TrialRecord {
+        TrialRecord {
+            index: trial.index,
+            seed: trial.seed,
+            draw: trial.draw,
+            passed: outcome.passed,
+            reason: outcome.reason,
+            metrics: outcome
+                .metrics
+                .into_iter()
+                .filter(|(_, v)| v.is_finite())
+                .collect(),
+        }
+    }
+}
+
 /// How far a run is, reported after each trial.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Progress {
@@ -129,17 +148,6 @@ impl Campaign {
                     metrics: BTreeMap::new(),
                 }
             });
-        TrialRecord {
-            index,
-            seed: trial.seed,
-            draw: trial.draw,
-            passed: outcome.passed,
-            reason: outcome.reason,
-            metrics: outcome
-                .metrics
-                .into_iter()
-                .filter(|(_, v)| v.is_finite())
-                .collect(),
-        }
+        TrialRecord::of(&trial, outcome)
     }
 }
