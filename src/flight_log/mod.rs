@@ -22,7 +22,7 @@ use mavlink_io::mavlink::dialects::common::HIL_STATE_QUATERNION_DATA;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 use crate::feed::{AutopilotFrame, FrameSink, PlantFrame};
-use topics::TruthSample;
+use topics::{Topic, TruthSample};
 
 /// Records the queue holds: at `--speed max` the writer thread drains it many times per
 /// wall-clock second, so a full queue means the disk stalled.
@@ -112,14 +112,6 @@ impl FlightLog {
     }
 }
 
-/// Index of a topic in [`topics::TOPICS`], by name (a typo fails every test that logs).
-fn topic(name: &str) -> usize {
-    topics::TOPICS
-        .iter()
-        .position(|(n, _)| *n == name)
-        .unwrap_or_else(|| panic!("internal: no topic {name}"))
-}
-
 impl FlightLog {
     /// Creates the ULog `file` (its directory must exist) and starts its writer thread.
     pub fn create(file: &Path, start: &LogStart) -> Result<FlightLog, String> {
@@ -147,8 +139,8 @@ impl FlightLog {
             w.format(f).map_err(failed)?;
         }
         let mut schedule = Vec::with_capacity(topics::TOPICS.len());
-        for (name, interval_us) in topics::TOPICS {
-            let id = w.subscribe(name, 0).map_err(failed)?;
+        for (t, interval_us) in topics::TOPICS {
+            let id = w.subscribe(t.name(), 0).map_err(failed)?;
             schedule.push(Schedule {
                 id,
                 interval_us: *interval_us,
@@ -184,8 +176,8 @@ impl FlightLog {
     }
 
     /// Whether topic `i` is due at `time_us` (and, if so, when it is next).
-    fn due(&mut self, i: usize, time_us: u64) -> Option<MsgId> {
-        let s = &mut self.topics[i];
+    fn due(&mut self, t: Topic, time_us: u64) -> Option<MsgId> {
+        let s = &mut self.topics[t as usize];
         if time_us < s.next_us {
             return None;
         }
@@ -204,8 +196,8 @@ impl FlightLog {
         let _ = self.logger.data(id, row);
     }
 
-    fn write_if_due(&mut self, name: &str, time_us: u64, row: impl FnOnce() -> Option<Row>) {
-        if let Some(id) = self.due(topic(name), time_us)
+    fn write_if_due(&mut self, t: Topic, time_us: u64, row: impl FnOnce() -> Option<Row>) {
+        if let Some(id) = self.due(t, time_us)
             && let Some(r) = row()
         {
             self.write(id, &r);
@@ -239,9 +231,9 @@ impl FlightLog {
         let reference = *self.reference.get_or_insert(sample.position);
         let t = sample.time_us;
         let ids = [
-            self.due(topic("vehicle_local_position_groundtruth"), t),
-            self.due(topic("vehicle_attitude_groundtruth"), t),
-            self.due(topic("vehicle_global_position_groundtruth"), t),
+            self.due(Topic::VehicleLocalPositionGroundtruth, t),
+            self.due(Topic::VehicleAttitudeGroundtruth, t),
+            self.due(Topic::VehicleGlobalPositionGroundtruth, t),
         ];
         if let Some(id) = ids[0] {
             self.write(id, &topics::local_position_truth(&sample, &reference));
@@ -286,9 +278,13 @@ impl FlightLog {
     }
 
     fn vehicle_topics(&mut self, time_us: u64, v: &autopilot::vehicle::Vehicle) {
-        let status_due = ["battery_status", "vehicle_status", "vehicle_land_detected"]
-            .iter()
-            .any(|n| time_us >= self.topics[topic(n)].next_us);
+        let status_due = [
+            Topic::BatteryStatus,
+            Topic::VehicleStatus,
+            Topic::VehicleLandDetected,
+        ]
+        .iter()
+        .any(|&t| time_us >= self.topics[t as usize].next_us);
         if !status_due {
             return;
         }
@@ -300,18 +296,18 @@ impl FlightLog {
             self.armed_since_us = time_us;
         }
         self.was_armed = s.armed;
-        self.write_if_due("battery_status", time_us, || topics::battery_status(&s));
+        self.write_if_due(Topic::BatteryStatus, time_us, || topics::battery_status(&s));
         let (armed_since, system_id) = (self.armed_since_us, self.system_id);
-        self.write_if_due("vehicle_status", time_us, || {
+        self.write_if_due(Topic::VehicleStatus, time_us, || {
             Some(topics::vehicle_status(&s, armed_since, system_id))
         });
-        self.write_if_due("vehicle_land_detected", time_us, || {
+        self.write_if_due(Topic::VehicleLandDetected, time_us, || {
             Some(topics::land_detected(&s))
         });
         if home_changed {
             self.last_home = s.home;
             if let Some(h) = s.home {
-                let id = self.topics[topic("home_position")].id;
+                let id = self.topics[Topic::HomePosition as usize].id;
                 self.write(id, &topics::home_position(time_us, &h));
             }
         }
@@ -329,7 +325,7 @@ impl FlightLog {
         let Some(home) = home.map(|h| h.position) else {
             return;
         };
-        let id = self.topics[topic("navigator_mission_item")].id;
+        let id = self.topics[Topic::NavigatorMissionItem as usize].id;
         let count = mission.items.len() as u16;
         let at = |lat_lon: Option<(f64, f64)>, alt_amsl_m: f64| {
             let (lat_deg, lon_deg) = lat_lon.unwrap_or((home.lat_deg, home.lon_deg));
@@ -396,30 +392,30 @@ impl FrameSink for FlightLog {
                 ..o
             });
         }
-        self.write_if_due("sensor_combined", time_us, || {
+        self.write_if_due(Topic::SensorCombined, time_us, || {
             Some(topics::sensor_combined(input, 4000))
         });
-        self.write_if_due("vehicle_attitude", time_us, || {
+        self.write_if_due(Topic::VehicleAttitude, time_us, || {
             Some(topics::attitude(
                 estimate.time_us,
                 &estimate.attitude,
                 estimate.resets.yaw_count,
             ))
         });
-        self.write_if_due("vehicle_angular_velocity", time_us, || {
+        self.write_if_due(Topic::VehicleAngularVelocity, time_us, || {
             Some(topics::angular_velocity(&estimate))
         });
-        self.write_if_due("vehicle_rates_setpoint", time_us, || {
+        self.write_if_due(Topic::VehicleRatesSetpoint, time_us, || {
             Some(topics::rates_setpoint(trace))
         });
-        self.write_if_due("vehicle_attitude_setpoint", time_us, || {
+        self.write_if_due(Topic::VehicleAttitudeSetpoint, time_us, || {
             Some(topics::attitude_setpoint(trace))
         });
-        self.write_if_due("trajectory_setpoint", time_us, || {
+        self.write_if_due(Topic::TrajectorySetpoint, time_us, || {
             Some(topics::trajectory_setpoint(trace))
         });
         let motors = self.rotor_count;
-        self.write_if_due("actuator_motors", time_us, || {
+        self.write_if_due(Topic::ActuatorMotors, time_us, || {
             let controls = trace.allocation.map_or([0.0; 16], |a| {
                 let mut c = [0.0; 16];
                 c.iter_mut()
@@ -429,30 +425,30 @@ impl FrameSink for FlightLog {
             });
             Some(topics::actuator_motors(time_us, &controls, motors))
         });
-        self.write_if_due("vehicle_local_position", time_us, || {
+        self.write_if_due(Topic::VehicleLocalPosition, time_us, || {
             Some(topics::local_position(&estimate))
         });
-        self.write_if_due("vehicle_global_position", time_us, || {
+        self.write_if_due(Topic::VehicleGlobalPosition, time_us, || {
             topics::global_position(&estimate)
         });
-        self.write_if_due("estimator_status", time_us, || {
+        self.write_if_due(Topic::EstimatorStatus, time_us, || {
             Some(topics::estimator_status(&estimate))
         });
         if let Some(g) = &input.gps {
-            self.write_if_due("vehicle_gps_position", time_us, || {
+            self.write_if_due(Topic::VehicleGpsPosition, time_us, || {
                 Some(topics::gps_position(g))
             });
         }
         if let Some(b) = &input.baro {
-            self.write_if_due("vehicle_air_data", time_us, || Some(topics::air_data(b)));
+            self.write_if_due(Topic::VehicleAirData, time_us, || Some(topics::air_data(b)));
         }
         if let Some(m) = &input.mag {
-            self.write_if_due("vehicle_magnetometer", time_us, || {
+            self.write_if_due(Topic::VehicleMagnetometer, time_us, || {
                 Some(topics::magnetometer(m))
             });
         }
         if let Some(e) = frame.esc {
-            self.write_if_due("esc_status", time_us, || {
+            self.write_if_due(Topic::EscStatus, time_us, || {
                 Some(topics::esc_status(time_us, &e.speed_radps, motors))
             });
         }

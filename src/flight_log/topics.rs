@@ -18,32 +18,89 @@ pub const MOTOR_CHANNELS: usize = 12;
 /// ESC reports `esc_status` carries (PX4's).
 pub const ESC_REPORTS: usize = 8;
 
-/// Every topic, with its logging interval (µs of simulated time; 0: every sample).
-pub const TOPICS: &[(&str, u64)] = &[
-    ("sensor_combined", 10_000),
-    ("vehicle_attitude", 20_000),
-    ("vehicle_angular_velocity", 20_000),
-    ("vehicle_rates_setpoint", 20_000),
-    ("vehicle_attitude_setpoint", 20_000),
-    ("trajectory_setpoint", 20_000),
-    ("actuator_motors", 20_000),
-    ("vehicle_local_position", 20_000),
-    ("vehicle_global_position", 100_000),
-    ("vehicle_gps_position", 0),
-    ("vehicle_air_data", 50_000),
-    ("vehicle_magnetometer", 50_000),
-    ("battery_status", 200_000),
-    ("vehicle_status", 200_000),
-    ("vehicle_land_detected", 200_000),
-    ("estimator_status", 200_000),
-    ("esc_status", 50_000),
-    ("home_position", 1_000_000),
-    ("navigator_mission_item", 0),
-    ("vehicle_local_position_groundtruth", 20_000),
-    ("vehicle_attitude_groundtruth", 20_000),
-    ("vehicle_global_position_groundtruth", 100_000),
-];
+/// A topic the log holds, by its PX4 name ([`Topic::name`]); its index in [`TOPICS`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Topic {
+    SensorCombined,
+    VehicleAttitude,
+    VehicleAngularVelocity,
+    VehicleRatesSetpoint,
+    VehicleAttitudeSetpoint,
+    TrajectorySetpoint,
+    ActuatorMotors,
+    VehicleLocalPosition,
+    VehicleGlobalPosition,
+    VehicleGpsPosition,
+    VehicleAirData,
+    VehicleMagnetometer,
+    BatteryStatus,
+    VehicleStatus,
+    VehicleLandDetected,
+    EstimatorStatus,
+    EscStatus,
+    HomePosition,
+    NavigatorMissionItem,
+    VehicleLocalPositionGroundtruth,
+    VehicleAttitudeGroundtruth,
+    VehicleGlobalPositionGroundtruth,
+}
 
+impl Topic {
+    /// PX4's uORB name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Topic::SensorCombined => "sensor_combined",
+            Topic::VehicleAttitude => "vehicle_attitude",
+            Topic::VehicleAngularVelocity => "vehicle_angular_velocity",
+            Topic::VehicleRatesSetpoint => "vehicle_rates_setpoint",
+            Topic::VehicleAttitudeSetpoint => "vehicle_attitude_setpoint",
+            Topic::TrajectorySetpoint => "trajectory_setpoint",
+            Topic::ActuatorMotors => "actuator_motors",
+            Topic::VehicleLocalPosition => "vehicle_local_position",
+            Topic::VehicleGlobalPosition => "vehicle_global_position",
+            Topic::VehicleGpsPosition => "vehicle_gps_position",
+            Topic::VehicleAirData => "vehicle_air_data",
+            Topic::VehicleMagnetometer => "vehicle_magnetometer",
+            Topic::BatteryStatus => "battery_status",
+            Topic::VehicleStatus => "vehicle_status",
+            Topic::VehicleLandDetected => "vehicle_land_detected",
+            Topic::EstimatorStatus => "estimator_status",
+            Topic::EscStatus => "esc_status",
+            Topic::HomePosition => "home_position",
+            Topic::NavigatorMissionItem => "navigator_mission_item",
+            Topic::VehicleLocalPositionGroundtruth => "vehicle_local_position_groundtruth",
+            Topic::VehicleAttitudeGroundtruth => "vehicle_attitude_groundtruth",
+            Topic::VehicleGlobalPositionGroundtruth => "vehicle_global_position_groundtruth",
+        }
+    }
+}
+
+/// Every topic, in [`Topic`]'s order, with its logging interval (µs of simulated time; 0:
+/// every sample).
+pub const TOPICS: &[(Topic, u64)] = &[
+    (Topic::SensorCombined, 10_000),
+    (Topic::VehicleAttitude, 20_000),
+    (Topic::VehicleAngularVelocity, 20_000),
+    (Topic::VehicleRatesSetpoint, 20_000),
+    (Topic::VehicleAttitudeSetpoint, 20_000),
+    (Topic::TrajectorySetpoint, 20_000),
+    (Topic::ActuatorMotors, 20_000),
+    (Topic::VehicleLocalPosition, 20_000),
+    (Topic::VehicleGlobalPosition, 100_000),
+    (Topic::VehicleGpsPosition, 0),
+    (Topic::VehicleAirData, 50_000),
+    (Topic::VehicleMagnetometer, 50_000),
+    (Topic::BatteryStatus, 200_000),
+    (Topic::VehicleStatus, 200_000),
+    (Topic::VehicleLandDetected, 200_000),
+    (Topic::EstimatorStatus, 200_000),
+    (Topic::EscStatus, 50_000),
+    (Topic::HomePosition, 1_000_000),
+    (Topic::NavigatorMissionItem, 0),
+    (Topic::VehicleLocalPositionGroundtruth, 20_000),
+    (Topic::VehicleAttitudeGroundtruth, 20_000),
+    (Topic::VehicleGlobalPositionGroundtruth, 100_000),
+];
 /// The format of each topic in [`TOPICS`], and `esc_report`, which `esc_status` nests.
 pub fn formats() -> Vec<Format> {
     use Type::*;
@@ -555,4 +612,18 @@ pub fn global_position_truth(t: &TruthSample) -> Row {
         .push_f32(0.0)
         .push_bool(false);
     row
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_topic_sits_at_its_index_and_has_a_format() {
+        let formats = formats();
+        for (i, (t, _)) in TOPICS.iter().enumerate() {
+            assert_eq!(*t as usize, i, "{}", t.name());
+            assert!(formats.iter().any(|f| f.name() == t.name()), "{}", t.name());
+        }
+    }
 }

@@ -97,8 +97,7 @@ pub fn riccati_inputs(
 /// R⁻¹ by its Cholesky factor (R was checked positive definite by [`riccati_inputs`]; a
 /// factorization that still fails says so).
 pub fn r_inverse(r: &DMatrix<f64>) -> Result<DMatrix<f64>, AnalysisError> {
-    Ok(r
-        .clone()
+    Ok(r.clone()
         .cholesky()
         .ok_or_else(|| AnalysisError::RNotPd("Cholesky fails".into()))?
         .inverse())
