@@ -12,3 +12,6 @@ mkdir -p docs/plots
 for p in states trajectory_3d loop_attitude loop_velocity motors estimator_error; do
     cp "$logs/plots/$p.png" docs/plots/
 done
+# The roll rate loop's Bode plot, as `analyze margins --out` draws it.
+target/release/quadsitl analyze margins --out "$logs/bode" > /dev/null
+cp "$logs/bode/bode-rate-roll.png" docs/plots/

@@ -345,6 +345,15 @@ impl Sim {
         }
     }
 
+    /// New parameters for a bare flight core from now on, its loops' state kept (as a
+    /// parameter change in flight keeps it). A whole vehicle takes its parameters through
+    /// its own store ([`Sim::vehicle_mut`]), so there this does nothing.
+    pub fn set_core_params(&mut self, params: &FlightParams) {
+        if let Pilot::Setpoint { core, .. } = &mut self.pilot {
+            core.set_params(params);
+        }
+    }
+
     /// The vehicle, when the whole vehicle flies.
     pub fn vehicle_mut(&mut self) -> Option<&mut Vehicle> {
         match &mut self.pilot {

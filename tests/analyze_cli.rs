@@ -1,58 +1,30 @@
 //! `quadsitl analyze` from the outside: the executable's text and JSON, the gain file, and
 //! each refusal as one line with exit code 2.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::path::{Path, PathBuf};
+use std::process::Output;
 
 use serde_json::Value;
 
-/// The README's `analyze` lines, exactly as written there (the workbench section's first
-/// `sh` block), run in a scratch directory, so `--out` writes beside nothing else.
+mod common;
+
+use common::{TempPath, quadsitl_in as run_in, readme_sh_block, scratch_dir};
+
 fn readme_lines() -> Vec<String> {
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
-        .expect("README.md");
-    let section = readme
-        .split("## The control engineer's workbench: analyze")
-        .nth(1)
-        .expect("the workbench section");
-    let block = section.split("```sh\n").nth(1).expect("its sh block");
-    block
-        .split("```")
-        .next()
-        .unwrap_or_default()
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(str::to_owned)
-        .collect()
+    readme_sh_block("## The control engineer's workbench: analyze")
 }
 
 /// A scratch directory for one test, removed on drop.
-struct Scratch(PathBuf);
+struct Scratch(TempPath);
 
 impl Scratch {
     fn new(test: &str) -> Scratch {
-        let p =
-            std::env::temp_dir().join(format!("quadsitl-{}-analyze-{test}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).expect("scratch directory");
-        Scratch(p)
+        Scratch(scratch_dir(&format!("analyze-{test}")))
     }
-}
 
-impl Drop for Scratch {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
+    fn dir(&self) -> &Path {
+        self.0.path()
     }
-}
-
-fn run_in(dir: &std::path::Path, line: &str) -> Output {
-    let mut words = line.split_whitespace();
-    assert_eq!(words.next(), Some("quadsitl"));
-    Command::new(env!("CARGO_BIN_EXE_quadsitl"))
-        .args(words)
-        .current_dir(dir)
-        .output()
-        .expect("quadsitl runs")
 }
 
 fn stdout(o: &Output) -> String {
@@ -92,9 +64,9 @@ fn the_readme_lines_run_as_written() {
     let lines = readme_lines();
     assert_eq!(lines.len(), 6, "{lines:?}");
     for line in &lines {
-        ok(&s.0, line);
+        ok(s.dir(), line);
     }
-    let gain = std::fs::read_to_string(s.0.join("quad-x-lqr.toml")).expect("gain file written");
+    let gain = std::fs::read_to_string(s.dir().join("quad-x-lqr.toml")).expect("gain file written");
     let g = workbench::analysis::gain_file::GainFile::parse(&gain).expect("gain file reads back");
     assert_eq!(
         (g.airframe.as_str(), g.k.len(), g.k[0].len()),
@@ -107,11 +79,11 @@ fn the_readme_lines_run_as_written() {
 #[test]
 fn trim_text_and_json_hold_the_equilibrium() {
     let s = Scratch::new("trim");
-    let text = ok(&s.0, "quadsitl analyze trim");
+    let text = ok(s.dir(), "quadsitl analyze trim");
     assert!(figure(&text, "residual:") < 1e-10, "{text}");
     let w = figure(&text, "rotor M1:");
     assert!((w - 1020.76).abs() < 0.01, "hover speed {w}");
-    let doc = json(&s.0, "quadsitl analyze trim --velocity 5,0,0 --json");
+    let doc = json(s.dir(), "quadsitl analyze trim --velocity 5,0,0 --json");
     let t = &doc["trim"];
     assert!(t["residual"].as_f64().unwrap() < 1e-10);
     let pitch = t["pitch_deg"].as_f64().unwrap();
@@ -126,10 +98,10 @@ fn trim_text_and_json_hold_the_equilibrium() {
 #[test]
 fn linearize_reports_modes_and_full_controllability() {
     let s = Scratch::new("linearize");
-    let text = ok(&s.0, "quadsitl analyze linearize");
+    let text = ok(s.dir(), "quadsitl analyze linearize");
     assert!(text.contains("controllability rank: 12 of 12"), "{text}");
     assert!(text.contains("position integrator") || text.contains("attitude/position integrator"));
-    let doc = json(&s.0, "quadsitl analyze linearize --motors --json");
+    let doc = json(s.dir(), "quadsitl analyze linearize --motors --json");
     let m = &doc["model"];
     assert_eq!(m["controllability_rank"], 16);
     assert_eq!(m["states"].as_array().unwrap().len(), 16);
@@ -154,20 +126,20 @@ fn linearize_reports_modes_and_full_controllability() {
 #[test]
 fn lqr_and_discretize_give_stabilizing_gains() {
     let s = Scratch::new("lqr");
-    let text = ok(&s.0, "quadsitl analyze lqr");
+    let text = ok(s.dir(), "quadsitl analyze lqr");
     assert!(
         figure(
             &text,
             "continuous algebraic Riccati equation: relative residual"
         ) < 1e-9
     );
-    let doc = json(&s.0, "quadsitl analyze lqr --json");
+    let doc = json(s.dir(), "quadsitl analyze lqr --json");
     assert!(doc["riccati_residual"].as_f64().unwrap() < 1e-9);
     let cl = doc["closed_loop_eigenvalues"].as_array().unwrap();
     assert_eq!(cl.len(), 12);
     assert!(cl.iter().all(|e| e["re"].as_f64().unwrap() < 0.0), "{cl:?}");
     assert_eq!(doc["k"].as_array().unwrap().len(), 4);
-    let doc = json(&s.0, "quadsitl analyze discretize --json");
+    let doc = json(s.dir(), "quadsitl analyze discretize --json");
     assert_eq!(doc["rate_hz"], 250.0);
     assert!(doc["riccati_residual"].as_f64().unwrap() < 1e-9);
     let cl = doc["closed_loop_eigenvalues"].as_array().unwrap();
@@ -176,9 +148,12 @@ fn lqr_and_discretize_give_stabilizing_gains() {
         "{cl:?}"
     );
     assert_eq!(doc["phi"].as_array().unwrap().len(), 12);
-    let out = ok(&s.0, "quadsitl analyze discretize --rate 500 --out d.toml");
+    let out = ok(
+        s.dir(),
+        "quadsitl analyze discretize --rate 500 --out d.toml",
+    );
     assert!(out.contains("zero-order hold at 500 Hz"));
-    let g = std::fs::read_to_string(s.0.join("d.toml")).expect("written");
+    let g = std::fs::read_to_string(s.dir().join("d.toml")).expect("written");
     let g = workbench::analysis::gain_file::GainFile::parse(&g).expect("reads back");
     assert_eq!((g.discretization.as_str(), g.rate_hz), ("zoh", 500.0));
 }
@@ -202,7 +177,7 @@ fn inline_airframe(dir: &std::path::Path) -> PathBuf {
 #[test]
 fn bad_input_is_one_line_and_exit_2() {
     let s = Scratch::new("bad");
-    let inline = inline_airframe(&s.0);
+    let inline = inline_airframe(s.dir());
     let inline = inline.to_string_lossy();
     let twelve_ones = "1,1,1,1,1,1,1,1,1,1,1";
     let cases = [
@@ -246,7 +221,7 @@ fn bad_input_is_one_line_and_exit_2() {
         ("quadsitl analyze trim --velocity 1,2".to_string(), "three"),
     ];
     for (line, why) in cases {
-        let o = run_in(&s.0, &line);
+        let o = run_in(s.dir(), &line);
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(2), "{line}: {err}");
         assert_eq!(err.lines().count(), 1, "{line}: {err}");
@@ -255,7 +230,7 @@ fn bad_input_is_one_line_and_exit_2() {
     }
     // The inline frame still trims and linearizes: its rank says what is missing.
     let text = ok(
-        &s.0,
+        s.dir(),
         &format!("quadsitl analyze linearize --airframe {inline}"),
     );
     let rank = figure(&text, "controllability rank:");

@@ -30,6 +30,11 @@ pub enum AnalyzeAction {
     /// The zero-order-hold model at `--rate` and the discrete LQR gain (the DARE solved and
     /// checked), with the closed-loop eigenvalue magnitudes; `--out FILE` writes the gain file.
     Discretize(DesignArgs),
+    /// Gain and phase margins and crossovers of one loop on one axis, continuous and as
+    /// flown (zero-order hold at `--rate`, `--delay-frames` of delay, the controllers'
+    /// difference equations), from the linearized plant with the motor lag; `--out DIR` writes
+    /// the Bode data as CSV and PNG; `--flown` confirms the gain margin by flight.
+    Margins(MarginsArgs),
 }
 
 /// The operating point and the output form.
@@ -75,4 +80,70 @@ pub struct DesignArgs {
     /// Write the gain file (TOML) here.
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+}
+
+/// `analyze margins`: which loop, on which axis.
+#[derive(Debug, Args, Clone)]
+pub struct MarginsArgs {
+    /// quad-x | hexa-x | FILE.
+    #[arg(long, default_value = "quad-x")]
+    pub airframe: String,
+    /// The loop broken: rate (at the torque), attitude (at the rate setpoint) or velocity (at
+    /// the acceleration setpoint, around the closed attitude loop).
+    #[arg(long = "loop", value_enum, default_value = "rate")]
+    pub which: LoopName,
+    /// The axis.
+    #[arg(long, value_enum, default_value = "roll")]
+    pub axis: AxisName,
+    /// The controller rate in Hz (the frame rate: every loop runs once a frame).
+    #[arg(long, default_value_t = workbench::analysis::discretize::DEFAULT_RATE_HZ, allow_hyphen_values = true)]
+    pub rate: f64,
+    /// Actuator delay in whole frames, beyond the zero-order hold.
+    #[arg(long, default_value_t = 0)]
+    pub delay_frames: u32,
+    /// A controller parameter for this analysis, NAME=VALUE (repeatable), as on `sitl`.
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    pub param_overrides: Vec<crate::cli::ParamOverride>,
+    /// Write the Bode data here: `bode-LOOP-AXIS.csv` and `.png`.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Confirm the gain margin by flight, in process (rate loop only): raise the axis's
+    /// MC_xRATE_K step by step from a hover until the rate oscillates with growing amplitude.
+    #[arg(long)]
+    pub flown: bool,
+    /// One JSON document on stdout instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `--loop`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LoopName {
+    Rate,
+    Attitude,
+    Velocity,
+}
+
+/// `--axis`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum AxisName {
+    Roll,
+    Pitch,
+    Yaw,
+}
+
+impl AxisName {
+    /// 0, 1, 2: x, y, z of the body.
+    pub fn index(self) -> usize {
+        match self {
+            AxisName::Roll => 0,
+            AxisName::Pitch => 1,
+            AxisName::Yaw => 2,
+        }
+    }
+
+    /// Its name on the command line.
+    pub fn name(self) -> &'static str {
+        ["roll", "pitch", "yaw"][self.index()]
+    }
 }

@@ -122,3 +122,36 @@ pub fn design(pt: &Point, lin: &Linear, d: &Design) -> String {
     }
     document(v)
 }
+
+/// `analyze margins --json`.
+pub(super) fn margins(r: &super::margins::MarginsRun) -> String {
+    use workbench::analysis::margins::Margins;
+    let m = &r.margins;
+    let side = |x: &Margins| {
+        json!({
+            "gain_margin_db": x.gain_margin_db,
+            "phase_crossover_hz": x.phase_crossover_hz,
+            "phase_margin_deg": x.phase_margin_deg,
+            "gain_crossover_hz": x.gain_crossover_hz,
+            "delay_margin_s": x.delay_margin_s,
+        })
+    };
+    let flown = r.flown.as_ref().map(|f| {
+        json!({
+            "gain_margin_db": f.gain_margin_db(),
+            "step_db": super::flown_margin::STEP_DB,
+            "steps": f.steps.iter().map(|s| json!({"gain_db": s.gain_db, "growth": s.growth})).collect::<Vec<_>>(),
+        })
+    });
+    let doc = json!({
+        "airframe": r.airframe,
+        "loop": m.which.name(),
+        "axis": r.axis.name(),
+        "rate_hz": 1.0 / m.period_s,
+        "delay_frames": r.delay_frames,
+        "continuous": side(&m.continuous),
+        "sampled": side(&m.discrete),
+        "flown": flown,
+    });
+    format!("{doc:#}\n")
+}

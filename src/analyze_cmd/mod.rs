@@ -2,7 +2,9 @@
 //! and prints text or one JSON document. Any refusal is one line and exit code 2.
 
 mod args;
+mod flown_margin;
 mod json;
+mod margins;
 mod text;
 
 use nalgebra::Vector3;
@@ -49,6 +51,7 @@ pub fn run(cmd: &AnalyzeCommand) -> i32 {
         AnalyzeAction::Linearize(l) => ("linearize", run_linearize(l)),
         AnalyzeAction::Lqr(d) => ("lqr", run_design(d, false)),
         AnalyzeAction::Discretize(d) => ("discretize", run_design(d, true)),
+        AnalyzeAction::Margins(m) => ("margins", margins::run(m)),
     };
     match result {
         Ok(out) => {

@@ -190,3 +190,62 @@ pub fn design(pt: &Point, lin: &Linear, d: &Design) -> String {
     }
     out
 }
+
+/// `analyze margins`: the two columns side by side, then the flight's figure if flown.
+pub(super) fn margins(r: &super::margins::MarginsRun) -> String {
+    use workbench::analysis::margins::Margins;
+    let m = &r.margins;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "airframe {}: {} loop, {} axis, at hover; controller at {:.0} Hz, {} frame(s) of delay",
+        r.airframe,
+        m.which.name(),
+        r.axis.name(),
+        1.0 / m.period_s,
+        r.delay_frames
+    );
+    let _ = writeln!(out, "{:<24}{:>12}{:>12}", "", "continuous", "sampled");
+    type Figure = fn(&Margins) -> Option<f64>;
+    let rows: [(&str, Figure); 5] = [
+        ("gain margin (dB)", |x| x.gain_margin_db),
+        ("phase crossover (Hz)", |x| x.phase_crossover_hz),
+        ("phase margin (°)", |x| x.phase_margin_deg),
+        ("gain crossover (Hz)", |x| x.gain_crossover_hz),
+        ("delay margin (ms)", |x| x.delay_margin_s.map(|s| s * 1e3)),
+    ];
+    let cell = |v: Option<f64>| v.map_or("none".to_string(), |v| format!("{v:.2}"));
+    for (name, get) in rows {
+        let _ = writeln!(
+            out,
+            "{name:<24}{:>12}{:>12}",
+            cell(get(&m.continuous)),
+            cell(get(&m.discrete))
+        );
+    }
+    if let Some(f) = &r.flown {
+        let last = f.steps.last().map_or(0.0, |s| s.gain_db);
+        match f.gain_margin_db() {
+            Some(g) => {
+                let _ = writeln!(
+                    out,
+                    "flown: gain margin {g:.2} dB (the {} rate gains ×{:.3}: decaying up to {:.2} dB, growing at {last:.2} dB); predicted {} dB, difference {}",
+                    r.axis.name(),
+                    10f64.powf(g / 20.0),
+                    last - super::flown_margin::STEP_DB,
+                    cell(m.discrete.gain_margin_db),
+                    m.discrete
+                        .gain_margin_db
+                        .map_or("none".into(), |p| format!("{:+.2} dB", g - p)),
+                );
+            }
+            None => {
+                let _ = writeln!(
+                    out,
+                    "flown: no growing oscillation up to {last:.2} dB above the set gains"
+                );
+            }
+        }
+    }
+    out
+}

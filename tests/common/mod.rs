@@ -39,3 +39,44 @@ fn remove(path: &Path) {
         Err(_) => Ok(()),
     };
 }
+
+/// The non-empty lines of the first ```sh block after `heading` in the README, exactly as
+/// written there.
+pub fn readme_sh_block(heading: &str) -> Vec<String> {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
+        .expect("README.md");
+    let section = readme
+        .split(heading)
+        .nth(1)
+        .unwrap_or_else(|| panic!("no {heading:?} in the README"));
+    let block = section
+        .split("```sh\n")
+        .nth(1)
+        .expect("an sh block after it");
+    block
+        .split("```")
+        .next()
+        .unwrap_or_default()
+        .lines()
+        .filter(|l| !l.trim().is_empty())
+        .map(str::to_owned)
+        .collect()
+}
+
+/// Runs a `quadsitl …` line (split on whitespace) in `dir`.
+pub fn quadsitl_in(dir: &Path, line: &str) -> std::process::Output {
+    let mut words = line.split_whitespace();
+    assert_eq!(words.next(), Some("quadsitl"), "{line}");
+    std::process::Command::new(env!("CARGO_BIN_EXE_quadsitl"))
+        .args(words)
+        .current_dir(dir)
+        .output()
+        .expect("quadsitl runs")
+}
+
+/// A directory of one test's own (`TempPath`), created empty.
+pub fn scratch_dir(what: &str) -> TempPath {
+    let dir = TempPath::new(what);
+    std::fs::create_dir_all(dir.path()).expect("create the scratch directory");
+    dir
+}

@@ -74,6 +74,9 @@ pub enum AnalysisError {
     /// A sample rate that is not a finite positive number.
     #[error("the sample rate {0} Hz is not a finite number above 0")]
     BadRate(f64),
+    /// Controller gains a loop cannot be built from.
+    #[error("{0}")]
+    BadGains(String),
     /// An eigenvalue computation that did not converge.
     #[error("the eigenvalues of {0} did not converge")]
     Eigen(&'static str),

@@ -16,6 +16,7 @@ pub mod error;
 pub mod gain_file;
 pub mod linearize;
 pub mod lyapunov;
+pub mod margins;
 pub mod plant_point;
 mod polish;
 pub mod riccati_care;
