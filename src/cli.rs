@@ -519,6 +519,13 @@ pub struct PlantArgs {
     /// Checked against the airframe before anything starts.
     #[arg(long = "fault", value_name = "SPEC", allow_hyphen_values = true)]
     pub faults: Vec<String>,
+    /// Frames a motor command waits on the ESC link before the motors see it (seed §10:
+    /// one or two control periods of latency on real hardware).
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=100))]
+    pub esc_delay_frames: u32,
+    /// Quantize motor commands to DShot's 2000 throttle steps (values 48–2047).
+    #[arg(long)]
+    pub dshot: bool,
 }
 
 impl PlantArgs {

@@ -3,6 +3,7 @@
 use airframe::Airframe;
 use nalgebra::Vector3;
 use sim_plant::environment::WindConfig;
+use sim_plant::esc::EscLinkConfig;
 use sim_plant::faults::{FaultSchedule, FaultSpec};
 use sim_plant::sensors::{MagField, SensorConfig};
 use sim_plant::{Plant, PlantConfig};
@@ -46,6 +47,10 @@ pub fn build_on(args: &PlantArgs, airframe: Airframe) -> Result<(Plant, ServeOpt
         physics_dt_us,
         battery_min_soc: args.battery_min / 100.0,
         faults,
+        esc_link: EscLinkConfig {
+            delay_frames: args.esc_delay_frames,
+            dshot: args.dshot,
+        },
     };
     let n = config.airframe.rotor_count();
     let initial = if args.init.is_empty() {

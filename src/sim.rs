@@ -12,6 +12,7 @@ use autopilot::vehicle::Vehicle;
 use mavlink_io::Message;
 use nalgebra::Vector3;
 use sim_plant::environment::WindConfig;
+use sim_plant::esc::EscLinkConfig;
 use sim_plant::faults::FaultSchedule;
 use sim_plant::sensors::{SensorConfig, SensorPreset};
 use sim_plant::{Plant, PlantConfig, Truth};
@@ -33,6 +34,8 @@ pub struct SimOptions {
     pub faults: FaultSchedule,
     /// Mean wind and turbulence (calm by default).
     pub wind: WindConfig,
+    /// The ESC link's delay and quantization (none by default).
+    pub esc_link: EscLinkConfig,
 }
 
 impl Default for SimOptions {
@@ -43,6 +46,7 @@ impl Default for SimOptions {
             start_altitude_m: None,
             faults: FaultSchedule::new(),
             wind: WindConfig::default(),
+            esc_link: EscLinkConfig::default(),
         }
     }
 }
@@ -177,6 +181,7 @@ impl Sim {
         config.seed = seed;
         config.faults = options.faults.clone();
         config.wind = options.wind;
+        config.esc_link = options.esc_link;
         let initial = match options.start_altitude_m {
             Some(h) => Plant::hovering_state(&config, Vector3::new(0.0, 0.0, -h)),
             None => Plant::resting_state(&config.airframe, config.effects),

@@ -88,7 +88,8 @@ fn the_readme_lines_run_as_written() {
 
 /// Raising the rate loop's gains until the rate oscillates with growing amplitude, in
 /// flight, lands within ±2 dB of the predicted gain margin (issue 16's target): roll on
-/// quad-x and hexa-x, and yaw, whose loop oscillates at half the frame rate.
+/// quad-x and hexa-x, yaw (whose loop oscillates at half the frame rate), at 500 Hz, and
+/// with a frame of delay on the ESC link.
 #[test]
 fn the_flown_gain_margin_is_the_predicted_one() {
     let s = Scratch::new("flown");
@@ -97,6 +98,7 @@ fn the_flown_gain_margin_is_the_predicted_one() {
         "quadsitl analyze margins --flown --json --axis yaw",
         "quadsitl analyze margins --flown --json --airframe hexa-x",
         "quadsitl analyze margins --flown --json --rate 500",
+        "quadsitl analyze margins --flown --json --delay-frames 1",
     ] {
         let r = json(s.dir(), line);
         let predicted = num(&r, &["sampled", "gain_margin_db"]);
@@ -175,6 +177,30 @@ fn delay_and_sampling_cost_what_they_should() {
     assert!((taken - 20.0 * 2f64.log10()).abs() < 1e-6, "{taken} dB");
 }
 
+/// Two frames of ESC delay leave yaw unstable at the default gains: the analysis says so, and
+/// the flight agrees.
+#[test]
+fn an_unstable_loop_is_named_and_flies_unstable() {
+    let s = Scratch::new("unstable");
+    let text = ok(
+        s.dir(),
+        "quadsitl analyze margins --axis yaw --delay-frames 2 --flown",
+    );
+    assert!(
+        text.contains("the sampled loop is unstable at these gains"),
+        "{text}"
+    );
+    assert!(
+        text.contains("growing amplitude already at the set gains"),
+        "{text}"
+    );
+    let stable = ok(
+        s.dir(),
+        "quadsitl analyze margins --axis yaw --delay-frames 1",
+    );
+    assert!(!stable.contains("unstable"), "{stable}");
+}
+
 #[test]
 fn bad_input_is_one_line_and_exit_2() {
     let s = Scratch::new("bad");
@@ -189,10 +215,6 @@ fn bad_input_is_one_line_and_exit_2() {
         ),
         ("quadsitl analyze margins --rate 0", "--rate 0"),
         ("quadsitl analyze margins --rate nan", "--rate NaN"),
-        (
-            "quadsitl analyze margins --flown --delay-frames 1",
-            "no actuator delay",
-        ),
         (
             "quadsitl analyze margins --flown --rate 300",
             "whole number of microseconds",

@@ -5,6 +5,7 @@
 pub mod battery;
 pub mod dynamics;
 pub mod environment;
+pub mod esc;
 pub mod faults;
 pub mod plant;
 pub mod rng;

@@ -10,6 +10,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 use crate::battery::BatteryState;
 use crate::dynamics::{Inputs, Model, State, derivative, evaluate, rk4_step};
 use crate::environment::{Wind, WindConfig, density_ratio};
+use crate::esc::{EscLink, EscLinkConfig};
 use crate::faults::{Fault, FaultError, FaultSchedule, FaultState, FiredFault, Hardware};
 use crate::sensors::{MagField, SensorConfig, SensorFrame, SensorSuite, SensorTruth};
 
@@ -31,6 +32,9 @@ pub struct PlantConfig {
     pub battery_min_soc: f64,
     /// Faults on a timeline of simulated time, fired from inside [`Plant::step`].
     pub faults: FaultSchedule,
+    /// What the ESC link does to commands: delay frames, DShot quantization (none by
+    /// default).
+    pub esc_link: EscLinkConfig,
 }
 
 impl PlantConfig {
@@ -48,6 +52,7 @@ impl PlantConfig {
             physics_dt_us: 1000,
             battery_min_soc: 0.0,
             faults: FaultSchedule::new(),
+            esc_link: EscLinkConfig::default(),
         }
     }
 }
@@ -114,6 +119,8 @@ pub struct Plant {
     time_us: u64,
     state: State,
     command: RotorCommand,
+    /// Commands on their way to the motors.
+    esc_link: EscLink,
     battery: BatteryState,
     wind: Wind,
     wind_ned_mps: Vector3<f64>,
@@ -161,6 +168,7 @@ impl Plant {
             // plant runs free until its autopilot first answers, SPEC §3, and must not drop
             // meanwhile).
             command: RotorCommand::Speed(initial.rotor_radps),
+            esc_link: EscLink::new(config.esc_link),
             battery,
             density_ratio: 1.0,
             density_alt_m: f64::NAN,
@@ -250,9 +258,12 @@ impl Plant {
         self.last_accel_sample = None;
     }
 
-    /// Hold these commands until the next call.
+    /// The frame's commands: the motors hold them until the next call (with an ESC delay of
+    /// d frames, they get the commands of d calls before, and hold the last ones until then).
     pub fn command(&mut self, command: RotorCommand) {
-        self.command = command;
+        if let Some(arrived) = self.esc_link.pass(command) {
+            self.command = arrived;
+        }
     }
 
     /// Apply a fault through the fault API, now.

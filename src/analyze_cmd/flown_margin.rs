@@ -3,15 +3,16 @@
 //! From a settled hover (ideal sensors, so nothing but the loop itself decides), every
 //! gain of the axis's rate loop is raised together through MC_xRATE_K in steps of
 //! `STEP_DB`. Each step flies from a copy of the same settled hover: a small kick to the
-//! body rate, then `WINDOW_S` of flight. The rate's first difference (which leaves the slow
-//! outer loops' answer out and keeps the rate loop's own oscillation) is compared early and
-//! late: larger late means the oscillation grows. The flown margin is the midpoint between
+//! body rate, then `WINDOW_S` of flight, beside the same flight without the kick. The
+//! kick's own effect on the rate (the difference of the two) is compared early and late
+//! through its first difference: larger late means the oscillation grows. The flown margin is the midpoint between
 //! the last step that decayed and the first that grew.
 
 use airframe::Airframe;
 use autopilot::control::TrajectorySetpoint;
 use autopilot::flight::{FlightParams, Setpoint};
 use nalgebra::Vector3;
+use sim_plant::esc::EscLinkConfig;
 use sim_plant::sensors::{SensorConfig, SensorPreset};
 
 use super::args::AxisName;
@@ -63,12 +64,14 @@ impl FlownMargin {
     }
 }
 
-/// Fly the sweep for `axis` at `rate_hz` frames a second.
+/// Fly the sweep for `axis` at `rate_hz` frames a second, the motor commands `delay_frames`
+/// late on the ESC link.
 pub(super) fn fly(
     airframe: &Airframe,
     params: &FlightParams,
     axis: AxisName,
     rate_hz: f64,
+    delay_frames: u32,
 ) -> Result<FlownMargin, String> {
     let period_us = 1e6 / rate_hz;
     if period_us.fract().abs() > 1e-9 || period_us < 1.0 {
@@ -80,6 +83,10 @@ pub(super) fn fly(
         sensors: SensorConfig::preset(SensorPreset::Ideal),
         frame_period_us: period_us as u64,
         start_altitude_m: Some(20.0),
+        esc_link: EscLinkConfig {
+            delay_frames,
+            dshot: false,
+        },
         ..SimOptions::default()
     };
     let mut settled = Sim::with_options(airframe, airframe, params.clone(), 1, options);
@@ -106,36 +113,45 @@ pub(super) fn fly(
     Ok(FlownMargin { steps })
 }
 
-/// Late over early peak of the rate's first difference after a kick, flown on `params`.
+/// Late over early peak of the kick's own effect on the rate, flown on `params`: the same
+/// flight with and without the kick, subtracted, so what the sensors' own rhythm (a GPS fix
+/// fused ten times a second) keeps ringing in a lightly damped loop cancels, and what is
+/// left is the loop's answer to the kick alone. Its first difference keeps the rate loop's
+/// oscillation and leaves the slow outer loops' answer out.
 fn growth_after_kick(settled: &Sim, params: &FlightParams, axis: usize, rate_hz: f64) -> f64 {
-    let mut sim = settled.clone();
-    sim.set_core_params(params);
-    let mut state = *sim.true_state();
-    state.rate_body_radps[axis] += KICK_RADPS;
-    sim.plant_mut().set_state(state);
     let frames = (WINDOW_S * rate_hz).round() as usize;
-    let mut rate = Vec::with_capacity(frames);
-    for _ in 0..frames {
-        sim.step();
-        rate.push(sim.true_state().rate_body_radps[axis]);
-    }
+    let fly = |kick_radps: f64| {
+        let mut sim = settled.clone();
+        sim.set_core_params(params);
+        let mut state = *sim.true_state();
+        state.rate_body_radps[axis] += kick_radps;
+        sim.plant_mut().set_state(state);
+        (0..frames)
+            .map(|_| {
+                sim.step();
+                sim.true_state().rate_body_radps[axis]
+            })
+            .collect::<Vec<f64>>()
+    };
+    let (kicked, quiet) = (fly(KICK_RADPS), fly(0.0));
+    let effect: Vec<f64> = kicked.iter().zip(&quiet).map(|(k, q)| k - q).collect();
     let peak = |(from, to): (f64, f64)| {
         let (a, b) = (
-            (from * rate_hz) as usize,
+            ((from * rate_hz) as usize).max(1),
             ((to * rate_hz) as usize).min(frames),
         );
-        rate[a.max(1)..b]
+        effect[a..b]
             .iter()
-            .zip(&rate[a.max(1) - 1..b - 1])
+            .zip(&effect[a - 1..b - 1])
             .map(|(x, prev)| (x - prev).abs())
             .fold(0.0, f64::max)
     };
-    let early = peak(EARLY_S);
+    let (early, late) = (peak(EARLY_S), peak(LATE_S));
     // A loop that diverged to non-finite rates grew.
-    if !peak(LATE_S).is_finite() || !early.is_finite() {
+    if !(early.is_finite() && late.is_finite()) {
         return f64::INFINITY;
     }
-    peak(LATE_S) / early.max(f64::MIN_POSITIVE)
+    late / early.max(f64::MIN_POSITIVE)
 }
 
 fn rate_k_mut(p: &mut FlightParams, axis: AxisName) -> &mut f64 {

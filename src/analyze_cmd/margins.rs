@@ -18,6 +18,8 @@ use super::args::{AxisName, LoopName, MarginsArgs};
 use super::flown_margin::{self, FlownMargin};
 
 /// Rows of the linearization's state (`linearize::RIGID_STATES`).
+const PN_ROW: usize = 0;
+const PE_ROW: usize = 1;
 const VN_ROW: usize = 3;
 const VE_ROW: usize = 4;
 const DTHETA_X_ROW: usize = 6;
@@ -65,9 +67,6 @@ pub(super) fn run(args: &MarginsArgs) -> Result<String, String> {
             which.name()
         ));
     }
-    if args.flown && args.delay_frames > 0 {
-        return Err("--flown with --delay-frames: the plant has no actuator delay to fly".into());
-    }
     let plant = AnalysisPlant::new(&airframe);
     let hover = trim(&plant, Vector3::zeros(), 0.0).map_err(|e| e.to_string())?;
     let ss = linearize(&plant, &hover, true);
@@ -83,13 +82,24 @@ pub(super) fn run(args: &MarginsArgs) -> Result<String, String> {
             AxisName::Pitch => Some((VN_ROW, -1.0)),
             AxisName::Yaw => None,
         },
+        position_row: match args.axis {
+            AxisName::Roll => Some((PE_ROW, 1.0)),
+            AxisName::Pitch => Some((PN_ROW, -1.0)),
+            AxisName::Yaw => None,
+        },
     };
     let responses =
         Responses::new(axis_plant, args.rate, args.delay_frames).map_err(|e| e.to_string())?;
     let gains = axis_gains(&params.control, args.axis);
     let margins = loop_margins(&responses, &gains, which).map_err(|e| e.to_string())?;
     let flown = if args.flown {
-        Some(flown_margin::fly(&airframe, &params, args.axis, args.rate)?)
+        Some(flown_margin::fly(
+            &airframe,
+            &params,
+            args.axis,
+            args.rate,
+            args.delay_frames,
+        )?)
     } else {
         None
     };
@@ -173,6 +183,7 @@ fn axis_gains(c: &ControlParams, axis: AxisName) -> AxisGains {
             d_cutoff_hz: c.mc_dterm_cutoff,
         },
         attitude_p: att,
+        position_p: c.mpc_xy_p,
         velocity: (axis != AxisName::Yaw).then_some(Pid {
             p: c.mpc_xy_vel_p_acc,
             i: c.mpc_xy_vel_i_acc,

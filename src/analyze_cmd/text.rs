@@ -223,6 +223,14 @@ pub(super) fn margins(r: &super::margins::MarginsRun) -> String {
             cell(get(&m.discrete))
         );
     }
+    for (name, side) in [("continuous", &m.continuous), ("sampled", &m.discrete)] {
+        if side.phase_margin_deg.is_some_and(|p| p < 0.0) {
+            let _ = writeln!(
+                out,
+                "the {name} loop is unstable at these gains: its phase margin is negative"
+            );
+        }
+    }
     if let Some(f) = &r.flown {
         let last = f.steps.last().map_or(0.0, |s| s.gain_db);
         match f.gain_margin_db() {
@@ -237,6 +245,12 @@ pub(super) fn margins(r: &super::margins::MarginsRun) -> String {
                     m.discrete
                         .gain_margin_db
                         .map_or("none".into(), |p| format!("{:+.2} dB", g - p)),
+                );
+            }
+            None if f.steps.len() == 1 => {
+                let _ = writeln!(
+                    out,
+                    "flown: the vehicle oscillates with growing amplitude already at the set gains (this loop or another is unstable as set)"
                 );
             }
             None => {

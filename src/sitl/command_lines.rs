@@ -42,6 +42,10 @@ pub fn plant(args: &SitlArgs) -> Vec<OsString> {
     for f in &p.faults {
         flag("fault", f.clone());
     }
+    flag("esc-delay-frames", p.esc_delay_frames.to_string());
+    if p.dshot {
+        out.push("--dshot".into());
+    }
     if p.tcp {
         out.push("--tcp".into());
     }
@@ -193,6 +197,8 @@ mod tests {
         "--fault=motor1-off@20",
         "--fault",
         "wind-gust:0,-8,0@10..14",
+        "--esc-delay-frames=2",
+        "--dshot",
         "--tcp",
         "--params=/tmp/some dir/p.txt",
         "--param=MPC_XY_VEL_MAX=5",

@@ -1,18 +1,25 @@
-//! Loop margins of the cascade on one axis (seed §23): the rate loop, the attitude loop
-//! around the closed rate loop, and the velocity loop around both, each broken at its
-//! controller's output, from the linearized plant with the motor lag.
+//! Loop margins of the cascade on one axis (seed §23): the rate loop broken at the torque,
+//! the attitude loop at the rate setpoint, the velocity loop at the acceleration setpoint,
+//! each with every other loop closed as the hovering vehicle flies them (position hold
+//! included), from the linearized plant with the motor lag.
 //!
 //! Each is given twice: continuous (the controllers' transfer functions, the plant without
 //! sampling) and as flown (the plant through a zero-order hold at the controller's rate, a
 //! pure delay of whole frames, and the controllers' own difference equations). What the
 //! second loses against the first is what sampling, the hold and the delay cost.
 //!
-//! Loop transfers, with G_ω, G_θ and G_v the plant's rate, attitude and velocity per unit
+//! With G_ω, G_θ, G_v and G_x the plant's rate, attitude, velocity and position per unit
 //! torque, C_fb and C_sp a PID's feedback and setpoint paths (`controller`), P_θ the attitude
-//! gain and g gravity (a tilt θ asks for an acceleration g·θ near hover):
-//! - rate: L_ω = C_fb·G_ω;
-//! - attitude: L_θ = P_θ·C_sp·G_θ / (1 + L_ω);
-//! - velocity: L_v = C_v,fb·(1/g)·P_θ·C_sp·G_v / ((1 + L_ω)(1 + L_θ)).
+//! gain, P_x the position gain and g gravity (a tilt θ asks for an acceleration g·θ near
+//! hover), the torque feeds back through three paths:
+//! - the rate: t_ω = C_fb·G_ω;
+//! - the attitude: t_θ = C_sp·P_θ·G_θ;
+//! - the velocity and position: t_v = C_sp·P_θ·C_v,fb·(G_v + P_x·G_x)/g (none on yaw).
+//!
+//! Broken at the torque, L_ω = t_ω + t_θ + t_v; at the rate setpoint, L_θ = (t_θ + t_v)/(1 +
+//! t_ω); at the acceleration setpoint, L_v = t_v/(1 + t_ω + t_θ). The rate loop's margin is
+//! then the one flying the vehicle has: raising every rate gain (MC_xRATE_K) scales all of
+//! L_ω, which is what `analyze margins --flown` does in flight.
 //!
 //! The estimator is taken as exact at these frequencies (the rate loop flies the gyro; the
 //! attitude and velocity estimates follow the IMU within a frame).
@@ -59,6 +66,8 @@ pub struct AxisGains {
     pub rate: Pid,
     /// The attitude P, rad/s per rad.
     pub attitude_p: f64,
+    /// The horizontal position P, m/s per m (unused on yaw).
+    pub position_p: f64,
     /// The horizontal velocity PID, m/s² per m/s (none on yaw).
     pub velocity: Option<Pid>,
 }
@@ -108,13 +117,13 @@ pub fn loop_margins(
         let g = responses.continuous(w)?;
         let rate = gains.rate.continuous(w);
         let vel = gains.velocity.map(|v| v.continuous(w).0);
-        Some(assemble(which, &g, rate, gains.attitude_p, vel))
+        Some(assemble(which, &g, rate, gains, vel))
     };
     let discrete = |w: f64| {
         let g = responses.discrete(w)?;
         let rate = gains.rate.discrete(w, t);
         let vel = gains.velocity.map(|v| v.discrete(w, t).0);
-        Some(assemble(which, &g, rate, gains.attitude_p, vel))
+        Some(assemble(which, &g, rate, gains, vel))
     };
     // The continuous loop is searched a decade past Nyquist (its phase crossover may lie
     // there); the sampled one up to Nyquist, past which its response folds back.
@@ -147,20 +156,20 @@ fn assemble(
     which: Loop,
     g: &Outputs,
     (rate_fb, rate_sp): (Complex<f64>, Complex<f64>),
-    attitude_p: f64,
+    gains: &AxisGains,
     velocity_fb: Option<Complex<f64>>,
 ) -> Complex<f64> {
     let one = Complex::new(1.0, 0.0);
-    let l_rate = rate_fb * g.rate;
-    let l_att = rate_sp * g.attitude * attitude_p / (one + l_rate);
+    let t_rate = rate_fb * g.rate;
+    let t_att = rate_sp * gains.attitude_p * g.attitude;
+    let t_vel = velocity_fb.map_or(Complex::new(0.0, 0.0), |c_v| {
+        rate_sp * gains.attitude_p * c_v * (g.velocity + g.position * gains.position_p)
+            / GRAVITY_MPS2
+    });
     match which {
-        Loop::Rate => l_rate,
-        Loop::Attitude => l_att,
-        Loop::Velocity => {
-            let c_v = velocity_fb.unwrap_or(Complex::new(0.0, 0.0));
-            c_v / GRAVITY_MPS2 * attitude_p * rate_sp * g.velocity
-                / ((one + l_rate) * (one + l_att))
-        }
+        Loop::Rate => t_rate + t_att + t_vel,
+        Loop::Attitude => (t_att + t_vel) / (one + t_rate),
+        Loop::Velocity => t_vel / (one + t_rate + t_att),
     }
 }
 
@@ -175,6 +184,9 @@ fn check_gains(gains: &AxisGains, which: Loop) -> Result<(), AnalysisError> {
     }
     if !gains.attitude_p.is_finite() {
         return bad("attitude loop's");
+    }
+    if !gains.position_p.is_finite() {
+        return bad("position loop's");
     }
     match (which, gains.velocity) {
         (Loop::Velocity, None) => Err(AnalysisError::BadGains(

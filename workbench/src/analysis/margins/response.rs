@@ -25,6 +25,8 @@ pub struct AxisPlant {
     /// The velocity this axis tilts toward, and its sign: (row of ve, +1) for roll, (row of
     /// vn, −1) for pitch; none for yaw.
     pub velocity_row: Option<(usize, f64)>,
+    /// The position along that velocity, with the same sign (rows of pe and pn).
+    pub position_row: Option<(usize, f64)>,
 }
 
 /// The three outputs at one frequency, per unit torque.
@@ -36,6 +38,8 @@ pub struct Outputs {
     pub attitude: Complex<f64>,
     /// Velocity (m/s), zero for yaw.
     pub velocity: Complex<f64>,
+    /// Position (m), zero for yaw.
+    pub position: Complex<f64>,
 }
 
 /// The plant's responses, continuous (s = jω) and through a zero-order hold at the
@@ -116,6 +120,9 @@ impl Responses {
             velocity: p
                 .velocity_row
                 .map_or(Complex::new(0.0, 0.0), |(row, sign)| x[row] * sign),
+            position: p
+                .position_row
+                .map_or(Complex::new(0.0, 0.0), |(row, sign)| x[row] * sign),
         }
     }
 }
@@ -157,6 +164,7 @@ mod tests {
             rate_row: 1,
             attitude_row: 0,
             velocity_row: None,
+            position_row: None,
         }
     }
 
