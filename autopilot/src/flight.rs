@@ -3,7 +3,7 @@
 
 use airframe::frames::Euler;
 use airframe::{Airframe, MAX_ROTORS};
-use nalgebra::Vector3;
+use nalgebra::{Vector2, Vector3};
 
 use crate::control::{
     Allocation, Allocator, AttitudeSetpoint, ControlParams, InnerLoop, InnerSetpoint,
@@ -13,7 +13,7 @@ use crate::estimator::{Ekf, EkfParams, Estimate, EstimatorFlags};
 use crate::sensors::{Commanded, ImuEvent, ImuVoter, SensorInput, StandIn, StandInInput, widened};
 
 /// Position and velocity loops run at 50 Hz (SPEC §3); attitude and rate at the sensor rate.
-const POSITION_PERIOD_US: u64 = 20_000;
+pub const POSITION_PERIOD_US: u64 = 20_000;
 /// PX4's dt clamp for its loops: 0.125 ms .. 20 ms (a lost or repeated frame never makes a
 /// derivative or integrator jump).
 const DT_MIN_S: f64 = 0.000_125;
@@ -63,8 +63,14 @@ pub struct FlightTrace {
     /// The trajectory setpoint flown, masked by what the estimate supports (`None` when the
     /// setpoint was an attitude or rates).
     pub trajectory: Option<TrajectorySetpoint>,
+    /// What the position loop was given, on the frames it ran (`None` on the others).
+    pub position_step: Option<PositionStep>,
     /// The attitude setpoint the inner loop followed (`None` for rates or idle).
     pub attitude: Option<AttitudeSetpoint>,
+    /// The attitude and rate loops' time step, s (after the dt clamp).
+    pub dt_s: f64,
+    /// The allocator's report the rate loop's anti-windup used: the previous frame's.
+    pub rate_saturation: Saturation,
     /// The body-rate setpoint, rad/s FRD.
     pub rate_sp_radps: Vector3<f64>,
     /// Normalized torque asked of the allocator.
@@ -75,12 +81,31 @@ pub struct FlightTrace {
     pub allocation: Option<Allocation>,
 }
 
+/// What the position loop was given on a frame it ran: the estimate it flew on, the wind it
+/// fed forward and its time step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionStep {
+    /// Estimated position, NED m.
+    pub pos_ned_m: Vector3<f64>,
+    /// Estimated velocity, NED m/s.
+    pub vel_ned_mps: Vector3<f64>,
+    /// Estimated heading, rad.
+    pub yaw_rad: f64,
+    /// The wind fed forward, north and east m/s toward (`None`: not fed forward).
+    pub wind_ne_mps: Option<Vector2<f64>>,
+    /// Time since the loop's previous step, s (after its clamp).
+    pub dt_s: f64,
+}
+
 impl FlightTrace {
     fn idle(time_us: u64) -> Self {
         FlightTrace {
             time_us,
             trajectory: None,
+            position_step: None,
             attitude: None,
+            dt_s: 0.0,
+            rate_saturation: Saturation::default(),
             rate_sp_radps: Vector3::zeros(),
             torque_norm: Vector3::zeros(),
             thrust_norm: 0.0,
@@ -195,6 +220,21 @@ impl FlightCore {
     /// What each loop was asked and gave on the latest frame.
     pub fn trace(&self) -> &FlightTrace {
         &self.trace
+    }
+
+    /// The position/velocity loop, for recording its state.
+    pub fn position_controller(&self) -> &PositionController {
+        &self.position
+    }
+
+    /// The inner loop (attitude and rate), for recording its state.
+    pub fn inner_loop(&self) -> &InnerLoop {
+        &self.inner
+    }
+
+    /// The allocator, for recording what it allocates with.
+    pub fn allocator(&self) -> &Allocator {
+        &self.allocator
     }
 
     /// The last allocation (commands and saturation), for logs and tests.
@@ -326,7 +366,8 @@ impl FlightCore {
                     flown.yaw_rate_radps = f64::NAN;
                 }
                 trace.trajectory = Some(flown);
-                let sp = self.position_step(now, &est, &flown);
+                let (sp, step) = self.position_step(now, &est, &flown);
+                trace.position_step = step;
                 InnerSetpoint::Attitude(sp)
             }
         };
@@ -343,6 +384,8 @@ impl FlightCore {
         let allocation = self
             .allocator
             .allocate(inner.torque_norm, inner.thrust_norm);
+        trace.dt_s = dt;
+        trace.rate_saturation = self.saturation;
         self.saturation = allocation.saturation;
         trace.rate_sp_radps = inner.rate_sp_radps;
         trace.torque_norm = inner.torque_norm;
@@ -390,14 +433,15 @@ impl FlightCore {
         }
     }
 
-    /// The position loop at 50 Hz (SPEC §3): a new attitude setpoint when due, else the
-    /// one it gave last.
+    /// The position loop at 50 Hz (SPEC §3): a new attitude setpoint when due, with what
+    /// the loop was given, else the one it gave last.
     fn position_step(
         &mut self,
         now: u64,
         est: &Estimate,
         traj: &TrajectorySetpoint,
-    ) -> AttitudeSetpoint {
+    ) -> (AttitudeSetpoint, Option<PositionStep>) {
+        let mut ran = None;
         if self.attitude_sp.is_none() || now >= self.next_position_us {
             let pos_dt = match self.last_position_us {
                 Some(t) if now > t => ((now - t) as f64 * 1e-6).clamp(DT_MIN_S, 0.1),
@@ -410,19 +454,29 @@ impl FlightCore {
             let wind = (est.gps_aided && est.flags.velocity_valid)
                 .then_some(est.wind_ne_mps)
                 .filter(|w| w.iter().all(|x| x.is_finite()));
+            let step = PositionStep {
+                pos_ned_m: est.pos_ned_m,
+                vel_ned_mps: est.vel_ned_mps,
+                yaw_rad: yaw,
+                wind_ne_mps: wind,
+                dt_s: pos_dt,
+            };
             self.attitude_sp = Some(self.position.update_in_wind(
-                est.pos_ned_m,
-                est.vel_ned_mps,
-                yaw,
-                wind.as_ref(),
+                step.pos_ned_m,
+                step.vel_ned_mps,
+                step.yaw_rad,
+                step.wind_ne_mps.as_ref(),
                 traj,
-                pos_dt,
+                step.dt_s,
             ));
             self.last_position_us = Some(now);
             self.next_position_us = now + POSITION_PERIOD_US;
+            ran = Some(step);
         }
-        self.attitude_sp
-            .unwrap_or_else(|| hold_level(est, self.hover_thrust))
+        let sp = self
+            .attitude_sp
+            .unwrap_or_else(|| hold_level(est, self.hover_thrust));
+        (sp, ran)
     }
 
     /// Forget integrators and held setpoints (on disarm).
@@ -548,6 +602,13 @@ mod tests {
         assert!((att.thrust_norm - core.hover_thrust()).abs() < 1e-9);
         assert_eq!(t.thrust_norm, att.thrust_norm);
         assert_eq!(t.allocation.map(|a| a.controls), Some(out.controls));
+        // The loops' inputs are there to replay them: the first frame's dt, no saturation
+        // reported yet, and the position loop ran on the estimate.
+        assert_eq!((t.dt_s, t.rate_saturation), (0.004, Saturation::default()));
+        let step = t
+            .position_step
+            .expect("the position loop ran on the first frame");
+        assert_eq!(step.pos_ned_m, core.estimate().pos_ned_m);
 
         let rates = Setpoint::Rates {
             rate_radps: Vector3::new(0.1, 0.0, 0.0),
@@ -555,7 +616,7 @@ mod tests {
         };
         core.step(&SensorInput::at_rest(8000), &rates);
         let t = *core.trace();
-        assert!(t.trajectory.is_none() && t.attitude.is_none());
+        assert!(t.trajectory.is_none() && t.attitude.is_none() && t.position_step.is_none());
         assert_eq!((t.rate_sp_radps.x, t.thrust_norm), (0.1, 0.4));
         assert!(
             t.torque_norm.x > 0.0,

@@ -39,6 +39,11 @@ impl FilteredDerivative {
         self.value
     }
 
+    /// The filtered derivative as of the latest sample (zero after a reset).
+    pub fn value(&self) -> Vector3<f64> {
+        self.value
+    }
+
     /// Forget the history: the next sample starts a new difference.
     pub fn reset(&mut self) {
         *self = Self::default();

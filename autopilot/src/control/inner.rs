@@ -130,6 +130,15 @@ impl InnerLoop {
         }
     }
 
+    /// The cascade's attitude and rate loops, for recording their state (`None` for the
+    /// other laws).
+    pub fn cascade_loops(&self) -> Option<(&AttitudeController, &RateController)> {
+        match self {
+            InnerLoop::Cascade { attitude, rate } => Some((attitude, rate)),
+            InnerLoop::Spin { .. } => None,
+        }
+    }
+
     /// Empty the integrators (on disarm).
     pub fn reset(&mut self) {
         match self {

@@ -268,6 +268,18 @@ impl PositionController {
         self.vel_int
     }
 
+    /// The integrator's reference model as of the latest step, NED m/s (NaN on an axis
+    /// without a velocity setpoint).
+    pub fn reference_velocity(&self) -> Vector3<f64> {
+        self.vel_ref
+    }
+
+    /// The D term's input as of the latest step: the low-passed derivative of the measured
+    /// velocity, NED m/s².
+    pub fn velocity_dot_mps2(&self) -> Vector3<f64> {
+        self.vel_dot.value()
+    }
+
     /// Empty the integrators and forget the derivative history and the reference model.
     pub fn reset(&mut self) {
         self.vel_int = Vector3::zeros();

@@ -121,6 +121,12 @@ impl RateController {
         self.integral
     }
 
+    /// The D term's input as of the latest step: the low-passed derivative of the measured
+    /// rate, rad/s².
+    pub fn rate_dot_radps2(&self) -> Vector3<f64> {
+        self.rate_dot.value()
+    }
+
     /// Empty the integrator and forget the derivative history.
     pub fn reset(&mut self) {
         self.integral = Vector3::zeros();

@@ -26,6 +26,11 @@ use crate::flight::FlightParams;
 use crate::navigator::NavigatorParams;
 use crate::vehicle::ManualParams;
 
+/// The names of the controllers' parameters: the table's rows that set `ControlParams`.
+pub fn control_param_names() -> impl Iterator<Item = &'static str> {
+    control::DEFS.iter().map(|d| d.info.name)
+}
+
 /// How a parameter is typed on the wire and in files (PX4 has exactly these two).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ParamType {
