@@ -57,11 +57,17 @@ fn one_line(e: clap::Error) -> ! {
         e.exit()
     }
     let text = e.render().to_string();
-    let first = text
+    // The first paragraph: clap puts what is missing on the indented lines after the first.
+    let first: Vec<&str> = text
         .lines()
-        .next()
-        .unwrap_or("the command line is not valid");
-    eprintln!("quadsitl: {}", first.trim());
+        .take_while(|l| !l.trim().is_empty())
+        .map(str::trim)
+        .collect();
+    if first.is_empty() {
+        eprintln!("quadsitl: the command line is not valid");
+    } else {
+        eprintln!("quadsitl: {}", first.join(" "));
+    }
     std::process::exit(2)
 }
 
