@@ -1,29 +1,18 @@
 //! `quadsitl analyze` from the outside: the executable's text and JSON, the gain file, and
 //! each refusal as one line with exit code 2.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+mod common;
 
+use std::path::PathBuf;
+use std::process::Output;
+
+use common::cli::{readme_sh_lines, run_in};
 use serde_json::Value;
 
 /// The README's `analyze` lines, exactly as written there (the workbench section's first
 /// `sh` block), run in a scratch directory, so `--out` writes beside nothing else.
 fn readme_lines() -> Vec<String> {
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
-        .expect("README.md");
-    let section = readme
-        .split("## The control engineer's workbench: analyze")
-        .nth(1)
-        .expect("the workbench section");
-    let block = section.split("```sh\n").nth(1).expect("its sh block");
-    block
-        .split("```")
-        .next()
-        .unwrap_or_default()
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .map(str::to_owned)
-        .collect()
+    readme_sh_lines("## The control engineer's workbench: analyze")
 }
 
 /// A scratch directory for one test, removed on drop.
@@ -43,16 +32,6 @@ impl Drop for Scratch {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.0);
     }
-}
-
-fn run_in(dir: &std::path::Path, line: &str) -> Output {
-    let mut words = line.split_whitespace();
-    assert_eq!(words.next(), Some("quadsitl"));
-    Command::new(env!("CARGO_BIN_EXE_quadsitl"))
-        .args(words)
-        .current_dir(dir)
-        .output()
-        .expect("quadsitl runs")
 }
 
 fn stdout(o: &Output) -> String {
