@@ -60,9 +60,34 @@ fn the_readme_lines_run_as_written_and_write_readable_sets() {
             .position(|w| *w == "--out")
             .and_then(|i| words.get(i + 1))
             .unwrap_or_else(|| panic!("{line}: names its --out"));
-        let (header, tables) = export(scratch.path(), line, out);
+        let o = run_in(scratch.path(), line);
+        assert!(
+            o.status.success(),
+            "{line}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let (header, tables) =
+            vectors::read(&scratch.path().join(out)).unwrap_or_else(|e| panic!("{line}: {e}"));
         assert_eq!(header.tables.len(), 4, "{line}");
         assert!(tables.iter().all(|t| !t.rows.is_empty()), "{line}");
+        // The summary names every file; with --json as one document.
+        let summary = String::from_utf8_lossy(&o.stdout);
+        if line.contains("--json") {
+            let doc: serde_json::Value =
+                serde_json::from_str(&summary).unwrap_or_else(|e| panic!("{line}: {e}: {summary}"));
+            let rows: Vec<u64> = doc["tables"]
+                .as_array()
+                .expect("tables")
+                .iter()
+                .map(|t| t["rows"].as_u64().expect("rows"))
+                .collect();
+            let want: Vec<u64> = tables.iter().map(|t| t.rows.len() as u64).collect();
+            assert_eq!(rows, want, "{line}");
+        } else {
+            for t in &tables {
+                assert!(summary.contains(&t.file_name()), "{line}: {summary}");
+            }
+        }
     }
 }
 
