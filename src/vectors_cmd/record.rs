@@ -49,6 +49,7 @@ impl Recorder {
 
     fn record(&mut self, core: &FlightCore) -> Result<(), &'static str> {
         let t = core.trace();
+        // The frame's estimate: the one the loops flew on (the core keeps it until the next).
         let est = core.estimate();
         let time = t.time_us as f64;
         let allocation = t.allocation.ok_or("the flight core disarmed")?;
