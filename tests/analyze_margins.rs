@@ -8,10 +8,11 @@ use serde_json::Value;
 
 mod common;
 
-use common::{TempPath, quadsitl_in as run_in, readme_sh_block, scratch_dir};
+use common::cli::{readme_sh_lines, run_in};
+use common::{TempPath, scratch_dir};
 
 fn readme_lines() -> Vec<String> {
-    readme_sh_block("### Loop margins: analyze margins")
+    readme_sh_lines("### Loop margins: analyze margins")
 }
 
 /// A scratch directory for one test, removed on drop.
