@@ -22,7 +22,9 @@
 //! L_ω, which is what `analyze margins --flown` does in flight.
 //!
 //! The estimator is taken as exact at these frequencies (the rate loop flies the gyro; the
-//! attitude and velocity estimates follow the IMU within a frame).
+//! attitude and velocity estimates follow the IMU within a frame). Every loop is sampled at
+//! the frame rate; the autopilot runs the position and velocity loops at 50 Hz, which at the
+//! velocity loop's 0.3 Hz crossover costs about 1° more than is shown (ωT/2 for T = 20 ms).
 
 mod controller;
 mod crossings;
