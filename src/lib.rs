@@ -14,6 +14,7 @@ pub mod fly;
 pub mod gcs;
 pub mod init;
 pub mod judge;
+pub mod lqr_gain;
 pub mod mavlink_client;
 pub mod mission_cmd;
 pub mod montecarlo;

@@ -359,6 +359,15 @@ impl Sim {
         }
     }
 
+    /// Fly trajectories with a state-feedback law on `gain` ([`FlightCore::fly_lqr`]),
+    /// whoever flies the plant.
+    pub fn fly_lqr(&mut self, gain: autopilot::control::LqrGain) {
+        match &mut self.pilot {
+            Pilot::Setpoint { core, .. } => core.fly_lqr(gain),
+            Pilot::Vehicle(v) => v.fly_lqr(gain),
+        }
+    }
+
     /// The vehicle, when the whole vehicle flies.
     pub fn vehicle_mut(&mut self) -> Option<&mut Vehicle> {
         match &mut self.pilot {

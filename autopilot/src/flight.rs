@@ -6,8 +6,8 @@ use airframe::{Airframe, MAX_ROTORS};
 use nalgebra::{Vector2, Vector3};
 
 use crate::control::{
-    Allocation, Allocator, AttitudeSetpoint, ControlParams, InnerLoop, InnerSetpoint,
-    PositionController, Saturation, SpinControl, TrajectorySetpoint,
+    Allocation, Allocator, AttitudeSetpoint, ControlParams, InnerLoop, InnerSetpoint, LqrGain,
+    LqrInput, LqrLaw, PositionController, Saturation, SpinControl, TrajectorySetpoint,
 };
 use crate::estimator::{Ekf, EkfParams, Estimate, EstimatorFlags};
 use crate::sensors::{Commanded, ImuEvent, ImuVoter, SensorInput, StandIn, StandInInput, widened};
@@ -153,6 +153,9 @@ pub struct FlightCore {
     /// The heading is left where the body turns it: the rotors left cannot make yaw of
     /// both signs (a hexa-x without one rotor).
     heading_free: bool,
+    /// A state-feedback law flying trajectory setpoints in place of the cascade
+    /// (`--controller lqr`); none: the cascade flies everything.
+    lqr: Option<Box<LqrLaw>>,
 }
 
 impl FlightCore {
@@ -182,6 +185,7 @@ impl FlightCore {
             airframe: airframe.clone(),
             rotor_count: airframe.rotor_count(),
             heading_free: false,
+            lqr: None,
         }
     }
 
@@ -310,6 +314,19 @@ impl FlightCore {
         true
     }
 
+    /// Fly trajectory setpoints with a state-feedback law on `gain` (for this airframe's
+    /// rotors) instead of the cascade, from the next frame. Attitude and rate setpoints (the
+    /// manual modes) stay with the cascade, and so does everything after a rotor loss: the
+    /// gain was designed for the whole airframe.
+    pub fn fly_lqr(&mut self, gain: LqrGain) {
+        self.lqr = Some(Box::new(LqrLaw::new(gain)));
+    }
+
+    /// The state-feedback law, if one flies the trajectories.
+    pub fn lqr(&self) -> Option<&LqrLaw> {
+        self.lqr.as_deref()
+    }
+
     /// Whether the heading is left free (after a rotor loss that took yaw of one sign).
     pub fn heading_free(&self) -> bool {
         self.heading_free
@@ -358,6 +375,11 @@ impl FlightCore {
                 thrust_norm,
             } => InnerSetpoint::Rates(*rate_radps, *thrust_norm),
             Setpoint::Attitude(sp) => InnerSetpoint::Attitude(*sp),
+            Setpoint::Trajectory(traj) if self.lqr_flies() => {
+                let flown = supported(traj, &supports(&est));
+                trace.trajectory = Some(flown);
+                return self.lqr_step(&est, &flown, dt, trace);
+            }
             Setpoint::Trajectory(traj) => {
                 let mut flown = supported(traj, &supports(&est));
                 if self.heading_free {
@@ -480,7 +502,55 @@ impl FlightCore {
     }
 
     /// Forget integrators and held setpoints (on disarm).
+    /// Whether the state-feedback law flies the trajectory: one is set and every rotor
+    /// still turns.
+    fn lqr_flies(&self) -> bool {
+        self.lqr.is_some() && !self.heading_free && self.allocator.available().iter().all(|&a| a)
+    }
+
+    /// A frame flown by the state-feedback law: rotor speeds from the estimate, the trace as
+    /// the cascade fills it (the wrench the speeds make stands for its torque and collective).
+    fn lqr_step(
+        &mut self,
+        est: &Estimate,
+        traj: &TrajectorySetpoint,
+        dt: f64,
+        mut trace: FlightTrace,
+    ) -> Output {
+        let Some(law) = self.lqr.as_deref_mut() else {
+            unreachable!("lqr_step runs only when a law is set");
+        };
+        let input = LqrInput {
+            pos_ned_m: est.pos_ned_m,
+            vel_ned_mps: est.vel_ned_mps,
+            attitude: &est.attitude,
+            rate_body_radps: est.rate_body_radps,
+        };
+        let speeds = law.update(&input, traj, dt);
+        let allocation = self.allocator.from_rotor_speeds(&speeds);
+        // The cascade starts afresh if it takes over (a manual mode, a rotor loss).
+        self.reset_cascade();
+        trace.dt_s = dt;
+        trace.rate_saturation = self.saturation;
+        self.saturation = allocation.saturation;
+        trace.torque_norm = allocation.made_norm.xyz();
+        trace.thrust_norm = allocation.made_norm.w;
+        trace.allocation = Some(allocation);
+        self.trace = trace;
+        Output {
+            armed: true,
+            controls: allocation.controls,
+        }
+    }
+
     fn reset_loops(&mut self) {
+        self.reset_cascade();
+        if let Some(law) = self.lqr.as_deref_mut() {
+            law.reset();
+        }
+    }
+
+    fn reset_cascade(&mut self) {
         self.position.reset();
         self.inner.reset();
         self.attitude_sp = None;

@@ -230,6 +230,24 @@ impl Allocator {
         self.finish(&t, torque, thrust)
     }
 
+    /// The commands and report for rotor speeds a law chose itself (an LQR flies rotor
+    /// speeds, not a wrench): each speed within the rotors' range; nothing was asked beyond
+    /// what they make, so nothing reads as saturated.
+    pub fn from_rotor_speeds(&self, omega_radps: &[f64; MAX_ROTORS]) -> Allocation {
+        let n = self.effectiveness.rotor_count;
+        let mut t = [0.0; MAX_ROTORS];
+        for i in 0..n {
+            let w = omega_radps[i].clamp(self.omega_min_radps, self.omega_max_radps);
+            t[i] = if self.available[i] {
+                (w / self.omega_max_radps).powi(2)
+            } else {
+                0.0
+            };
+        }
+        let made = self.effectiveness.matrix * SVector::<f64, MAX_ROTORS>::from(t);
+        self.finish(&t, made.fixed_rows::<3>(0).into_owned(), made[3])
+    }
+
     /// Commands by channel, and the saturation report from what `t` actually makes.
     fn finish(&self, t: &[f64; MAX_ROTORS], torque: Vector3<f64>, thrust: f64) -> Allocation {
         let n = self.effectiveness.rotor_count;

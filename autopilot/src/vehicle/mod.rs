@@ -288,6 +288,12 @@ impl Vehicle {
         self.core.estimate()
     }
 
+    /// Fly position and velocity setpoints with a state-feedback law on `gain`
+    /// ([`FlightCore::fly_lqr`]).
+    pub fn fly_lqr(&mut self, gain: crate::control::LqrGain) {
+        self.core.fly_lqr(gain);
+    }
+
     /// The flight core (for logs and tests).
     pub fn core(&self) -> &FlightCore {
         &self.core
