@@ -146,7 +146,9 @@ impl Server {
                 seq(),
                 signing,
                 0,
-                args.links.stream_budget,
+                args.links
+                    .gcs_stream_budget
+                    .unwrap_or(args.links.stream_budget),
             )?,
             GcsLink::open(
                 "API",

@@ -29,6 +29,11 @@ pub enum Command {
     /// The whole SITL (what `cargo run --release` runs): the plant and the autopilot as two
     /// processes spawned from this executable.
     Sitl(SitlArgs),
+    /// N vehicles at once, each a `sitl` on its own instance, all streaming to the one GCS
+    /// port (thinned to 10,000 messages a second in all); one Ctrl-C stops them all. Exit 0
+    /// when stopped by Ctrl-C or SIGTERM with every vehicle alive, 1 when one died, 2 for bad
+    /// input or a child that could not be started.
+    Swarm(SwarmArgs),
     /// The physics plant alone, serving the HIL link (or `plant replay` for open-loop replay).
     Plant(PlantCommand),
     /// The autopilot alone: the HIL link to a plant, the GCS and API links to ground stations.
@@ -335,6 +340,96 @@ pub struct BenchArgs {
     pub trials: u64,
 }
 
+/// Options of `quadsitl swarm`: which instances, where their homes are, and `sitl`'s own
+/// (its `--instance` excepted; a `--fault` may name one vehicle as `K:SPEC`).
+#[derive(Debug, Args, Clone)]
+pub struct SwarmArgs {
+    /// N, the vehicles: instances 0..N−1 unless `--instances` says which (1 ≤ N ≤ 200, the
+    /// instances SPEC §2 allows).
+    #[arg(value_parser = parse_vehicle_count)]
+    pub count: Option<u16>,
+    /// The instances, A..=B inclusive, within 0..=199 (with N too, they must agree).
+    #[arg(long, value_name = "A..=B")]
+    pub instances: Option<InstanceRange>,
+    /// Where the homes are around `--home` (the first vehicle's): `grid:SPACINGm` (rows
+    /// north, columns east), `ring:SPACINGm` (neighbours SPACING apart), or `file:PATH`
+    /// (one LAT,LON,ALT a line, one line per vehicle in instance order; `#` comments).
+    #[arg(long, default_value = "grid:10m")]
+    pub layout: crate::swarm::layout::Layout,
+    /// When one vehicle dies, stop them all (otherwise the others fly on).
+    #[arg(long)]
+    pub all_or_nothing: bool,
+    #[command(flatten)]
+    pub sitl: SitlArgs,
+}
+
+/// Instances A..=B, inclusive, within SPEC §2's 0..=199.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct InstanceRange {
+    pub first: u16,
+    pub last: u16,
+}
+
+impl InstanceRange {
+    /// How many instances the range holds.
+    pub fn len(&self) -> u16 {
+        self.last - self.first + 1
+    }
+
+    /// Never true: a range holds at least one instance.
+    pub fn is_empty(&self) -> bool {
+        false
+    }
+
+    /// The instances in order.
+    pub fn iter(&self) -> std::ops::RangeInclusive<u16> {
+        self.first..=self.last
+    }
+}
+
+impl std::fmt::Display for InstanceRange {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}..={}", self.first, self.last)
+    }
+}
+
+impl FromStr for InstanceRange {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (a, b) = s
+            .split_once("..=")
+            .ok_or_else(|| format!("{s:?}: expected A..=B (inclusive), e.g. 0..=19"))?;
+        let bound = |t: &str| {
+            t.trim()
+                .parse::<u16>()
+                .ok()
+                .filter(|&i| i <= crate::ports::MAX_INSTANCE)
+                .ok_or_else(|| {
+                    format!(
+                        "{s:?}: {t:?} is not an instance 0..={}",
+                        crate::ports::MAX_INSTANCE
+                    )
+                })
+        };
+        let (first, last) = (bound(a)?, bound(b)?);
+        if first > last {
+            return Err(format!("{s:?}: the range is empty ({first} > {last})"));
+        }
+        Ok(InstanceRange { first, last })
+    }
+}
+
+fn parse_vehicle_count(s: &str) -> Result<u16, String> {
+    let max = crate::ports::MAX_INSTANCE + 1;
+    match s.trim().parse::<u16>() {
+        Ok(n) if (1..=max).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "{s:?}: N is 1..={max} vehicles (SPEC §2's instances 0..={})",
+            max - 1
+        )),
+    }
+}
+
 /// Options of `quadsitl sitl`: the plant's, and the autopilot's that are not the plant's too.
 #[derive(Debug, Args, Clone)]
 pub struct SitlArgs {
@@ -387,6 +482,10 @@ pub struct LinkArgs {
     /// simulated second whatever the speed.
     #[arg(long, default_value_t = crate::gcs::budget::STREAM_MSGS_PER_WALL_S, value_parser = parse_budget)]
     pub stream_budget: f64,
+    /// The GCS link's own budget, in the same terms (default: `--stream-budget`);
+    /// `quadsitl swarm` gives each vehicle its share of the one GCS port's.
+    #[arg(long, value_parser = parse_budget)]
+    pub gcs_stream_budget: Option<f64>,
     /// Write the flight's logs into DIR (created if missing): the autopilot's ULog (PX4's
     /// format and topics, with the plant's truth) and a `.tlog` of each GCS/API link, named
     /// by date, time and instance.

@@ -5,7 +5,7 @@ use clap::Parser;
 use quadsitl::cli::{self, Cli, Command, MontecarloAction, PlantAction, PlantArgs, SitlArgs, fail};
 use quadsitl::{
     analyze_cmd, autopilot_server, bench, fly, mission_cmd, montecarlo, plant_cmd, plant_server,
-    plot_cmd, replay, sitl,
+    plot_cmd, replay, sitl, swarm,
 };
 
 fn main() {
@@ -14,6 +14,7 @@ fn main() {
     match cli.command {
         None => std::process::exit(sitl::run(&default_sitl_args())),
         Some(Command::Sitl(args)) => std::process::exit(sitl::run(&args)),
+        Some(Command::Swarm(args)) => std::process::exit(swarm::run(&args)),
         Some(Command::Autopilot(args)) => match autopilot_server::run(&args) {
             Ok(never) => match never {},
             Err(e) => fail(e),

@@ -104,7 +104,7 @@ pub fn run(args: &SitlArgs) -> i32 {
 /// Refuses a bad `--fault` before the plant starts (the plant would refuse it too, but as a
 /// child's last words). Only with faults given is the airframe read here: without them the
 /// launcher never opens it, so an airframe that blocks (a FIFO) holds only the plant.
-fn check_faults(p: &crate::cli::PlantArgs) -> Result<(), String> {
+pub(crate) fn check_faults(p: &crate::cli::PlantArgs) -> Result<(), String> {
     if p.faults.is_empty() {
         return Ok(());
     }
@@ -119,19 +119,8 @@ fn report_if_dead(pair: &mut Pair) -> Option<i32> {
     let dead = all.iter_mut().position(|c| c.exited().is_some())?;
     child::stop_all(&mut all);
     let c = &mut all[dead];
-    let status = c.exited().map_or_else(String::new, |s| s.to_string());
-    let mut report = format!(
-        "quadsitl: the {} exited ({status}); its last words:",
-        c.name
-    );
-    let words = c.last_words();
-    if words.is_empty() {
-        report.push_str("\n    (nothing on stderr)");
-    }
-    for line in words {
-        report.push_str("\n    ");
-        report.push_str(&line);
-    }
+    let role = c.name.clone();
+    let report = format!("quadsitl: {}", c.death_report(&role));
     eprintln!("{report}");
     Some(1)
 }

@@ -14,12 +14,12 @@
 mod common;
 
 use std::ffi::CString;
-use std::io::Read;
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use common::TempPath;
+use common::processes::{children, spawn_collecting_stderr, wait_until};
 
 const EXE: &str = env!("CARGO_BIN_EXE_quadsitl");
 /// How long a child may take to go once its launcher is gone or has stopped it (the
@@ -37,23 +37,13 @@ struct Launcher {
 impl Launcher {
     /// `quadsitl sitl --instance=I --speed max EXTRA…`, stdout discarded, stderr collected.
     fn start(instance: u16, extra: &[&str]) -> Launcher {
-        let mut process = Command::new(EXE)
-            .arg("sitl")
-            .arg(format!("--instance={instance}"))
-            .args(["--speed", "max"])
-            .args(extra)
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("start quadsitl sitl");
-        let mut pipe = process.stderr.take().expect("stderr is piped");
-        let (tx, stderr) = mpsc::channel();
-        std::thread::spawn(move || {
-            let mut text = String::new();
-            let _ = pipe.read_to_string(&mut text);
-            let _ = tx.send(text);
-        });
+        let (process, stderr) = spawn_collecting_stderr(
+            Command::new(EXE)
+                .arg("sitl")
+                .arg(format!("--instance={instance}"))
+                .args(["--speed", "max"])
+                .args(extra),
+        );
         Launcher {
             process,
             instance,
@@ -171,26 +161,6 @@ impl Drop for Launcher {
     }
 }
 
-/// Live processes whose command line is `quadsitl ROLE … --instance=I …` (a zombie's
-/// command line reads empty, so a dead child no longer counts).
-fn children(role: &str, instance: u16) -> Vec<libc::pid_t> {
-    let instance = format!("--instance={instance}");
-    let Ok(entries) = std::fs::read_dir("/proc") else {
-        return Vec::new();
-    };
-    entries
-        .flatten()
-        .filter_map(|e| e.file_name().to_str()?.parse::<libc::pid_t>().ok())
-        .filter(|pid| {
-            let Ok(raw) = std::fs::read(format!("/proc/{pid}/cmdline")) else {
-                return false;
-            };
-            let argv: Vec<&[u8]> = raw.split(|b| *b == 0).collect();
-            argv.get(1) == Some(&role.as_bytes()) && argv.contains(&instance.as_bytes())
-        })
-        .collect()
-}
-
 /// The command line of process `pid`, one string per argument.
 fn argv(pid: libc::pid_t) -> Vec<String> {
     let raw = std::fs::read(format!("/proc/{pid}/cmdline")).expect("the process's cmdline");
@@ -210,20 +180,6 @@ fn alive(pid: libc::pid_t) -> bool {
         .rsplit_once(") ")
         .and_then(|(_, rest)| rest.chars().next());
     !matches!(state, Some('Z' | 'X') | None)
-}
-
-/// Polls `done` every 20 ms for up to `within`; returns whether it came true.
-fn wait_until(within: Duration, mut done: impl FnMut() -> bool) -> bool {
-    let deadline = Instant::now() + within;
-    loop {
-        if done() {
-            return true;
-        }
-        if Instant::now() >= deadline {
-            return false;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
 }
 
 /// A FIFO to give the plant as its airframe file, removed on drop.

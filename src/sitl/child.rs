@@ -40,8 +40,8 @@ const WAIT_POLL: Duration = Duration::from_millis(10);
 
 /// A child process and the relay of its stderr.
 pub struct Child {
-    /// What the messages call it: "plant" or "autopilot".
-    pub name: &'static str,
+    /// What the messages call it: "plant" or "autopilot" (in a swarm, with its instance).
+    pub name: String,
     process: std::process::Child,
     /// Set once the child has been reaped (its PID may then belong to someone else).
     status: Option<ExitStatus>,
@@ -59,7 +59,7 @@ impl Child {
     ///
     /// With `cpu`, the child runs on that CPU only (see [`lockstep_cpu`]).
     pub fn spawn(
-        name: &'static str,
+        name: String,
         exe: &Path,
         args: &[OsString],
         cpu: Option<usize>,
@@ -105,7 +105,8 @@ impl Child {
         let last_lines = Arc::new(Mutex::new(VecDeque::with_capacity(KEPT_LINES)));
         let relay = process.stderr.take().map(|stderr| {
             let kept = Arc::clone(&last_lines);
-            std::thread::spawn(move || relay(name, stderr, &kept))
+            let name = name.clone();
+            std::thread::spawn(move || relay(&name, stderr, &kept))
         });
         Ok(Child {
             name,
@@ -161,6 +162,23 @@ impl Child {
         }
         let kept = self.last_lines.lock().unwrap_or_else(|e| e.into_inner());
         kept.iter().cloned().collect()
+    }
+}
+
+impl Child {
+    /// "the NAME exited (STATUS); its last words:" and its last stderr lines, indented.
+    pub fn death_report(&mut self, role: &str) -> String {
+        let status = self.exited().map_or_else(String::new, |s| s.to_string());
+        let mut report = format!("the {role} exited ({status}); its last words:");
+        let words = self.last_words();
+        if words.is_empty() {
+            report.push_str("\n    (nothing on stderr)");
+        }
+        for line in words {
+            report.push_str("\n    ");
+            report.push_str(&line);
+        }
+        report
     }
 }
 

@@ -67,6 +67,9 @@ pub fn autopilot(args: &SitlArgs) -> Vec<OsString> {
     flag("bind", l.bind.to_string());
     flag("gcs", l.gcs.to_string());
     flag("stream-budget", l.stream_budget.to_string());
+    if let Some(budget) = l.gcs_stream_budget {
+        flag("gcs-stream-budget", budget.to_string());
+    }
     // The latency first, the user's own parameters after it: the autopilot applies `--param`
     // in order, so a user's EKF2_GPS_DELAY wins.
     flag("param", format!("EKF2_GPS_DELAY={}", gps_delay_ms(p)));
@@ -201,6 +204,7 @@ mod tests {
         "--signing-key=00112233445566778899aabbccddeeff00112233445566778899aabbccddeeff",
         "--bind=0.0.0.0",
         "--gcs=[::1]:14999",
+        "--gcs-stream-budget=45.5",
     ];
 
     #[test]

@@ -19,6 +19,8 @@ pub struct Pair {
     cpu: Option<usize>,
     hil_port: u16,
     hil_transport: Transport,
+    /// What follows "plant" and "autopilot" in their messages: "" alone, " I" in a swarm.
+    suffix: String,
     plant: Child,
     autopilot: Option<Child>,
 }
@@ -27,12 +29,23 @@ impl Pair {
     /// Starts `exe` as the plant `args` describe; the error says which executable could not
     /// be started and why.
     pub fn start_plant(exe: &Path, args: &SitlArgs) -> Result<Pair, String> {
+        Pair::start(exe, args, String::new())
+    }
+
+    /// As [`Pair::start_plant`], for one vehicle of a swarm: its children's messages name
+    /// its instance ("[plant 3] …").
+    pub fn start_plant_in_swarm(exe: &Path, args: &SitlArgs) -> Result<Pair, String> {
+        Pair::start(exe, args, format!(" {}", args.plant.instance))
+    }
+
+    fn start(exe: &Path, args: &SitlArgs, suffix: String) -> Result<Pair, String> {
         let instance = args.plant.instance;
         let cpu = match args.plant.speed {
             Speed::Max => child::lockstep_cpu(instance),
             Speed::Factor(_) => None,
         };
-        let plant = Child::spawn("plant", exe, &command_lines::plant(args), cpu)
+        let name = format!("plant{suffix}");
+        let plant = Child::spawn(name, exe, &command_lines::plant(args), cpu)
             .map_err(|e| format!("cannot start the plant ({}): {e}", exe.display()))?;
         Ok(Pair {
             exe: exe.to_path_buf(),
@@ -43,6 +56,7 @@ impl Pair {
             } else {
                 Transport::Udp
             },
+            suffix,
             plant,
             autopilot: None,
         })
@@ -92,9 +106,9 @@ impl Pair {
     /// Starts the autopilot `args` describe, on the plant's CPU.
     pub fn start_autopilot(&mut self, args: &SitlArgs) -> Result<(), String> {
         let exe = &self.exe;
-        let autopilot =
-            Child::spawn("autopilot", exe, &command_lines::autopilot(args), self.cpu)
-                .map_err(|e| format!("cannot start the autopilot ({}): {e}", exe.display()))?;
+        let name = format!("autopilot{}", self.suffix);
+        let autopilot = Child::spawn(name, exe, &command_lines::autopilot(args), self.cpu)
+            .map_err(|e| format!("cannot start the autopilot ({}): {e}", exe.display()))?;
         self.autopilot = Some(autopilot);
         Ok(())
     }

@@ -15,37 +15,47 @@ const TCP_LISTEN: &str = "0A";
 /// True when a socket is bound to local `port` (for TCP: listening on it), on any address;
 /// `None` when the tables cannot be read (then nobody can tell, and the caller goes on).
 pub fn port_is_open(port: u16, transport: Transport) -> Option<bool> {
+    open_ports(transport).map(|open| open.contains(&port))
+}
+
+/// Every local port a socket is bound to (for TCP: listening on), read once: what a
+/// launcher of many children asks instead of reading the tables once per port.
+pub fn open_ports(transport: Transport) -> Option<std::collections::HashSet<u16>> {
     let files: &[&str] = match transport {
         Transport::Udp => &["/proc/net/udp", "/proc/net/udp6"],
         Transport::Tcp => &["/proc/net/tcp", "/proc/net/tcp6"],
     };
-    let mut readable = false;
+    let mut open = None;
     for file in files {
         if let Ok(table) = std::fs::read_to_string(file) {
-            readable = true;
-            if table_has(&table, port, transport) {
-                return Some(true);
-            }
+            open.get_or_insert_with(std::collections::HashSet::new)
+                .extend(table_ports(&table, transport));
         }
     }
-    readable.then_some(false)
+    open
 }
 
-/// Whether one table (header line, then `sl local_address rem_address st …` rows with
-/// addresses as `HEXADDR:HEXPORT`) has a socket on `port`.
-fn table_has(table: &str, port: u16, transport: Transport) -> bool {
-    table.lines().skip(1).any(|row| {
+/// The ports of one table's rows (header line, then `sl local_address rem_address st …`
+/// rows with addresses as `HEXADDR:HEXPORT`).
+fn table_ports(table: &str, transport: Transport) -> impl Iterator<Item = u16> + '_ {
+    table.lines().skip(1).filter_map(move |row| {
         let mut fields = row.split_whitespace().skip(1);
         let (Some(local), Some(_remote), Some(state)) =
             (fields.next(), fields.next(), fields.next())
         else {
-            return false;
+            return None;
         };
-        let local_port = local
+        let port = local
             .rsplit_once(':')
-            .and_then(|(_, p)| u16::from_str_radix(p, 16).ok());
-        local_port == Some(port) && (transport == Transport::Udp || state == TCP_LISTEN)
+            .and_then(|(_, p)| u16::from_str_radix(p, 16).ok())?;
+        (transport == Transport::Udp || state == TCP_LISTEN).then_some(port)
     })
+}
+
+/// Whether one table has a socket on `port`.
+#[cfg(test)]
+fn table_has(table: &str, port: u16, transport: Transport) -> bool {
+    table_ports(table, transport).any(|p| p == port)
 }
 
 #[cfg(test)]

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 pub mod flight;
 pub mod judge;
+pub mod processes;
 
 /// A path of one test's own under the system temp dir, named by the process and `what`, so
 /// tests run in parallel without sharing files; whatever is there (a file or a directory) is
