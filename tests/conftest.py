@@ -106,7 +106,7 @@ def _die_with_parent():
 class Proc:
     """A process started by a test, its output in files under the test's tmp dir."""
 
-    def __init__(self, args, name: str, log_dir: Path, env=None):
+    def __init__(self, args, name: str, log_dir: Path, env=None, cwd: Path = REPO_ROOT):
         self.args = [str(a) for a in args]
         self.name = name
         self.stdout_path = log_dir / f"{name}.stdout"
@@ -114,7 +114,7 @@ class Proc:
         with open(self.stdout_path, "wb") as out, open(self.stderr_path, "wb") as err:
             self.popen = subprocess.Popen(
                 self.args, stdin=subprocess.DEVNULL, stdout=out, stderr=err,
-                cwd=REPO_ROOT, env=env, preexec_fn=_die_with_parent)
+                cwd=cwd, env=env, preexec_fn=_die_with_parent)
         self.pid = self.popen.pid
         self.stopped_by_test = False
 
@@ -156,8 +156,8 @@ def launch(request, tmp_path):
     """Returns launch(args, name) -> Proc; every process it started is stopped at teardown."""
     procs: list[Proc] = []
 
-    def start(args, name: str | None = None, env=None) -> Proc:
-        proc = Proc(args, name or f"proc{len(procs)}", tmp_path, env)
+    def start(args, name: str | None = None, env=None, cwd: Path = REPO_ROOT) -> Proc:
+        proc = Proc(args, name or f"proc{len(procs)}", tmp_path, env, cwd)
         procs.append(proc)
         return proc
 
