@@ -69,7 +69,8 @@ def quad_x(repo_root) -> Airframe:
     return Airframe.load(repo_root, "quad-x")
 
 
-def _port_free(port: int) -> bool:
+def port_free(port: int) -> bool:
+    """Whether 127.0.0.1:`port` can be bound now, by UDP and by TCP."""
     for kind in (socket.SOCK_DGRAM, socket.SOCK_STREAM):
         with socket.socket(socket.AF_INET, kind) as s:
             try:
@@ -91,7 +92,7 @@ def alloc_instance():
         for instance in _instances:
             if instance > MAX_INSTANCE:
                 break
-            if _port_free(HIL_BASE_PORT + instance):
+            if port_free(HIL_BASE_PORT + instance):
                 return instance
         raise RuntimeError("no free quadsitl instance left for tests")
     return alloc
@@ -258,7 +259,7 @@ class Sitl:
 
 
 def _api_port_free(instance: int) -> bool:
-    return all(_port_free(p) for p in (api_port(instance), 14580 + instance,
+    return all(port_free(p) for p in (api_port(instance), 14580 + instance,
                                        gcs_local_port(instance), HIL_BASE_PORT + instance))
 
 

@@ -15,6 +15,8 @@ import time
 
 import pytest
 
+from conftest import port_free
+
 from gcs_client import (
     Gcs,
     horizontal_distance_m,
@@ -913,21 +915,12 @@ def test_request_message_autopilot_version_advertises_capabilities(vehicle):
 
 # --- 9. The shared GCS port ------------------------------------------------------------------
 
-def _bindable(port: int) -> bool:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        try:
-            s.bind(("127.0.0.1", port))
-        except OSError:
-            return False
-    return True
-
-
 # Binds the one GCS port every vehicle streams to (14550): it must never run beside another
 # test or a ground station that uses it. The suite runs tests serially; under pytest-xdist,
 # run it with `-m gcs_port -p no:xdist` on its own.
 @pytest.mark.gcs_port
 def test_gcs_port_gets_heartbeats_and_command_acks(start_sitl):
-    if not _bindable(GCS_REMOTE_PORT):
+    if not port_free(GCS_REMOTE_PORT):
         pytest.fail(f"UDP 127.0.0.1:{GCS_REMOTE_PORT} is in use (a ground station or another "
                     "test?): this test needs it to itself", pytrace=False)
     sitl = start_sitl()

@@ -15,7 +15,7 @@ import time
 
 import pytest
 
-from conftest import HIL_BASE_PORT, api_port, gcs_local_port
+from conftest import HIL_BASE_PORT, api_port, gcs_local_port, port_free
 from gcs_client import Gcs, mavlink, result_name
 
 INSTANCES = range(170, 190)
@@ -26,15 +26,6 @@ COM_DISARM_LAND_S = 2.0
 ACCEPTED = mavlink.MAV_RESULT_ACCEPTED
 ON_GROUND = mavlink.MAV_LANDED_STATE_ON_GROUND
 HEARTBEAT_ID = mavlink.MAVLINK_MSG_ID_HEARTBEAT
-
-
-def _bindable(port: int) -> bool:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        try:
-            s.bind(("127.0.0.1", port))
-        except OSError:
-            return False
-    return True
 
 
 def _frames(datagram: bytes):
@@ -123,8 +114,8 @@ def test_twenty_vehicles_at_real_time_fly_and_all_are_heard_on_14550(quadsitl_bi
                                                                     tmp_path):
     busy = [p for i in INSTANCES
             for p in (HIL_BASE_PORT + i, api_port(i), 14580 + i, gcs_local_port(i))
-            if not _bindable(p)]
-    if not _bindable(GCS_REMOTE_PORT):
+            if not port_free(p)]
+    if not port_free(GCS_REMOTE_PORT):
         busy.append(GCS_REMOTE_PORT)
     if busy:
         pytest.fail(f"UDP ports {busy} are in use: this test needs instances "
