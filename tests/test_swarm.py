@@ -54,7 +54,7 @@ class PortListener:
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 8 << 20)
         self.sock.bind(("127.0.0.1", port))
         self.sock.settimeout(0.2)
-        self.messages = 0
+        self.messages: dict[int, int] = {}
         self.heartbeats: dict[int, int] = {}
         self.running = True
         self.thread = threading.Thread(target=self._run, daemon=True)
@@ -67,9 +67,13 @@ class PortListener:
             except socket.timeout:
                 continue
             for system_id, msg_id in _frames(data):
-                self.messages += 1
+                self.messages[system_id] = self.messages.get(system_id, 0) + 1
                 if msg_id == HEARTBEAT_ID:
                     self.heartbeats[system_id] = self.heartbeats.get(system_id, 0) + 1
+
+    def count(self, systems) -> int:
+        """Messages heard so far from `systems`."""
+        return sum(n for s, n in list(self.messages.items()) if s in systems)
 
     def close(self):
         self.running = False
@@ -132,7 +136,8 @@ def test_twenty_vehicles_at_real_time_fly_and_all_are_heard_on_14550(quadsitl_bi
             time.sleep(0.1)
         table = swarm.stdout_path.read_text()
         assert f"{len(INSTANCES)} vehicles running" in table, table
-        t0, n0 = time.monotonic(), listener.messages
+        ours = {i + 1 for i in INSTANCES}
+        t0, n0 = time.monotonic(), listener.count(ours)
 
         results: dict = {}
         threads = [threading.Thread(target=_fly, args=(i, results)) for i in INSTANCES]
@@ -141,7 +146,7 @@ def test_twenty_vehicles_at_real_time_fly_and_all_are_heard_on_14550(quadsitl_bi
         for t in threads:
             t.join(150.0)
         wall_s = time.monotonic() - t0
-        rate = (listener.messages - n0) / wall_s
+        rate = (listener.count(ours) - n0) / wall_s
         failed = {i: r for i, r in results.items() if r[0] != "landed"}
         missing = [i for i in INSTANCES if i not in results]
         print(f"{len(results) - len(failed)} of {len(INSTANCES)} landed in {wall_s:.1f} s wall; "
@@ -157,11 +162,13 @@ def test_twenty_vehicles_at_real_time_fly_and_all_are_heard_on_14550(quadsitl_bi
         listener.close()
 
     # Every vehicle was heard on the one GCS port, each under its own system id (wall-clock
-    # heartbeats at 1 Hz: at least a few each over the flight).
-    expected = {i + 1 for i in INSTANCES}
+    # heartbeats at 1 Hz: at least a few each over the flight). A vehicle someone else runs
+    # on this machine may stream here too: it is named, not counted.
     heard = set(listener.heartbeats)
-    assert heard == expected, f"heard {sorted(heard)}, expected {sorted(expected)}"
-    few = {s: n for s, n in listener.heartbeats.items() if n < 5}
+    assert ours <= heard, f"not heard on 14550: {sorted(ours - heard)}"
+    if heard - ours:
+        print(f"also heard on 14550, not ours: systems {sorted(heard - ours)}")
+    few = {s: n for s, n in listener.heartbeats.items() if s in ours and n < 5}
     assert not few, f"systems with fewer than 5 heartbeats in {wall_s:.0f} s: {few}"
     assert rate <= GCS_PORT_MSGS_PER_S, f"14550 carried {rate:.0f} messages/s"
     # Stopped as Ctrl-C stops it: every vehicle was alive, so exit 0.
