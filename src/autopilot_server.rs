@@ -26,9 +26,12 @@ use crate::{params_file, ports};
 const HEARTBEAT_PERIOD: Duration = Duration::from_secs(1);
 /// While frames stream, the GCS and API sockets are read this often (wall clock).
 const GCS_POLL_PERIOD: Duration = Duration::from_millis(2);
-/// How long one wait on the HIL link may block, so ground stations stay served while the
-/// simulation holds.
+/// How long a wait on the HIL link may block while frames come: the next one is near.
 const HIL_WAIT: Duration = Duration::from_millis(2);
+/// How long it may block once a wait brought nothing: between bursts at `--speed N` (see
+/// [`crate::pacing`]) and while the simulation holds. Short enough that ground stations stay
+/// served; long enough that an idle autopilot does not wake every [`HIL_WAIT`] for nothing.
+const IDLE_HIL_WAIT: Duration = Duration::from_millis(20);
 
 /// The running autopilot process.
 pub struct Server {
@@ -205,6 +208,7 @@ impl Server {
 
     fn serve(&mut self) -> Result<std::convert::Infallible, String> {
         let mut said_hil_error = false;
+        let mut wait = HIL_WAIT;
         loop {
             if let Some(signal) = crate::signals::requested() {
                 self.close_logs();
@@ -212,9 +216,10 @@ impl Server {
                 std::process::exit(128 + signal);
             }
             let mut frames = std::mem::take(&mut self.hil_frames);
-            let polled = self.hil.poll_one(HIL_WAIT, &mut |_from, header, msg| {
-                frames.push((header, msg))
-            });
+            let polled = self
+                .hil
+                .poll_one(wait, &mut |_from, header, msg| frames.push((header, msg)));
+            let idle = frames.is_empty();
             if let Err(e) = polled {
                 // Nothing on the wire may stop the autopilot: report once, keep serving.
                 if !said_hil_error {
@@ -237,6 +242,16 @@ impl Server {
             if now >= self.next_gcs_poll {
                 self.poll_gcs(now);
                 self.next_gcs_poll = now + GCS_POLL_PERIOD;
+            }
+            // After a pass that brought nothing (and so served the ground stations, sent
+            // what telemetry was pending), wait long, but never past the next heartbeat.
+            wait = if idle {
+                IDLE_HIL_WAIT.min(self.next_heartbeat.saturating_duration_since(now))
+            } else {
+                HIL_WAIT
+            };
+            if wait.is_zero() {
+                wait = HIL_WAIT;
             }
         }
     }

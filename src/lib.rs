@@ -17,6 +17,7 @@ pub mod judge;
 pub mod mavlink_client;
 pub mod mission_cmd;
 pub mod montecarlo;
+pub mod pacing;
 pub mod params_file;
 pub mod plant_cmd;
 pub mod plant_edge;

@@ -21,6 +21,7 @@ use sim_plant::Plant;
 
 use crate::cli::Speed;
 use crate::feed::{FrameSink, NoFeed, PlantFrame};
+use crate::pacing::Pace;
 use crate::plant_edge::{self, FrameBuilder};
 
 /// The plant's MAVLink component id on the HIL link (the autopilot ignores it).
@@ -60,9 +61,9 @@ struct Server {
     partner: Option<SocketAddr>,
     partner_heard: Instant,
     truth_streams: Vec<TruthStream>,
-    /// The wall instant and the simulated time pacing counts from (`--speed N`, and the free
-    /// run): the first frame's, then the first answer's.
-    pace: Option<(Instant, u64)>,
+    /// The wall clock frames are paced against (`--speed N`, and the free run): from the
+    /// first frame, then from the first answer; in bursts once in lockstep.
+    pace: Pace,
     /// Sending frames at real time until the autopilot's first answer.
     free_running: bool,
     pending: Vec<(SocketAddr, MavHeader, MavMessage)>,
@@ -77,6 +78,9 @@ struct Server {
 
 /// Run the plant process until it is killed.
 pub fn serve(mut plant: Plant, opts: ServeOptions) -> Result<std::convert::Infallible, String> {
+    // A stop asked for (the launcher's SIGTERM, Ctrl-C) reports the pacing before the exit.
+    crate::signals::install().map_err(|e| format!("cannot handle SIGINT/SIGTERM: {e}"))?;
+    crate::signals::install_window().map_err(|e| format!("cannot handle SIGUSR1: {e}"))?;
     let port = crate::ports::hil_port(opts.instance);
     let addr = SocketAddr::V4(SocketAddrV4::new(Ipv4Addr::LOCALHOST, port));
     let seq = Sequencer::new(crate::ports::system_id(opts.instance), PLANT_COMPONENT_ID);
@@ -100,7 +104,7 @@ pub fn serve(mut plant: Plant, opts: ServeOptions) -> Result<std::convert::Infal
         partner: None,
         partner_heard: Instant::now(),
         truth_streams: Vec::new(),
-        pace: None,
+        pace: Pace::default(),
         free_running: false,
         pending: Vec::with_capacity(16),
         said_silent: false,
@@ -115,6 +119,14 @@ pub fn serve(mut plant: Plant, opts: ServeOptions) -> Result<std::convert::Infal
 impl Server {
     fn run(&mut self) -> ! {
         loop {
+            if let Some(signal) = crate::signals::requested() {
+                self.report_pacing();
+                // The conventional status of a process ended by a signal.
+                std::process::exit(128 + signal);
+            }
+            if crate::signals::window_started() {
+                self.pace.clear_lags();
+            }
             let timeout = match (self.partner, self.lockstep.latest()) {
                 (Some(_), None) => Duration::ZERO,
                 (Some(_), Some(_)) if self.lockstep.can_advance() || self.free_running => {
@@ -147,7 +159,7 @@ impl Server {
                     // Time starts above 0 (PX4 rejects a sample stamped 0).
                     self.plant.start_clock_at(self.opts.frame_period_us);
                     log_scheduled_faults(&mut self.plant);
-                    self.pace = Some((now, self.plant.time_us()));
+                    self.pace.restart(now, self.plant.time_us());
                     self.free_running = true;
                     self.publish(now);
                 }
@@ -173,22 +185,44 @@ impl Server {
         }
     }
 
-    /// Time left before the next frame is due: under `--speed N`, and while running free at
-    /// real time or slower (`--speed` below 1), never faster. Zero in lockstep at `max`,
-    /// where the clock is not read.
+    /// Time left before the next frame is due: under `--speed N` (in bursts, see
+    /// [`crate::pacing`]), and while running free at real time or slower (`--speed` below
+    /// 1), frame by frame, never faster. Zero in lockstep at `max`, where the clock is not
+    /// read.
     fn pace_wait(&self) -> Duration {
-        let factor = match (self.opts.speed, self.free_running) {
-            (Speed::Max, false) => return Duration::ZERO,
-            (Speed::Max, true) => 1.0,
-            (Speed::Factor(f), true) => f.min(1.0),
-            (Speed::Factor(f), false) => f,
-        };
-        let Some((wall, from_us)) = self.pace else {
+        let Some(factor) = self.pace_factor() else {
             return Duration::ZERO;
         };
-        let ahead_us = self.plant.time_us() + self.opts.frame_period_us - from_us;
-        let due = wall + Duration::from_secs_f64(ahead_us as f64 * 1e-6 / factor);
-        due.saturating_duration_since(Instant::now())
+        let next_us = self.plant.time_us() + self.opts.frame_period_us;
+        self.pace
+            .wait(next_us, factor, !self.free_running, Instant::now())
+    }
+
+    /// The factor frames are paced at now: `None` in lockstep at `max`.
+    fn pace_factor(&self) -> Option<f64> {
+        match (self.opts.speed, self.free_running) {
+            (Speed::Max, false) => None,
+            (Speed::Max, true) => Some(1.0),
+            (Speed::Factor(f), true) => Some(f.min(1.0)),
+            (Speed::Factor(f), false) => Some(f),
+        }
+    }
+
+    /// The frames' wall-clock lags, when they were paced in lockstep (`--speed N`).
+    fn report_pacing(&self) {
+        let lags = self.pace.lags();
+        if lags.count() == 0 {
+            return;
+        }
+        let ms = |d: Duration| d.as_secs_f64() * 1e3;
+        tracing::info!(
+            target: "plant::pace",
+            "{} frames paced; wall-clock lag p50 {:.1} ms, p99 {:.1} ms, max {:.1} ms",
+            lags.count(),
+            ms(lags.quantile(0.5)),
+            ms(lags.quantile(0.99)),
+            ms(lags.max())
+        );
     }
 
     /// Say once that the paired autopilot has gone silent.
@@ -212,11 +246,12 @@ impl Server {
                 // The first answer ends the free run, even one to a frame the free run has
                 // passed since (a peer slower than a frame period): the plant then waits for
                 // the answer to its latest frame, and paces from here.
-                let free_run_from = self.pace.filter(|_| self.free_running).map(|(_, t)| t);
+                let free_run_from = self.pace.origin_us().filter(|_| self.free_running);
                 let latest = self.lockstep.latest().unwrap_or(0);
                 if free_run_from.is_some_and(|t0| (t0..=latest).contains(&m.time_usec)) {
                     self.free_running = false;
-                    self.pace = Some((now, self.plant.time_us()));
+                    self.pace.restart(now, self.plant.time_us());
+                    self.pace.clear_lags();
                 }
             }
             MavMessage::COMMAND_LONG(c) => self.on_command(from, header, &c),
@@ -332,6 +367,10 @@ impl Server {
             sensors: &sensors,
         });
         self.lockstep.publish(time_us, now);
+        if let (Some(factor), false) = (self.pace_factor(), self.free_running) {
+            let period_us = self.opts.frame_period_us;
+            self.pace.on_publish(time_us, period_us, factor, now);
+        }
         self.send_truth(time_us, None);
     }
 

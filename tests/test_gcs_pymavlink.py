@@ -16,7 +16,6 @@ import time
 import pytest
 
 from conftest import port_free
-
 from gcs_client import (
     Gcs,
     horizontal_distance_m,

@@ -1,0 +1,238 @@
+//! Pacing frames against the wall clock at `--speed N`, in bursts.
+//!
+//! Paced one by one, every frame at real time wakes the plant and then the autopilot on its
+//! own 4 ms boundary, each with cold caches for one small datagram: `perf` puts most of a
+//! vehicle's real-time CPU in those wake-ups, not in the physics or the control. So frames go
+//! in bursts: the plant waits for the due time of a burst's first frame, then runs every
+//! frame due within [`BURST`] of it in lockstep at once, as at `--speed max`, and the
+//! autopilot's telemetry of the burst shares its wake-ups. No frame is late for it (its
+//! wall-clock lag is only what the scheduler adds); a frame is at most `BURST` less one
+//! frame period early. What each frame computes is unchanged: only when it is computed moves.
+//!
+//! The lag of every paced frame — when it went out less when it was due, never below zero —
+//! is kept in a histogram for the plant to report.
+
+use std::time::{Duration, Instant};
+
+/// Frames due within this much wall time of a burst's first go out with it.
+pub const BURST: Duration = Duration::from_millis(16);
+/// The lag histogram's bin width, µs, and its range (longer lags count in the last bin).
+const LAG_BIN_US: u64 = 100;
+const LAG_BINS: usize = 1000;
+
+/// The pace of one run: its origin, the current burst, the lags so far.
+#[derive(Debug, Clone)]
+pub struct Pace {
+    /// The wall instant and the simulated time pacing counts from.
+    origin: Option<(Instant, u64)>,
+    /// Frames stamped up to this simulated time go without waiting (the current burst).
+    burst_end_us: u64,
+    lags: LagHistogram,
+}
+
+impl Default for Pace {
+    fn default() -> Self {
+        Pace {
+            origin: None,
+            burst_end_us: 0,
+            lags: LagHistogram::new(),
+        }
+    }
+}
+
+impl Pace {
+    /// Counts from `sim_us` at `wall` from now on (the lags kept so far stay).
+    pub fn restart(&mut self, wall: Instant, sim_us: u64) {
+        self.origin = Some((wall, sim_us));
+        self.burst_end_us = 0;
+    }
+
+    /// The simulated time pacing counts from, once started.
+    pub fn origin_us(&self) -> Option<u64> {
+        self.origin.map(|(_, t)| t)
+    }
+
+    /// When the frame stamped `time_us` is due at `factor` × real time.
+    fn due(&self, time_us: u64, factor: f64) -> Option<Instant> {
+        let (wall, from_us) = self.origin?;
+        let ahead_us = time_us.saturating_sub(from_us);
+        Some(wall + Duration::from_secs_f64(ahead_us as f64 * 1e-6 / factor))
+    }
+
+    /// How long the frame stamped `time_us` must wait: zero inside the current burst (with
+    /// `bursts`), else until it is due.
+    pub fn wait(&self, time_us: u64, factor: f64, bursts: bool, now: Instant) -> Duration {
+        if bursts && time_us <= self.burst_end_us {
+            return Duration::ZERO;
+        }
+        self.due(time_us, factor)
+            .map_or(Duration::ZERO, |due| due.saturating_duration_since(now))
+    }
+
+    /// The frame stamped `time_us` goes out at `now`: its lag is counted, and outside the
+    /// current burst it starts the next (frames of `period_us` each).
+    pub fn on_publish(&mut self, time_us: u64, period_us: u64, factor: f64, now: Instant) {
+        if let Some(due) = self.due(time_us, factor) {
+            self.lags.add(now.saturating_duration_since(due));
+        }
+        if time_us > self.burst_end_us {
+            let burst_us = (BURST.as_secs_f64() * factor * 1e6) as u64;
+            self.burst_end_us = time_us + burst_us.saturating_sub(period_us);
+        }
+    }
+
+    /// The lags counted so far.
+    pub fn lags(&self) -> &LagHistogram {
+        &self.lags
+    }
+
+    /// Forgets the lags counted so far (a measurement window starts).
+    pub fn clear_lags(&mut self) {
+        self.lags = LagHistogram::new();
+    }
+}
+
+/// Frame lags in bins of [`LAG_BIN_US`].
+#[derive(Debug, Clone)]
+pub struct LagHistogram {
+    bins: Vec<u64>,
+    count: u64,
+    max: Duration,
+}
+
+impl LagHistogram {
+    fn new() -> Self {
+        LagHistogram {
+            bins: vec![0; LAG_BINS],
+            count: 0,
+            max: Duration::ZERO,
+        }
+    }
+
+    fn add(&mut self, lag: Duration) {
+        let bin = (lag.as_micros() as u64 / LAG_BIN_US).min(LAG_BINS as u64 - 1) as usize;
+        self.bins[bin] += 1;
+        self.count += 1;
+        self.max = self.max.max(lag);
+    }
+
+    /// Frames counted.
+    pub fn count(&self) -> u64 {
+        self.count
+    }
+
+    /// The longest lag.
+    pub fn max(&self) -> Duration {
+        self.max
+    }
+
+    /// The lag `q` (0..1) of the frames are at most: the upper edge of its bin.
+    pub fn quantile(&self, q: f64) -> Duration {
+        let rank = (q * self.count as f64).ceil() as u64;
+        let mut seen = 0;
+        for (i, n) in self.bins.iter().enumerate() {
+            seen += n;
+            if seen >= rank.max(1) {
+                let edge = Duration::from_micros((i as u64 + 1) * LAG_BIN_US);
+                return edge.min(self.max);
+            }
+        }
+        self.max
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PERIOD_US: u64 = 4000;
+
+    /// Frames at 250 Hz from `t0`, each sent as soon as `wait` allows (the work takes no
+    /// time): when each goes out.
+    fn run(pace: &mut Pace, frames: u64, t0: Instant) -> Vec<Instant> {
+        let mut now = t0;
+        let mut sent = Vec::new();
+        for k in 1..=frames {
+            let time_us = k * PERIOD_US;
+            now += pace.wait(time_us, 1.0, true, now);
+            pace.on_publish(time_us, PERIOD_US, 1.0, now);
+            sent.push(now);
+        }
+        sent
+    }
+
+    #[test]
+    fn frames_go_four_at_a_time_at_real_time_and_none_late() {
+        let t0 = Instant::now();
+        let mut pace = Pace::default();
+        pace.restart(t0, 0);
+        let sent = run(&mut pace, 40, t0);
+        // Bursts of 16 ms at 250 Hz: frames 1..4 at 4 ms, 5..8 at 20 ms, ...
+        for (k, at) in sent.iter().enumerate() {
+            let burst = k as u64 / 4;
+            let expected = t0 + Duration::from_micros(4000 + burst * 16_000);
+            assert_eq!(*at, expected, "frame {}", k + 1);
+        }
+        assert_eq!(pace.lags().count(), 40);
+        assert_eq!(pace.lags().max(), Duration::ZERO);
+        // Simulated time keeps the wall's pace over the run: the 40th frame is 12 ms early.
+        let last_due = t0 + Duration::from_micros(40 * PERIOD_US);
+        assert_eq!(last_due - sent[39], Duration::from_millis(12));
+    }
+
+    #[test]
+    fn without_bursts_every_frame_waits_for_its_own_due_time() {
+        let t0 = Instant::now();
+        let mut pace = Pace::default();
+        pace.restart(t0, 0);
+        let now = t0 + Duration::from_millis(4);
+        pace.on_publish(PERIOD_US, PERIOD_US, 1.0, now);
+        assert_eq!(
+            pace.wait(2 * PERIOD_US, 1.0, false, now),
+            Duration::from_millis(4)
+        );
+        assert_eq!(pace.wait(2 * PERIOD_US, 1.0, true, now), Duration::ZERO);
+    }
+
+    #[test]
+    fn a_late_frame_counts_its_lag() {
+        let t0 = Instant::now();
+        let mut pace = Pace::default();
+        pace.restart(t0, 0);
+        for k in 1..=99 {
+            pace.on_publish(
+                k * PERIOD_US,
+                PERIOD_US,
+                1.0,
+                t0 + Duration::from_micros(k * PERIOD_US),
+            );
+        }
+        // The 100th frame goes out 25 ms after it was due.
+        let late = t0 + Duration::from_micros(100 * PERIOD_US + 25_000);
+        pace.on_publish(100 * PERIOD_US, PERIOD_US, 1.0, late);
+        let lags = pace.lags();
+        assert_eq!(lags.count(), 100);
+        assert_eq!(lags.max(), Duration::from_millis(25));
+        // 99 of 100 were on time: at most one bin's width, the histogram's resolution.
+        assert_eq!(lags.quantile(0.99), Duration::from_micros(LAG_BIN_US));
+        assert_eq!(lags.quantile(1.0), Duration::from_millis(25));
+    }
+
+    #[test]
+    fn at_twice_real_time_a_burst_holds_twice_the_frames() {
+        let t0 = Instant::now();
+        let mut pace = Pace::default();
+        pace.restart(t0, 0);
+        let mut now = t0;
+        let mut first_wait = Vec::new();
+        for k in 1..=16 {
+            let wait = pace.wait(k * PERIOD_US, 2.0, true, now);
+            first_wait.push(!wait.is_zero());
+            now += wait;
+            pace.on_publish(k * PERIOD_US, PERIOD_US, 2.0, now);
+        }
+        // 16 ms of wall at 2 × is 32 ms simulated: eight frames a burst.
+        let starts: Vec<usize> = (0..16).filter(|&k| first_wait[k]).collect();
+        assert_eq!(starts, vec![0, 8]);
+    }
+}
