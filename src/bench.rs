@@ -18,6 +18,7 @@ mod client;
 mod cpu;
 mod in_process;
 mod report;
+mod swarm;
 mod two_process;
 
 use crate::cli::BenchArgs;
@@ -34,6 +35,15 @@ pub fn run(args: &BenchArgs) -> i32 {
     // A bad airframe is a bad argument (exit 2), not a failed bench.
     let airframe =
         crate::cli::load_airframe(&args.airframe).unwrap_or_else(|e| crate::cli::fail(e));
+    if let Some(vehicles) = args.swarm {
+        return swarm::run(&swarm::SwarmBench {
+            exe: &exe,
+            vehicles,
+            warmup: std::time::Duration::from_secs_f64(args.warmup_s),
+            window: std::time::Duration::from_secs_f64(args.window_s),
+            airframe: &args.airframe,
+        });
+    }
     let runs = args.runs;
     println!(
         "quadsitl bench: takeoff → hold {} s → land → auto-disarm, {runs} runs each, {} ({} IMU{})",

@@ -335,6 +335,17 @@ pub struct BenchArgs {
     /// simulated second and parallel efficiency.
     #[arg(long)]
     pub campaign: bool,
+    /// Instead of the flights: N vehicles of `quadsitl swarm` at `--speed 1` (1 ≤ N ≤ 200):
+    /// CPU per vehicle (every process counted, the launcher too), each frame's wall-clock
+    /// lag, PSS memory per vehicle, messages a second on 14550.
+    #[arg(long, value_name = "N", value_parser = parse_vehicle_count)]
+    pub swarm: Option<u16>,
+    /// With `--swarm`: wall seconds measured, after the warm-up (1 ≤ s ≤ 3600).
+    #[arg(long, default_value_t = 60.0, value_parser = parse_hold_s)]
+    pub window_s: f64,
+    /// With `--swarm`: wall seconds between every vehicle being up and the window.
+    #[arg(long, default_value_t = 10.0, value_parser = parse_hold_s)]
+    pub warmup_s: f64,
     /// With `--campaign`: the campaign's trials.
     #[arg(long, default_value_t = 500, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
     pub trials: u64,

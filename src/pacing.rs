@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 pub const BURST: Duration = Duration::from_millis(16);
 /// The lag histogram's bin width, µs, and its range (longer lags count in the last bin).
 const LAG_BIN_US: u64 = 100;
-const LAG_BINS: usize = 1000;
+const LAG_BINS: usize = 2000;
 
 /// The pace of one run: its origin, the current burst, the lags so far.
 #[derive(Debug, Clone)]
@@ -126,13 +126,14 @@ impl LagHistogram {
         self.max
     }
 
-    /// The lag `q` (0..1) of the frames are at most: the upper edge of its bin.
+    /// The lag `q` (0..1) of the frames are at most: the upper edge of its bin (of the last,
+    /// open bin: the longest lag).
     pub fn quantile(&self, q: f64) -> Duration {
         let rank = (q * self.count as f64).ceil() as u64;
         let mut seen = 0;
         for (i, n) in self.bins.iter().enumerate() {
             seen += n;
-            if seen >= rank.max(1) {
+            if seen >= rank.max(1) && i + 1 < LAG_BINS {
                 let edge = Duration::from_micros((i as u64 + 1) * LAG_BIN_US);
                 return edge.min(self.max);
             }
@@ -216,6 +217,11 @@ mod tests {
         // 99 of 100 were on time: at most one bin's width, the histogram's resolution.
         assert_eq!(lags.quantile(0.99), Duration::from_micros(LAG_BIN_US));
         assert_eq!(lags.quantile(1.0), Duration::from_millis(25));
+        // Past the histogram's range, the longest lag is the bound.
+        let mut pace = Pace::default();
+        pace.restart(t0, 0);
+        pace.on_publish(PERIOD_US, PERIOD_US, 1.0, t0 + Duration::from_secs(2));
+        assert_eq!(pace.lags().quantile(0.99), Duration::from_micros(1_996_000));
     }
 
     #[test]

@@ -29,21 +29,29 @@ impl Pair {
     /// Starts `exe` as the plant `args` describe; the error says which executable could not
     /// be started and why.
     pub fn start_plant(exe: &Path, args: &SitlArgs) -> Result<Pair, String> {
-        Pair::start(exe, args, String::new())
+        let cpu = match args.plant.speed {
+            Speed::Max => child::lockstep_cpu(args.plant.instance),
+            Speed::Factor(_) => None,
+        };
+        Pair::start(exe, args, String::new(), cpu)
     }
 
     /// As [`Pair::start_plant`], for one vehicle of a swarm: its children's messages name
-    /// its instance ("[plant 3] …").
+    /// its instance ("[plant 3] …"), and they share one CPU at any speed: frames at `--speed
+    /// N` go in bursts (see [`crate::pacing`]), each a run of lockstep hand-overs as at
+    /// `max`, and with many vehicles on few cores every CPU is busy anyway.
     pub fn start_plant_in_swarm(exe: &Path, args: &SitlArgs) -> Result<Pair, String> {
-        Pair::start(exe, args, format!(" {}", args.plant.instance))
+        let cpu = child::lockstep_cpu(args.plant.instance);
+        Pair::start(exe, args, format!(" {}", args.plant.instance), cpu)
     }
 
-    fn start(exe: &Path, args: &SitlArgs, suffix: String) -> Result<Pair, String> {
+    fn start(
+        exe: &Path,
+        args: &SitlArgs,
+        suffix: String,
+        cpu: Option<usize>,
+    ) -> Result<Pair, String> {
         let instance = args.plant.instance;
-        let cpu = match args.plant.speed {
-            Speed::Max => child::lockstep_cpu(instance),
-            Speed::Factor(_) => None,
-        };
         let name = format!("plant{suffix}");
         let plant = Child::spawn(name, exe, &command_lines::plant(args), cpu)
             .map_err(|e| format!("cannot start the plant ({}): {e}", exe.display()))?;
