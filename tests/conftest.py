@@ -69,7 +69,8 @@ def quad_x(repo_root) -> Airframe:
     return Airframe.load(repo_root, "quad-x")
 
 
-def _port_free(port: int) -> bool:
+def port_free(port: int) -> bool:
+    """Whether 127.0.0.1:`port` can be bound now, by UDP and by TCP."""
     for kind in (socket.SOCK_DGRAM, socket.SOCK_STREAM):
         with socket.socket(socket.AF_INET, kind) as s:
             try:
@@ -91,7 +92,7 @@ def alloc_instance():
         for instance in _instances:
             if instance > MAX_INSTANCE:
                 break
-            if _port_free(HIL_BASE_PORT + instance):
+            if port_free(HIL_BASE_PORT + instance):
                 return instance
         raise RuntimeError("no free quadsitl instance left for tests")
     return alloc
@@ -106,7 +107,7 @@ def _die_with_parent():
 class Proc:
     """A process started by a test, its output in files under the test's tmp dir."""
 
-    def __init__(self, args, name: str, log_dir: Path, env=None):
+    def __init__(self, args, name: str, log_dir: Path, env=None, cwd: Path = REPO_ROOT):
         self.args = [str(a) for a in args]
         self.name = name
         self.stdout_path = log_dir / f"{name}.stdout"
@@ -114,7 +115,7 @@ class Proc:
         with open(self.stdout_path, "wb") as out, open(self.stderr_path, "wb") as err:
             self.popen = subprocess.Popen(
                 self.args, stdin=subprocess.DEVNULL, stdout=out, stderr=err,
-                cwd=REPO_ROOT, env=env, preexec_fn=_die_with_parent)
+                cwd=cwd, env=env, preexec_fn=_die_with_parent)
         self.pid = self.popen.pid
         self.stopped_by_test = False
 
@@ -156,8 +157,8 @@ def launch(request, tmp_path):
     """Returns launch(args, name) -> Proc; every process it started is stopped at teardown."""
     procs: list[Proc] = []
 
-    def start(args, name: str | None = None, env=None) -> Proc:
-        proc = Proc(args, name or f"proc{len(procs)}", tmp_path, env)
+    def start(args, name: str | None = None, env=None, cwd: Path = REPO_ROOT) -> Proc:
+        proc = Proc(args, name or f"proc{len(procs)}", tmp_path, env, cwd)
         procs.append(proc)
         return proc
 
@@ -258,7 +259,7 @@ class Sitl:
 
 
 def _api_port_free(instance: int) -> bool:
-    return all(_port_free(p) for p in (api_port(instance), 14580 + instance,
+    return all(port_free(p) for p in (api_port(instance), 14580 + instance,
                                        gcs_local_port(instance), HIL_BASE_PORT + instance))
 
 
