@@ -1,0 +1,122 @@
+//! The live view's shared state: publishers (the launcher's telemetry threads) overwrite
+//! each vehicle's latest sample; each page's WebSocket task reads it at the page's rate. A
+//! publish is a short lock and a copy, whatever the simulation's speed.
+
+use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex, MutexGuard};
+
+use crate::scene::{Event, Mission, Sample, VehicleModel};
+
+/// The events kept for a page that connects late.
+const EVENTS_KEPT: usize = 500;
+
+/// What a page is sent.
+#[derive(Debug, Default)]
+pub(crate) struct LiveState {
+    /// Bumped on every change, so a page is sent only what is new.
+    pub version: u64,
+    pub vehicles: BTreeMap<u8, VehicleModel>,
+    pub latest: BTreeMap<u8, Sample>,
+    /// The last [`EVENTS_KEPT`], and how many came before them.
+    pub events: Vec<Event>,
+    pub events_dropped: u64,
+    pub mission: Mission,
+}
+
+/// A handle on the live state; clones share it.
+#[derive(Debug, Clone, Default)]
+pub struct LiveFeed {
+    state: Arc<Mutex<LiveState>>,
+}
+
+impl LiveFeed {
+    pub fn new() -> LiveFeed {
+        LiveFeed::default()
+    }
+
+    /// Adds (or replaces) a vehicle the page draws.
+    pub fn add_vehicle(&self, model: VehicleModel) {
+        let mut s = self.lock();
+        s.vehicles.insert(model.system_id, model);
+        s.version += 1;
+    }
+
+    /// The vehicle's state now (older ones are dropped: the page wants the latest).
+    pub fn publish(&self, sample: Sample) {
+        let mut s = self.lock();
+        s.latest.insert(sample.system_id, sample);
+        s.version += 1;
+    }
+
+    /// The latest sample of `system_id`, for publishers that update part of it.
+    pub fn latest(&self, system_id: u8) -> Option<Sample> {
+        self.lock().latest.get(&system_id).cloned()
+    }
+
+    /// Something that happened (kept for pages that connect later).
+    pub fn event(&self, event: Event) {
+        let mut s = self.lock();
+        if s.events.len() == EVENTS_KEPT {
+            s.events.remove(0);
+            s.events_dropped += 1;
+        }
+        s.events.push(event);
+        s.version += 1;
+    }
+
+    /// The mission drawn.
+    pub fn set_mission(&self, mission: Mission) {
+        let mut s = self.lock();
+        s.mission = mission;
+        s.version += 1;
+    }
+
+    pub(crate) fn lock(&self) -> MutexGuard<'_, LiveState> {
+        // A publisher that panicked mid-update leaves whole values behind: keep serving.
+        self.state.lock().unwrap_or_else(|p| p.into_inner())
+    }
+}
+
+/// What one page has been sent so far.
+#[derive(Debug, Default)]
+pub(crate) struct Cursor {
+    version: u64,
+    vehicles: usize,
+    mission_version: Option<usize>,
+    /// Events sent, counting the dropped ones.
+    events: u64,
+}
+
+impl Cursor {
+    /// The update to send this page (JSON), or None when nothing changed: the latest sample
+    /// of each vehicle, the vehicles and mission when new, the events not sent yet.
+    pub(crate) fn update(&mut self, feed: &LiveFeed) -> Option<String> {
+        let s = feed.lock();
+        if s.version == self.version {
+            return None;
+        }
+        self.version = s.version;
+        let mut update = serde_json::json!({
+            "type": "state",
+            "samples": s.latest.values().collect::<Vec<_>>(),
+        });
+        if s.vehicles.len() != self.vehicles {
+            self.vehicles = s.vehicles.len();
+            update["vehicles"] = serde_json::json!(s.vehicles.values().collect::<Vec<_>>());
+        }
+        let mission_size = s.mission.waypoints_ned_m.len()
+            + s.mission.fence_ned_m.len()
+            + s.mission.rally_ned_m.len();
+        if self.mission_version != Some(mission_size) {
+            self.mission_version = Some(mission_size);
+            update["mission"] = serde_json::json!(s.mission);
+        }
+        let total = s.events_dropped + s.events.len() as u64;
+        if total > self.events {
+            let new = (total - self.events).min(s.events.len() as u64) as usize;
+            update["events"] = serde_json::json!(s.events[s.events.len() - new..]);
+            self.events = total;
+        }
+        Some(update.to_string())
+    }
+}

@@ -1,0 +1,94 @@
+//! What the page draws, as it goes over the wire (JSON): the vehicles' airframes, their
+//! states over time, the mission, and the events a replay can jump to.
+
+use serde::Serialize;
+
+/// A rotor as the page draws it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RotorModel {
+    /// The physical name (M1..Mn).
+    pub name: String,
+    /// The hub in body FRD, m.
+    pub position_frd_m: [f64; 3],
+    /// Clockwise seen from above.
+    pub clockwise: bool,
+    pub diameter_m: f64,
+}
+
+/// A vehicle's fixed description: who it is and its airframe.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct VehicleModel {
+    /// MAVLink system id, the vehicle's label.
+    pub system_id: u8,
+    pub airframe: String,
+    /// In the order of [`Sample::motors`].
+    pub rotors: Vec<RotorModel>,
+}
+
+/// One moment of one vehicle.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Sample {
+    /// Simulated (or log) time, s.
+    pub t_s: f64,
+    pub system_id: u8,
+    /// Position from home, NED, m.
+    pub position_ned_m: [f64; 3],
+    /// Attitude `[w, x, y, z]`, body FRD to NED.
+    pub attitude: [f64; 4],
+    /// Each rotor's command, 0..1, in [`VehicleModel::rotors`]' order (empty when unknown).
+    pub motors: Vec<f64>,
+    /// Each rotor stopped while the vehicle is armed (its ESC reads 0 rpm), same order.
+    pub rotor_failed: Vec<bool>,
+    /// PX4's mode name, empty when unknown.
+    pub mode: String,
+    pub armed: bool,
+    /// A failsafe is acting.
+    pub failsafe: bool,
+}
+
+/// What happened at an instant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKind {
+    Mode,
+    Arming,
+    Failsafe,
+    Fault,
+    ItemReached,
+    Text,
+}
+
+/// An event of a flight (a replay jumps to them; a live view lists them).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Event {
+    pub t_s: f64,
+    pub system_id: u8,
+    pub kind: EventKind,
+    pub text: String,
+}
+
+/// The mission's points, from home, NED, m.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Mission {
+    pub waypoints_ned_m: Vec<[f64; 3]>,
+    /// The fence's polygon vertices (the page closes the loop).
+    pub fence_ned_m: Vec<[f64; 3]>,
+    pub rally_ned_m: Vec<[f64; 3]>,
+}
+
+/// One vehicle's recorded flight.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Track {
+    pub vehicle: VehicleModel,
+    /// Increasing in time.
+    pub samples: Vec<Sample>,
+}
+
+/// Everything a replay page is given at start.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Scene {
+    pub tracks: Vec<Track>,
+    /// Sorted by time.
+    pub events: Vec<Event>,
+    pub mission: Mission,
+}
