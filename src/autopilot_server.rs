@@ -158,6 +158,19 @@ impl Server {
                 args.links.stream_budget,
             )?,
         ];
+        if let Some(view) = args.view_link {
+            // Last, so the logs' per-link tlogs stay the GCS's and the API's.
+            let local = SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), 0);
+            links.push(GcsLink::open(
+                "VIEW",
+                local,
+                view,
+                seq(),
+                signing,
+                2,
+                args.links.stream_budget,
+            )?);
+        }
         let log = match &args.links.log {
             Some(dir) => Some(open_logs(dir, args, &store, &airframe, &mut links)?),
             None => None,

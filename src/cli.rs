@@ -58,6 +58,27 @@ pub enum Command {
     /// plant's own equations of motion; text, or `--json`. Exit 0 done, 2 bad input or no
     /// solution (one line saying why).
     Analyze(crate::analyze_cmd::AnalyzeCommand),
+    /// The 3-D replay of flight logs in the browser: one page with play, pause, speed,
+    /// scrub and jump to an event, each vehicle labelled with its system id; serves until
+    /// Ctrl-C. Exit 0 stopped, 2 bad input (not a log, nothing to replay, port in use).
+    View(ViewArgs),
+}
+
+/// Options of `quadsitl view`.
+#[derive(Debug, Args, Clone)]
+pub struct ViewArgs {
+    /// The logs: ULogs (`--log`'s `.ulg`, or PX4's) or `.tlog`s, shown together.
+    #[arg(required = true, value_name = "LOG")]
+    pub logs: Vec<PathBuf>,
+    /// The page's port.
+    #[arg(long, default_value_t = crate::view::BASE_PORT)]
+    pub port: u16,
+    /// The address the page binds (127.0.0.1 unless opened to a network on purpose).
+    #[arg(long, default_value = "127.0.0.1")]
+    pub bind: std::net::IpAddr,
+    /// The airframe drawn: quad-x | hexa-x | FILE; default the one the log names.
+    #[arg(long)]
+    pub airframe: Option<String>,
 }
 
 /// Options of `quadsitl plot`.
@@ -342,6 +363,13 @@ pub struct SitlArgs {
     pub plant: PlantArgs,
     #[command(flatten)]
     pub links: LinkArgs,
+    /// Serve the live 3-D view: `--view` on port 8600+I, `--view=PORT` on PORT (the `=` is
+    /// needed, so a file name after `--view` is never taken for a port). It binds `--bind`.
+    #[arg(long, value_name = "PORT", num_args = 0..=1, require_equals = true)]
+    pub view: Option<Option<u16>>,
+    /// Where the autopilot's view telemetry goes: set by the launcher when it serves a view.
+    #[arg(skip)]
+    pub view_link: Option<std::net::SocketAddr>,
 }
 
 /// Options of `quadsitl autopilot`.
@@ -360,6 +388,10 @@ pub struct AutopilotArgs {
     pub airframe: String,
     #[command(flatten)]
     pub links: LinkArgs,
+    /// An extra telemetry output, for a view: the vehicle's streams (HEARTBEAT,
+    /// SERVO_OUTPUT_RAW, STATUSTEXT, mission progress…) sent to HOST:PORT from a port of its own.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub view_link: Option<std::net::SocketAddr>,
 }
 
 /// What the autopilot's GCS/API links and parameters are set up with (shared by `sitl`).

@@ -27,3 +27,4 @@ pub mod replay;
 pub(crate) mod signals;
 pub mod sim;
 pub mod sitl;
+pub mod view;

@@ -5,7 +5,7 @@ use clap::Parser;
 use quadsitl::cli::{self, Cli, Command, MontecarloAction, PlantAction, PlantArgs, SitlArgs, fail};
 use quadsitl::{
     analyze_cmd, autopilot_server, bench, fly, mission_cmd, montecarlo, plant_cmd, plant_server,
-    plot_cmd, replay, sitl,
+    plot_cmd, replay, sitl, view,
 };
 
 fn main() {
@@ -22,6 +22,7 @@ fn main() {
         Some(Command::Fly(args)) => std::process::exit(fly::run(&args)),
         Some(Command::Mission(m)) => std::process::exit(mission_cmd::run(&m)),
         Some(Command::Analyze(a)) => std::process::exit(analyze_cmd::run(&a)),
+        Some(Command::View(v)) => std::process::exit(view::replay::run(&v)),
         Some(Command::Plot(p)) => std::process::exit(plot_cmd::run(&p.log, p.out.as_deref())),
         Some(Command::Montecarlo(m)) => std::process::exit(match &m.action {
             Some(MontecarloAction::Merge(args)) => montecarlo::merge(args),

@@ -2,8 +2,8 @@
 //! series) from a ULog or a `.tlog`, drawn by `workbench::plot::flight`. The log's kind is
 //! told by its first bytes, not its name.
 
-mod tlog_topics;
-mod ulog_topics;
+pub(crate) mod tlog_topics;
+pub(crate) mod ulog_topics;
 
 use std::path::{Path, PathBuf};
 

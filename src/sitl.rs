@@ -22,6 +22,7 @@ pub(crate) use pair::Pair;
 use ready::Transport;
 
 use crate::cli::SitlArgs;
+use crate::view::live::LiveView;
 use crate::{ports, signals};
 
 /// Wall-clock period of the supervision loop.
@@ -55,6 +56,14 @@ pub fn run(args: &SitlArgs) -> i32 {
         return refuse(format!("cannot handle SIGINT/SIGTERM: {e}"));
     }
     let instance = args.plant.instance;
+    // The view first: a port in use is refused before anything starts.
+    let view = match start_view(args) {
+        Ok(v) => v,
+        Err(e) => return refuse(e),
+    };
+    let mut args = args.clone();
+    args.view_link = view.as_ref().map(LiveView::link_addr);
+    let args = &args;
     let mut pair = match Pair::start_plant(&exe, args) {
         Ok(p) => p,
         Err(e) => return refuse(e),
@@ -92,6 +101,9 @@ pub fn run(args: &SitlArgs) -> i32 {
                 let port = ports::api_local_port(instance);
                 if is_open_or_late(port, Transport::Udp, since, "autopilot", "API") {
                     tracing::info!(target: "quadsitl", "{}", where_to_connect(args));
+                    if let Some(view) = &view {
+                        tracing::info!(target: "quadsitl", "view: {}", view.url());
+                    }
                     phase = Phase::Running;
                 }
             }
@@ -99,6 +111,18 @@ pub fn run(args: &SitlArgs) -> i32 {
         }
         std::thread::sleep(POLL);
     }
+}
+
+/// The live view `--view` asks for, serving before the children start.
+fn start_view(args: &SitlArgs) -> Result<Option<LiveView>, String> {
+    let Some(port) = args.view else {
+        return Ok(None);
+    };
+    let p = &args.plant;
+    let port = port.unwrap_or(crate::view::BASE_PORT + p.instance);
+    let airframe = airframe::resolve(&p.airframe).map_err(|e| e.to_string())?;
+    let addr = std::net::SocketAddr::new(args.links.bind, port);
+    LiveView::start(addr, p.instance, &airframe.airframe, p.home.0).map(Some)
 }
 
 /// Refuses a bad `--fault` before the plant starts (the plant would refuse it too, but as a

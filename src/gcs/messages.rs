@@ -453,6 +453,22 @@ pub fn servo_output_raw(s: &VehicleStatus) -> Message {
     })
 }
 
+/// SERVO_OUTPUT_RAW's first eight channels read back as motor commands 0..1 (what
+/// [`servo_output_raw`] wrote); None for a channel not in use (0 µs).
+pub fn motor_commands(o: &SERVO_OUTPUT_RAW_DATA) -> [Option<f64>; 8] {
+    [
+        o.servo1_raw,
+        o.servo2_raw,
+        o.servo3_raw,
+        o.servo4_raw,
+        o.servo5_raw,
+        o.servo6_raw,
+        o.servo7_raw,
+        o.servo8_raw,
+    ]
+    .map(|pwm| (pwm != 0).then(|| (f64::from(pwm) - 1000.0) / 1000.0))
+}
+
 /// SYSTEM_TIME: the wall clock the edge read (`unix_us`, 0 when unknown) and simulated time
 /// since boot.
 pub fn system_time(s: &VehicleStatus, unix_us: u64) -> Message {

@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 
 use airframe::frames::Geodetic;
 use flightlog::tlog::Reader;
-use mavlink_io::mavlink::dialects::common::MavMessage;
+use mavlink_io::mavlink::dialects::common::{HEARTBEAT_DATA, MavMessage};
 use mavlink_io::units::{deg_from_e7, m_from_mm};
 use nalgebra::Vector3;
 use workbench::plot::flight::{Column, Topics};
@@ -19,6 +19,8 @@ use workbench::plot::flight::{Column, Topics};
 /// Columns by (topic, field).
 pub struct TlogTopics {
     columns: BTreeMap<(&'static str, String), Column>,
+    /// The vehicle's system id, once heard.
+    system_id: Option<u8>,
 }
 
 /// A mission item heard before the home it may be relative to.
@@ -37,6 +39,7 @@ impl TlogTopics {
         let mut reader = Reader::new(bytes);
         let mut t = TlogTopics {
             columns: BTreeMap::new(),
+            system_id: None,
         };
         let mut vehicle = None;
         let mut boot0_ms = None;
@@ -74,6 +77,11 @@ impl TlogTopics {
                 continue;
             }
             if vehicle != Some(header.system_id) || header.component_id != 1 {
+                continue;
+            }
+            // A HEARTBEAT has no time of its own: it is placed at the last one heard.
+            if let MavMessage::HEARTBEAT(hb) = &msg {
+                t.push_status(hb, now_s);
                 continue;
             }
             let mut at = |boot_ms: u32| {
@@ -123,23 +131,9 @@ impl TlogTopics {
                 }
                 MavMessage::SERVO_OUTPUT_RAW(o) => {
                     let s = at(o.time_usec / 1000);
-                    let raw = [
-                        o.servo1_raw,
-                        o.servo2_raw,
-                        o.servo3_raw,
-                        o.servo4_raw,
-                        o.servo5_raw,
-                        o.servo6_raw,
-                        o.servo7_raw,
-                        o.servo8_raw,
-                    ];
-                    for (i, pwm) in raw.into_iter().enumerate() {
-                        // 1000..2000 µs is 0..1; 0 is a channel not in use.
-                        let u = if pwm == 0 {
-                            f64::NAN
-                        } else {
-                            (f64::from(pwm) - 1000.0) / 1000.0
-                        };
+                    let commands = crate::gcs::messages::motor_commands(o);
+                    for (i, u) in commands.into_iter().enumerate() {
+                        let u = u.unwrap_or(f64::NAN);
                         t.push("actuator_motors", &format!("control[{i}]"), s, u);
                     }
                 }
@@ -190,7 +184,33 @@ impl TlogTopics {
             t.push(topic, "longitude", it.t_s, it.lon_deg);
             t.push(topic, "altitude", it.t_s, alt);
         }
+        t.system_id = vehicle.and_then(|id| u8::try_from(id).ok());
         Ok(t)
+    }
+
+    /// The vehicle's system id (the first that sent a vehicle's HEARTBEAT).
+    pub fn system_id(&self) -> Option<u8> {
+        self.system_id
+    }
+
+    /// A HEARTBEAT as `vehicle_status`: PX4's nav_state of the mode its custom_mode names,
+    /// arming_state 2 armed / 1 disarmed, failsafe from system_status CRITICAL or EMERGENCY.
+    fn push_status(&mut self, hb: &HEARTBEAT_DATA, now_s: f64) {
+        use mavlink_io::mavlink::dialects::common::{MavModeFlag, MavState};
+        let topic = "vehicle_status";
+        if let Some(mode) = crate::gcs::px4_mode::mode_from_custom_word(hb.custom_mode) {
+            let nav = crate::flight_log::topics::nav_state(mode);
+            self.push(topic, "nav_state", now_s, f64::from(nav));
+        }
+        let armed = hb
+            .base_mode
+            .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
+        self.push(topic, "arming_state", now_s, if armed { 2.0 } else { 1.0 });
+        let failsafe = matches!(
+            hb.system_status,
+            MavState::MAV_STATE_CRITICAL | MavState::MAV_STATE_EMERGENCY
+        );
+        self.push(topic, "failsafe", now_s, f64::from(u8::from(failsafe)));
     }
 
     fn push(&mut self, topic: &'static str, field: &str, t_s: f64, v: f64) {

@@ -21,6 +21,11 @@ impl UlogTopics {
         }
         Ok(UlogTopics { log })
     }
+
+    /// The parsed log (its info and logged strings, which are not topics).
+    pub fn log(&self) -> &Log {
+        &self.log
+    }
 }
 
 impl Topics for UlogTopics {

@@ -67,6 +67,9 @@ pub fn autopilot(args: &SitlArgs) -> Vec<OsString> {
     flag("bind", l.bind.to_string());
     flag("gcs", l.gcs.to_string());
     flag("stream-budget", l.stream_budget.to_string());
+    if let Some(link) = args.view_link {
+        flag("view-link", link.to_string());
+    }
     // The latency first, the user's own parameters after it: the autopilot applies `--param`
     // in order, so a user's EKF2_GPS_DELAY wins.
     flag("param", format!("EKF2_GPS_DELAY={}", gps_delay_ms(p)));

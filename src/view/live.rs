@@ -1,0 +1,275 @@
+//! `sitl --view`: the live page of the running vehicle, served by the launcher.
+//!
+//! One loopback UDP socket of the launcher's hears both sources, in a thread of its own:
+//! the plant's truth (HIL_STATE_QUATERNION, and ESC_STATUS whose 0 rpm on an armed vehicle is
+//! a stopped rotor), asked for by SET_MESSAGE_INTERVAL as any peer of the plant may (SPEC
+//! §3); and what the vehicle believes and does (HEARTBEAT's mode and arming, SERVO_OUTPUT_RAW,
+//! STATUSTEXT, MISSION_ITEM_REACHED) from the autopilot's extra telemetry output, which the
+//! launcher points here with `autopilot --view-link`. The truth is asked at
+//! [`TRUTH_INTERVAL_US`] of simulated time, and the page is sent only each vehicle's latest
+//! state at its own rate: nothing here is on the lockstep path or can slow it.
+
+use std::net::{IpAddr, Ipv4Addr, SocketAddr};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use airframe::frames::Geodetic;
+use mavlink_io::mavlink::MessageData;
+use mavlink_io::mavlink::dialects::common::{
+    ESC_STATUS_DATA, HEARTBEAT_DATA, HIL_STATE_QUATERNION_DATA, MavCmd, MavModeFlag, MavState,
+};
+use mavlink_io::units::{deg_from_e7, m_from_mm};
+use mavlink_io::{Message, Sequencer, UdpLink, command_long};
+use viewer::{Content, Event, EventKind, LiveFeed, Sample, ViewServer};
+
+use crate::mavlink_client::TextChunks;
+use crate::ports;
+
+/// The truth's period, simulated µs: 25 Hz of simulated time, the replay's rate too.
+pub const TRUTH_INTERVAL_US: u64 = 40_000;
+/// The truth is asked again after this much wall-clock silence (a plant starting, or
+/// restarted, knows no stream yet).
+const ASK_AGAIN: Duration = Duration::from_secs(1);
+/// How long one wait on the socket blocks, so a stop is seen soon.
+const POLL: Duration = Duration::from_millis(50);
+/// This listener's MAVLink identity: a ground-station-like peer (MAV_COMP_ID_MISSIONPLANNER).
+const SYSTEM_ID: u8 = 255;
+const COMPONENT_ID: u8 = 190;
+
+/// A running live view: the server, and the thread feeding it.
+pub struct LiveView {
+    server: ViewServer,
+    link: SocketAddr,
+    stop: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl LiveView {
+    /// Serves the view on `addr` and listens for vehicle `instance`'s telemetry; `home` is
+    /// where the plant's ground truth is measured from.
+    pub fn start(
+        addr: SocketAddr,
+        instance: u16,
+        airframe: &airframe::Airframe,
+        home: Geodetic,
+    ) -> Result<LiveView, String> {
+        let feed = LiveFeed::new();
+        let system_id = ports::system_id(instance);
+        feed.add_vehicle(super::vehicle_model(system_id, airframe));
+        let server =
+            ViewServer::start(addr, Content::Live(feed.clone())).map_err(|e| e.to_string())?;
+        let local = SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), 0);
+        let socket = UdpLink::bind(local, Sequencer::new(SYSTEM_ID, COMPONENT_ID))
+            .map_err(|e| format!("the view's telemetry socket: {e}"))?;
+        let link = socket
+            .local_addr()
+            .map_err(|e| format!("the view's telemetry socket: {e}"))?;
+        let stop = Arc::new(AtomicBool::new(false));
+        let mut listener = Listener {
+            socket,
+            feed,
+            plant: SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), ports::hil_port(instance)),
+            home,
+            channels: super::rotor_channels(airframe),
+            rpm: Vec::new(),
+            sample: Sample {
+                t_s: 0.0,
+                system_id,
+                position_ned_m: [0.0; 3],
+                attitude: [1.0, 0.0, 0.0, 0.0],
+                motors: vec![0.0; airframe.rotors.len()],
+                rotor_failed: vec![false; airframe.rotors.len()],
+                mode: String::new(),
+                armed: false,
+                failsafe: false,
+            },
+            truth_heard: None,
+            asked: None,
+            texts: TextChunks::default(),
+        };
+        let stopping = stop.clone();
+        let thread = std::thread::Builder::new()
+            .name("view-telemetry".into())
+            .spawn(move || listener.run(&stopping))
+            .map_err(|e| format!("the view cannot start its thread: {e}"))?;
+        Ok(LiveView {
+            server,
+            link,
+            stop,
+            thread: Some(thread),
+        })
+    }
+
+    /// Where the autopilot sends its view telemetry (`--view-link`).
+    pub fn link_addr(&self) -> SocketAddr {
+        self.link
+    }
+
+    /// The page's address.
+    pub fn url(&self) -> String {
+        self.server.url()
+    }
+}
+
+impl Drop for LiveView {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+struct Listener {
+    socket: UdpLink,
+    feed: LiveFeed,
+    plant: SocketAddr,
+    home: Geodetic,
+    /// Each rotor's HIL channel, in the page's rotor order.
+    channels: Vec<usize>,
+    /// The ESCs' latest rpm, by channel.
+    rpm: Vec<i32>,
+    /// The vehicle's state as last heard, published on each truth sample.
+    sample: Sample,
+    truth_heard: Option<Instant>,
+    asked: Option<Instant>,
+    texts: TextChunks,
+}
+
+impl Listener {
+    fn run(&mut self, stop: &AtomicBool) {
+        let mut heard = Vec::new();
+        while !stop.load(Ordering::Relaxed) {
+            self.ask_for_truth();
+            // Junk and other peers' messages are the codec's to drop; a socket error is
+            // waited out (the view is a courtesy and never stops the SITL).
+            if self
+                .socket
+                .poll(POLL, &mut |from, _, msg| heard.push((from, msg)))
+                .is_err()
+            {
+                std::thread::sleep(POLL);
+            }
+            for (from, msg) in heard.drain(..) {
+                self.on_message(from, msg);
+            }
+        }
+    }
+
+    /// SET_MESSAGE_INTERVAL for the truth and the ESCs, while the truth does not come.
+    fn ask_for_truth(&mut self) {
+        let now = Instant::now();
+        let quiet = self.truth_heard.is_none_or(|t| now - t > ASK_AGAIN);
+        if !quiet || self.asked.is_some_and(|t| now - t < ASK_AGAIN) {
+            return;
+        }
+        self.asked = Some(now);
+        let target = (
+            self.sample.system_id,
+            crate::plant_server::PLANT_COMPONENT_ID,
+        );
+        for id in [HIL_STATE_QUATERNION_DATA::ID, ESC_STATUS_DATA::ID] {
+            let ask = command_long(
+                target,
+                MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+                [id as f32, TRUTH_INTERVAL_US as f32, 0.0, 0.0, 0.0, 0.0, 0.0],
+            );
+            let _ = self.socket.send_to(self.plant, &ask);
+        }
+    }
+
+    fn on_message(&mut self, from: SocketAddr, msg: Message) {
+        let from_plant = from == self.plant;
+        match msg {
+            Message::HIL_STATE_QUATERNION(t) if from_plant => self.on_truth(&t),
+            Message::ESC_STATUS(e) if from_plant => self.on_escs(&e),
+            Message::HEARTBEAT(hb) if !from_plant => self.on_heartbeat(&hb),
+            Message::SERVO_OUTPUT_RAW(o) if !from_plant => {
+                let commands = crate::gcs::messages::motor_commands(&o);
+                for (slot, &channel) in self.sample.motors.iter_mut().zip(&self.channels) {
+                    *slot = commands
+                        .get(channel)
+                        .copied()
+                        .flatten()
+                        .map_or(0.0, |u| u.clamp(0.0, 1.0));
+                }
+            }
+            Message::STATUSTEXT(t) if !from_plant => {
+                if let Some(text) = self.texts.take(&t) {
+                    self.event(EventKind::Text, text);
+                }
+            }
+            Message::MISSION_ITEM_REACHED(r) if !from_plant => {
+                self.event(
+                    EventKind::ItemReached,
+                    format!("mission item {} reached", r.seq),
+                );
+            }
+            _ => {}
+        }
+    }
+
+    fn on_truth(&mut self, t: &HIL_STATE_QUATERNION_DATA) {
+        self.truth_heard = Some(Instant::now());
+        let at = Geodetic {
+            lat_deg: deg_from_e7(t.lat),
+            lon_deg: deg_from_e7(t.lon),
+            alt_amsl_m: m_from_mm(t.alt),
+        };
+        self.sample.t_s = t.time_usec as f64 * 1e-6;
+        self.sample.position_ned_m = self.home.ned_to(&at).into();
+        self.sample.attitude = t.attitude_quaternion.map(f64::from);
+        let armed = self.sample.armed;
+        for (failed, &channel) in self.sample.rotor_failed.iter_mut().zip(&self.channels) {
+            *failed = armed && self.rpm.get(channel) == Some(&0);
+        }
+        self.feed.publish(self.sample.clone());
+    }
+
+    fn on_escs(&mut self, e: &ESC_STATUS_DATA) {
+        for (k, &rpm) in e.rpm.iter().enumerate() {
+            let channel = usize::from(e.index) + k;
+            if channel >= self.rpm.len() {
+                self.rpm.resize(channel + 1, -1);
+            }
+            self.rpm[channel] = rpm;
+        }
+    }
+
+    fn on_heartbeat(&mut self, hb: &HEARTBEAT_DATA) {
+        let mode = crate::gcs::px4_mode::mode_from_custom_word(hb.custom_mode)
+            .map_or_else(String::new, |m| m.name().to_string());
+        let armed = hb
+            .base_mode
+            .contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED);
+        let failsafe = matches!(
+            hb.system_status,
+            MavState::MAV_STATE_CRITICAL | MavState::MAV_STATE_EMERGENCY
+        );
+        if mode != self.sample.mode {
+            self.event(EventKind::Mode, format!("mode {mode}"));
+        }
+        if armed != self.sample.armed {
+            self.event(
+                EventKind::Arming,
+                if armed { "armed" } else { "disarmed" }.into(),
+            );
+        }
+        if failsafe && !self.sample.failsafe {
+            self.event(EventKind::Failsafe, "failsafe".into());
+        }
+        self.sample.mode = mode;
+        self.sample.armed = armed;
+        self.sample.failsafe = failsafe;
+    }
+
+    fn event(&self, kind: EventKind, text: String) {
+        self.feed.event(Event {
+            t_s: self.sample.t_s,
+            system_id: self.sample.system_id,
+            kind,
+            text,
+        });
+    }
+}
