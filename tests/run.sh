@@ -24,17 +24,22 @@ if [[ ! -x $venv/bin/python || ! -f $stamp || $requirements -nt $stamp ]]; then
     touch "$stamp"
 fi
 
-# GNU parallel runs the Monte Carlo shard test (tests/montecarlo_cli.rs).
-if ! command -v parallel > /dev/null; then
+# A Debian package the tests run, installed with apt-get when its command is missing (CI runs
+# as root); elsewhere one line naming what to install.
+need() {
+    local command=$1 package=$2 why=$3
+    command -v "$command" > /dev/null && return
     if command -v apt-get > /dev/null; then
         export DEBIAN_FRONTEND=noninteractive
-        apt-get install -y -qq parallel > /dev/null \
-            || { apt-get update -qq && apt-get install -y -qq parallel > /dev/null; }
+        apt-get install -y -qq "$package" > /dev/null \
+            || { apt-get update -qq && apt-get install -y -qq "$package" > /dev/null; }
     else
-        echo "tests/run.sh: install GNU parallel (the Monte Carlo shard test runs it)" >&2
+        echo "tests/run.sh: install $package (\`$command\` on the PATH): $why" >&2
         exit 2
     fi
-fi
+}
+need parallel parallel "the Monte Carlo shard test (tests/montecarlo_cli.rs) runs GNU parallel"
+need chromium chromium "the 3-D view's tests (tests/test_view.py) run it headless"
 
 cargo build --release
 cargo test --workspace --release

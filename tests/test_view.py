@@ -1,0 +1,364 @@
+"""The 3-D view in a real browser (headless Chromium, tests/browser.py): the page is loaded
+against a running SITL (`sitl --view`) or a replay (`quadsitl view LOG`), and what is checked
+is read from the page's test hook — the screen pixels of the objects three.js rendered,
+projected through the camera — not the state the page was sent. Also the view's refusals
+(exit 2, one line) and its WebSocket's tolerance of junk."""
+
+import base64
+import hashlib
+import json
+import os
+import shutil
+import socket
+import struct
+import subprocess
+import time
+import urllib.request
+import zlib
+
+import pytest
+
+from browser import Browser
+from gcs_client import mavlink
+from test_gcs_pymavlink import ACCEPTED, expect, gcs_for  # noqa: F401
+
+VIEW_BASE_PORT = 8600
+# The README's screenshot is written here when asked (docs/make-view.sh sets it).
+SCREENSHOT_ENV = "QUADSITL_VIEW_SCREENSHOT"
+
+
+@pytest.fixture
+def browser():
+    b = Browser()
+    yield b
+    b.close()
+
+
+def get_json(url: str):
+    with urllib.request.urlopen(url, timeout=5) as r:
+        return json.load(r)
+
+
+def wait_view(port: int, timeout_s: float = 10.0):
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        try:
+            return get_json(f"http://127.0.0.1:{port}/config.json")
+        except OSError:
+            time.sleep(0.05)
+    raise AssertionError(f"no view on port {port} within {timeout_s} s")
+
+
+def free_tcp_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def vehicle_of(probe: dict) -> dict:
+    assert probe and probe["vehicles"], probe
+    return probe["vehicles"][0]
+
+
+def height_on_screen(probe: dict) -> float:
+    """Pixels the vehicle's body is drawn above home's marker (screen y grows downward)."""
+    return probe["home_screen"][1] - vehicle_of(probe)["screen"][1]
+
+
+def right_arm_drop(probe: dict) -> float:
+    """Pixels the right rotors are drawn below the left ones, on average."""
+    rotors = vehicle_of(probe)["rotors"]
+    right = [r["screen"][1] for r in rotors if r["right"]]
+    left = [r["screen"][1] for r in rotors if not r["right"]]
+    return sum(right) / len(right) - sum(left) / len(left)
+
+
+def png_colours(data: bytes) -> int:
+    """Distinct colours of an 8-bit RGB(A) PNG (what Chromium's screenshots are)."""
+    assert data[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
+    at, idat, header = 8, b"", None
+    while at < len(data):
+        n, kind = struct.unpack(">I4s", data[at:at + 8])
+        body = data[at + 8:at + 8 + n]
+        if kind == b"IHDR":
+            header = struct.unpack(">IIBBBBB", body)
+        elif kind == b"IDAT":
+            idat += body
+        at += 12 + n
+    width, height, depth, colour_type = header[:4]
+    assert depth == 8 and colour_type in (2, 6), header
+    bpp = 3 if colour_type == 2 else 4
+    raw, stride = zlib.decompress(idat), width * bpp
+    prev, colours = bytearray(stride), set()
+    for y in range(height):
+        kind, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+        for i in range(stride):  # PNG's five row filters
+            a = line[i - bpp] if i >= bpp else 0
+            b, c = prev[i], prev[i - bpp] if i >= bpp else 0
+            if kind == 1:
+                line[i] = (line[i] + a) & 255
+            elif kind == 2:
+                line[i] = (line[i] + b) & 255
+            elif kind == 3:
+                line[i] = (line[i] + (a + b) // 2) & 255
+            elif kind == 4:
+                p = a + b - c
+                pa, pb, pc = abs(p - a), abs(p - b), abs(p - c)
+                line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
+        if y % 8 == 0:
+            colours.update(bytes(line[x:x + 3]) for x in range(0, stride, bpp * 8))
+        prev = line
+    return len(colours)
+
+
+def save_screenshot(browser, tmp_path, name: str):
+    """The page as rendered, checked to be a real picture of the page's size with many
+    colours (the 3-D scene drawn, not a blank), copied to $QUADSITL_VIEW_SCREENSHOT when set."""
+    path = tmp_path / name
+    browser.screenshot(path)
+    data = path.read_bytes()
+    width, height = struct.unpack(">II", data[16:24])
+    assert (width, height) == tuple(browser.evaluate("[innerWidth, innerHeight]")), (width, height)
+    colours = png_colours(data)
+    print(f"screenshot {name}: {width}x{height}, {colours} colours, {len(data)} bytes")
+    assert colours > 50, f"the screenshot has only {colours} colours: nothing drawn"
+    if os.environ.get(SCREENSHOT_ENV):
+        shutil.copyfile(path, os.environ[SCREENSHOT_ENV])
+    return path
+
+
+def test_live_view_climbs_on_takeoff_and_a_right_roll_lowers_the_right_arm(
+        start_sitl, gcs_for, browser, tmp_path):  # noqa: F811
+    sitl = start_sitl("--view")
+    port = VIEW_BASE_PORT + sitl.instance
+    assert wait_view(port)["kind"] == "live"
+    assert f"view: http://127.0.0.1:{port}/" in sitl.proc.stderr()
+    browser.goto(f"http://127.0.0.1:{port}/")
+    # The plant's truth reaches the page: a vehicle with a sample, drawn.
+    browser.wait_for("(() => { const p = window.quadsitlView?.probe();"
+                     " return p && p.vehicles.length && p.vehicles[0].t_s > 0 && p; })()",
+                     20, "a drawn vehicle with the plant's truth")
+    on_ground = browser.probe()
+    assert vehicle_of(on_ground)["system_id"] == sitl.system_id
+    print(f"on the ground: {height_on_screen(on_ground):.1f} px above home, right arm drop "
+          f"{right_arm_drop(on_ground):.1f} px")
+    assert abs(right_arm_drop(on_ground)) < 3.0
+
+    gcs = gcs_for(sitl)
+    gcs.connect()
+    gcs.quiet(keep=(mavlink.MAVLINK_MSG_ID_ATTITUDE,))
+    gcs.wait_heartbeat()
+    gcs.wait_armable()
+    expect(gcs.arm(), ACCEPTED, "arm", gcs)
+    expect(gcs.takeoff(), ACCEPTED, "takeoff", gcs)
+    gcs.wait_altitude(2.0, 3.0, sim_s=20.0)
+    gcs.wait_mode("LOITER")
+    # The page shows the climb: the drawn vehicle is 2 m up (read back from the rendered
+    # object), and on screen it is drawn well above home's marker.
+    climbed = browser.wait_for(
+        "(() => { const p = window.quadsitlView.probe();"
+        " return p.vehicles[0].ned_m[2] < -2.0 && p; })()", 20, "the drawn vehicle 2 m up")
+    rise = height_on_screen(climbed) - height_on_screen(on_ground)
+    print(f"after takeoff: drawn at {-vehicle_of(climbed)['ned_m'][2]:.2f} m, {rise:.0f} px "
+          f"higher on screen than on the ground; mode {gcs.m.flightmode}")
+    assert rise > 40, rise
+    assert "AUTO.LOITER" in browser.evaluate("document.getElementById('status').textContent")
+
+    # ALTCTL holds the altitude and the roll stick commands the roll: right stick, held
+    # (MANUAL_CONTROL y > 0 is a right roll, as QGC's joystick sends it).
+    gcs.set_mode("ALTCTL")
+    gcs.wait_mode("ALTCTL")
+    # The roll is held as long as the stick is: once the estimate shows it, the second
+    # frame the page renders after that must show it too, however slowly a starved browser
+    # renders (the simulation runs at full speed meanwhile).
+    t0, wall0 = gcs.sim_s, time.monotonic()
+    drop, roll, frame_rolled, probe = 0.0, 0.0, None, None
+    while gcs.sim_s - t0 < 120.0 and time.monotonic() - wall0 < 60.0:
+        gcs.m.mav.manual_control_send(sitl.system_id, 0, 600, 500, 0, 0)
+        gcs.pump(0.02)
+        att = gcs.last.get("ATTITUDE")
+        roll = att.msg.roll if att else 0.0
+        probe = browser.probe()
+        if roll > 0.15 and frame_rolled is None:
+            frame_rolled = probe["frames_rendered"]
+        if frame_rolled is not None and probe["frames_rendered"] >= frame_rolled + 2:
+            break
+    drop = right_arm_drop(probe)
+    print(f"right stick for {gcs.sim_s - t0:.1f} s sim: estimated roll {roll:.2f} rad, right "
+          f"rotors drawn {drop:.1f} px below the left ones (frame {probe['frames_rendered']}, "
+          f"drawn t {vehicle_of(probe)['t_s']:.1f} s)")
+    assert roll > 0.15, roll
+    assert drop > 6.0, drop
+    save_screenshot(browser, tmp_path, "live.png")
+    assert not browser.console_errors(), browser.console_errors()
+
+
+@pytest.fixture
+def flown_log(quadsitl_bin, repo_root, tmp_path):
+    """A ULog of the square example flown in process (what `fly --log` writes)."""
+    out = subprocess.run(
+        [quadsitl_bin, "fly", repo_root / "missions/examples/square.plan", "--in-process",
+         "--log", tmp_path], capture_output=True, timeout=120)
+    assert out.returncode == 0, out.stderr.decode()
+    (log,) = tmp_path.glob("*.ulg")
+    return log
+
+
+def last_truth_from_home(log):
+    """The last logged truth position, from home, NED, read with pyulog."""
+    from pyulog import ULog
+    u = ULog(str(log), ["vehicle_local_position_groundtruth", "home_position"])
+    truth = u.get_dataset("vehicle_local_position_groundtruth").data
+    home = u.get_dataset("home_position").data
+    return [float(truth[k][-1] - home[k][0]) for k in ("x", "y", "z")]
+
+
+def test_replay_plays_to_the_last_frame_and_jumps_to_events(
+        quadsitl_bin, launch, flown_log, browser, tmp_path):
+    port = free_tcp_port()
+    view = launch([quadsitl_bin, "view", flown_log, "--port", port], name="view")
+    assert wait_view(port)["kind"] == "replay"
+    browser.goto(f"http://127.0.0.1:{port}/")
+    browser.wait_for("window.quadsitlView?.probe()?.replay?.count > 0", 20, "the replay loaded")
+    start = browser.probe()
+    replay = start["replay"]
+    print(f"replay: {replay['count']} frames over {replay['end_s']:.1f} s, "
+          f"{replay['events']} events")
+    assert replay["index"] == 0 and not replay["playing"]
+    assert replay["end_s"] > 100, replay  # the square takes ~120 s
+
+    # Jump to an event, as a user picks it from the list: the AUTO.RTL mode change.
+    picked = browser.evaluate(
+        "(() => { const s = document.getElementById('events');"
+        " const o = [...s.options].find(o => o.textContent.includes('AUTO.RTL'));"
+        " s.value = o.value; s.dispatchEvent(new Event('change')); return o.textContent; })()")
+    at_event = browser.wait_for(
+        "(() => { const p = window.quadsitlView.probe();"
+        " return p.replay.t_s > 1 && p; })()", 10, "the jump")
+    event_t = float(picked.split(" s")[0])
+    assert abs(at_event["replay"]["t_s"] - event_t) < 0.05, (picked, at_event["replay"])
+    assert vehicle_of(at_event)["t_s"] <= event_t + 1e-6
+
+    # Play from the start at 64x through the controls; it stops on the last frame.
+    browser.evaluate(
+        "(() => { const s = document.getElementById('speed'); s.value = '64';"
+        " s.dispatchEvent(new Event('change'));"
+        " const r = document.getElementById('scrub'); r.value = r.min;"
+        " r.dispatchEvent(new Event('input'));"
+        " document.getElementById('play').click(); })()")
+    browser.wait_for("window.quadsitlView.probe().replay.playing", 10, "playing")
+    end = browser.wait_for(
+        "(() => { const p = window.quadsitlView.probe(); const r = p.replay;"
+        " return !r.playing && r.index === r.count - 1 && p; })()", 60, "the last frame")
+    drawn = vehicle_of(end)["ned_m"]
+    truth = last_truth_from_home(flown_log)
+    error = max(abs(a - b) for a, b in zip(drawn, truth))
+    print(f"last frame drawn at {[round(v, 3) for v in drawn]} m, the log's last truth "
+          f"{[round(v, 3) for v in truth]} m")
+    assert error < 0.01, (drawn, truth)
+    assert end["frames_rendered"] > start["frames_rendered"]
+    save_screenshot(browser, tmp_path, "replay.png")
+    assert not browser.console_errors(), browser.console_errors()
+    assert view.alive()
+
+
+def ws_connect(port: int) -> socket.socket:
+    """A bare WebSocket handshake (RFC 6455) to the view's /ws."""
+    s = socket.create_connection(("127.0.0.1", port), timeout=5)
+    key = base64.b64encode(os.urandom(16)).decode()
+    s.sendall(f"GET /ws HTTP/1.1\r\nHost: 127.0.0.1:{port}\r\nUpgrade: websocket\r\n"
+              f"Connection: Upgrade\r\nSec-WebSocket-Key: {key}\r\n"
+              "Sec-WebSocket-Version: 13\r\n\r\n".encode())
+    head = b""
+    while b"\r\n\r\n" not in head:
+        head += s.recv(1)
+    accept = base64.b64encode(hashlib.sha1(
+        (key + "258EAFA5-E914-47DA-95CA-C5AB0DC85B11").encode()).digest()).decode()
+    assert head.startswith(b"HTTP/1.1 101") and accept.encode() in head, head
+    return s
+
+
+def ws_send(s: socket.socket, payload: bytes, opcode: int = 1):
+    mask = os.urandom(4)
+    masked = bytes(b ^ mask[i % 4] for i, b in enumerate(payload))
+    assert len(payload) < 126
+    s.sendall(bytes([0x80 | opcode, 0x80 | len(payload)]) + mask + masked)
+
+
+def test_junk_on_the_websocket_is_ignored_and_counted(quadsitl_bin, launch, flown_log):
+    port = free_tcp_port()
+    launch([quadsitl_bin, "view", flown_log, "--port", port], name="view")
+    wait_view(port)
+    s = ws_connect(port)
+    ws_send(s, b"not json")
+    ws_send(s, b'{"type":"launch"}')
+    ws_send(s, zlib.compress(b"x" * 50), opcode=2)
+    ws_send(s, b'{"type":"ping"}')
+    s.settimeout(5)
+    frame = s.recv(64)
+    assert frame[:1] == b"\x81" and b'"pong"' in frame, frame
+    assert get_json(f"http://127.0.0.1:{port}/stats.json")["junk"] == 3
+    # Text that is not UTF-8 breaks the WebSocket protocol itself: that connection is
+    # closed, and the server goes on serving.
+    ws_send(s, b"\xff\xfe")
+    s.close()
+    assert get_json(f"http://127.0.0.1:{port}/config.json")["kind"] == "replay"
+    s = ws_connect(port)
+    ws_send(s, b'{"type":"ping"}')
+    assert b'"pong"' in s.recv(64)
+    s.close()
+
+
+def run_view(quadsitl_bin, *args, timeout_s=20):
+    return subprocess.run([quadsitl_bin, *map(str, args)], capture_output=True, text=True,
+                          timeout=timeout_s)
+
+
+def one_line(out) -> str:
+    lines = out.stderr.strip().splitlines()
+    assert out.returncode == 2 and len(lines) == 1, (out.returncode, out.stderr)
+    return lines[0]
+
+
+def test_view_refuses_what_is_not_a_log_an_empty_log_and_a_port_in_use(
+        quadsitl_bin, flown_log, tmp_path):
+    text = tmp_path / "notes.ulg"
+    text.write_text("this is not a flight log\n")
+    line = one_line(run_view(quadsitl_bin, "view", text, "--port", free_tcp_port()))
+    assert str(text) in line and "tlog" in line, line
+
+    empty = tmp_path / "empty.ulg"
+    # A ULog header (magic, version 1, start time) and nothing after it.
+    empty.write_bytes(b"ULog\x01\x12\x35\x01" + (0).to_bytes(8, "little"))
+    line = one_line(run_view(quadsitl_bin, "view", empty, "--port", free_tcp_port()))
+    assert str(empty) in line and "nothing to replay" in line, line
+
+    zero = tmp_path / "zero.tlog"
+    zero.write_bytes(b"")
+    line = one_line(run_view(quadsitl_bin, "view", zero, "--port", free_tcp_port()))
+    assert str(zero) in line, line
+
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        line = one_line(run_view(quadsitl_bin, "view", flown_log, "--port", port))
+        assert f"127.0.0.1:{port}" in line and "in use" in line, line
+
+
+def test_sitl_view_on_a_port_in_use_is_refused_before_anything_starts(
+        quadsitl_bin, alloc_instance, tmp_path):
+    instance = alloc_instance()
+    with socket.socket() as taken:
+        # SO_REUSEADDR as the view's own listener has: a port left in TIME_WAIT by an
+        # earlier test binds, a listening one does not.
+        taken.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        taken.bind(("127.0.0.1", VIEW_BASE_PORT + instance))
+        taken.listen()
+        out = run_view(quadsitl_bin, "sitl", "--instance", instance, "--speed", "max",
+                       "--params", tmp_path / "p.toml", "--view")
+    line = one_line(out)
+    assert f"127.0.0.1:{VIEW_BASE_PORT + instance}" in line and "in use" in line, line
+    # `--view PORT` without the `=` is not a port: the value is refused as an argument.
+    out = run_view(quadsitl_bin, "sitl", "--instance", instance, "--view", "8123")
+    assert out.returncode == 2, out
