@@ -111,9 +111,10 @@ def png_colours(data: bytes) -> int:
     return len(colours)
 
 
-def save_screenshot(browser, tmp_path, name: str):
+def save_screenshot(browser, tmp_path, name: str, for_readme: bool = False):
     """The page as rendered, checked to be a real picture of the page's size with many
-    colours (the 3-D scene drawn, not a blank), copied to $QUADSITL_VIEW_SCREENSHOT when set."""
+    colours (the 3-D scene drawn, not a blank); the README's one is also copied to
+    $QUADSITL_VIEW_SCREENSHOT when that is set."""
     path = tmp_path / name
     browser.screenshot(path)
     data = path.read_bytes()
@@ -122,7 +123,7 @@ def save_screenshot(browser, tmp_path, name: str):
     colours = png_colours(data)
     print(f"screenshot {name}: {width}x{height}, {colours} colours, {len(data)} bytes")
     assert colours > 50, f"the screenshot has only {colours} colours: nothing drawn"
-    if os.environ.get(SCREENSHOT_ENV):
+    if for_readme and os.environ.get(SCREENSHOT_ENV):
         shutil.copyfile(path, os.environ[SCREENSHOT_ENV])
     return path
 
@@ -238,6 +239,8 @@ def test_replay_plays_to_the_last_frame_and_jumps_to_events(
     event_t = float(picked.split(" s")[0])
     assert abs(at_event["replay"]["t_s"] - event_t) < 0.05, (picked, at_event["replay"])
     assert vehicle_of(at_event)["t_s"] <= event_t + 1e-6
+    assert -vehicle_of(at_event)["ned_m"][2] > 5.0, "the mission flies at 10 m"
+    save_screenshot(browser, tmp_path, "replay-rtl.png", for_readme=True)
 
     # Play from the start at 64x through the controls; it stops on the last frame.
     browser.evaluate(

@@ -16,8 +16,9 @@ const TEXTS_SHOWN = 12;
 // The chase camera's distance behind the vehicle and height above it, in vehicle spans.
 const CHASE_DISTANCE_SPANS = 14;
 const CHASE_HEIGHT_SPANS = 5;
-// The camera follows height only beyond this, so a climb shows as a climb on screen.
-const HEIGHT_DEADBAND_M = 1.5;
+// The camera follows height only beyond this many spans, so a climb shows as a climb on
+// screen and the vehicle stays in view (the chase distance sees about ±6 spans).
+const HEIGHT_DEADBAND_SPANS = 3;
 
 const container = document.getElementById('scene');
 const statusBox = document.getElementById('status');
@@ -148,8 +149,8 @@ function placeCamera() {
   if (!cameraPlaced) { cameraTarget.copy(p); cameraPlaced = true; }
   cameraTarget.x = p.x;
   cameraTarget.z = p.z;
-  if (p.y > cameraTarget.y + HEIGHT_DEADBAND_M) cameraTarget.y = p.y - HEIGHT_DEADBAND_M;
-  if (p.y < cameraTarget.y - HEIGHT_DEADBAND_M) cameraTarget.y = p.y + HEIGHT_DEADBAND_M;
+  const band = HEIGHT_DEADBAND_SPANS * v.span;
+  cameraTarget.y = Math.max(p.y - band, Math.min(p.y + band, cameraTarget.y));
   const yaw = yawOf(v.sample.attitude);
   const forward = toWorld([Math.cos(yaw), Math.sin(yaw), 0]);
   camera.position.copy(cameraTarget).addScaledVector(forward, -CHASE_DISTANCE_SPANS * v.span);
