@@ -17,10 +17,12 @@ mod campaign;
 mod client;
 mod cpu;
 mod in_process;
+mod page;
 mod report;
 mod two_process;
 
 use crate::cli::BenchArgs;
+use two_process::Extra;
 
 /// Runs the benchmark; returns the exit code.
 pub fn run(args: &BenchArgs) -> i32 {
@@ -48,15 +50,23 @@ pub fn run(args: &BenchArgs) -> i32 {
          default telemetry on the GCS and API links, both drained by the bench's client",
         args.instance
     );
-    let (two, logged) = if args.log {
-        println!("each flight without logs, then with --log, alternately");
-        match paired_tables(runs, &exe, args) {
-            Ok((two, logged)) => (two, Some(logged)),
+    let extra = match (args.log, args.view) {
+        (true, _) => Extra::Log,
+        (false, true) => Extra::View,
+        (false, false) => Extra::None,
+    };
+    let (two, with_extra) = if extra != Extra::None {
+        println!(
+            "each flight without, then with {}, alternately",
+            extra.label()
+        );
+        match paired_tables(runs, &exe, args, extra) {
+            Ok((two, other)) => (two, Some(other)),
             Err(e) => return failed(e),
         }
     } else {
         match table(runs, "two-process", || {
-            two_process::fly_once(&exe, args, false)
+            two_process::fly_once(&exe, args, Extra::None)
         }) {
             Ok(medians) => (medians, None),
             Err(e) => return failed(e),
@@ -72,34 +82,36 @@ pub fn run(args: &BenchArgs) -> i32 {
         Err(e) => return failed(e),
     };
     report::summary(runs, &two, &one);
-    if let Some(logged) = logged {
-        report::logging(runs, &two, &logged);
+    if let Some(other) = with_extra {
+        report::extra_cost(runs, extra.label(), &two, &other);
     }
     0
 }
 
-/// The two-process flights without and with `--log`, alternately (so a machine's drift
-/// touches both alike): both tables, then both medians.
+/// The two-process flights without and with `extra` (`--log` or `--view`), alternately (so
+/// a machine's drift touches both alike): both tables, then both medians.
 fn paired_tables(
     runs: u32,
     exe: &std::path::Path,
     args: &BenchArgs,
+    extra: Extra,
 ) -> Result<(report::Medians, report::Medians), String> {
-    let (mut plain, mut logged) = (Vec::new(), Vec::new());
+    let (mut plain, mut other) = (Vec::new(), Vec::new());
     report::header::<two_process::Run>();
     for k in 1..=runs {
-        for (log, flown, label) in [(false, &mut plain, "plain"), (true, &mut logged, "--log")] {
-            let run = two_process::fly_once(exe, args, log)
+        for (with, flown) in [(Extra::None, &mut plain), (extra, &mut other)] {
+            let label = with.label();
+            let run = two_process::fly_once(exe, args, with)
                 .map_err(|e| format!("two-process {label} run {k}: {e}"))?;
             report::row(&format!("{k} {label}"), &run);
             flown.push(run);
         }
     }
-    print!("without logs: ");
+    print!("without:      ");
     let plain = report::medians(&plain);
-    print!("with --log:   ");
-    let logged = report::medians(&logged);
-    Ok((plain, logged))
+    print!("with {:<8} ", format!("{}:", extra.label()));
+    let other = report::medians(&other);
+    Ok((plain, other))
 }
 
 /// Flies `runs` flights with `fly`, printing the table of `kind` row by row, then the

@@ -346,6 +346,11 @@ pub struct BenchArgs {
     /// kinds alternately, and report what logging costs.
     #[arg(long)]
     pub log: bool,
+    /// Also fly each two-process flight with the live view served (as `sitl --view` serves
+    /// it) and a page's WebSocket connected, the two kinds alternately, and report what the
+    /// view costs.
+    #[arg(long, conflicts_with = "log")]
+    pub view: bool,
     /// Instead of the flights: the Monte Carlo hover campaign (20 s trials started in the
     /// air, default sensors and dispersion, all cores), `--runs` times; wall time, CPU per
     /// simulated second and parallel efficiency.

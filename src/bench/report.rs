@@ -234,29 +234,30 @@ pub fn summary(runs: u32, two: &Medians, one: &Medians) {
     );
 }
 
-/// Logging's cost: the two-process CPU with `--log` against without, and the target.
-pub fn logging(runs: u32, plain: &Medians, logged: &Medians) {
-    let extra = logged.cpu_ms / plain.cpu_ms - 1.0;
+/// What `--log` or `--view` costs: the two-process CPU with it against without, and the
+/// target; and the bench's own process (where a view is served) beside it.
+pub fn extra_cost(runs: u32, label: &str, plain: &Medians, other: &Medians) {
+    let extra = other.cpu_ms / plain.cpu_ms - 1.0;
     println!(
-        "CPU per simulated second with --log (median of {runs}): {:.2} ms against {:.2} ms \
+        "CPU per simulated second with {label} (median of {runs}): {:.2} ms against {:.2} ms \
          without, {:+.1} % — target ≤ +{:.0} %: {}",
-        logged.cpu_ms,
+        other.cpu_ms,
         plain.cpu_ms,
         extra * 100.0,
-        LOG_COST_TARGET * 100.0,
-        if extra <= LOG_COST_TARGET {
+        EXTRA_COST_TARGET * 100.0,
+        if extra <= EXTRA_COST_TARGET {
             "met"
         } else {
             "missed"
         }
     );
-    if let Some(split) = split_line(logged) {
-        println!("  with --log: {}", split.trim_start());
+    if let Some(split) = split_line(other) {
+        println!("  with {label}: {}", split.trim_start());
     }
 }
 
-/// What logging may add to the two-process CPU per simulated second.
-const LOG_COST_TARGET: f64 = 0.05;
+/// What logging or a view may add to the two-process CPU per simulated second.
+const EXTRA_COST_TARGET: f64 = 0.05;
 
 /// "  split of the median flight (per simulated second): plant P ms + autopilot A ms = T ms;
 /// …", or nothing for a flight in one process.

@@ -70,14 +70,42 @@ impl Processes for Pair {
     }
 }
 
+/// What a flight runs with besides the SITL itself.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Extra {
+    None,
+    /// `--log` into a temporary directory (removed after).
+    Log,
+    /// The live view served by the bench, as `sitl --view` serves it, with a page's
+    /// WebSocket connected and read.
+    View,
+}
+
+impl Extra {
+    /// As the tables label it.
+    pub fn label(self) -> &'static str {
+        match self {
+            Extra::None => "plain",
+            Extra::Log => "--log",
+            Extra::View => "--view",
+        }
+    }
+}
+
 /// Flies one flight of the bench's airframe on its instance with `exe` as the two children,
-/// with `--log` into a temporary directory (removed after) when `log`.
-pub fn fly_once(exe: &Path, bench: &BenchArgs, log: bool) -> Result<Run, String> {
+/// with `extra`.
+pub fn fly_once(exe: &Path, bench: &BenchArgs, extra: Extra) -> Result<Run, String> {
     let params = params_path(bench.instance);
-    let log_dir = log.then(|| params.with_extension("logs"));
+    let log_dir = (extra == Extra::Log).then(|| params.with_extension("logs"));
     // A parameter file left by an earlier run would change the vehicle.
     let _ = std::fs::remove_file(&params);
-    let result = fly_with_params(exe, bench, &params, log_dir.as_deref());
+    let result = fly_with_params(
+        exe,
+        bench,
+        &params,
+        log_dir.as_deref(),
+        extra == Extra::View,
+    );
     let _ = std::fs::remove_file(&params);
     if let Some(dir) = &log_dir {
         let _ = std::fs::remove_dir_all(dir);
@@ -90,6 +118,7 @@ fn fly_with_params(
     bench: &BenchArgs,
     params: &Path,
     log_dir: Option<&Path>,
+    view: bool,
 ) -> Result<Run, String> {
     let hold_s = bench.hold_s;
     // Bound before the autopilot starts, so its first telemetry already arrives.
@@ -97,6 +126,15 @@ fn fly_with_params(
     let mut args = sitl_args(bench.instance, gcs_sink, params, &bench.airframe)?;
     args.links.stream_budget = bench.stream_budget;
     args.links.log = log_dir.map(Path::to_path_buf);
+    // The view and its page live as long as the flight (dropped after the children).
+    let view = match view {
+        true => {
+            let (view, page) = view_with_page(&args)?;
+            args.view_link = Some(view.link_addr());
+            Some((view, page))
+        }
+        false => None,
+    };
     // As `quadsitl sitl --speed max` runs them: both children on one CPU.
     let mut pair = Pair::start_plant(exe, &args)?;
     // `pair` is killed on every way out of here (Child's Drop kills too); SIGKILL by PID:
@@ -108,7 +146,30 @@ fn fly_with_params(
         client::fly(&mut ends, &mut pair, hold_s, deadline)
     })();
     pair.kill();
+    // A view whose page heard nothing measured nothing.
+    if let Some((_, page)) = &view
+        && result.is_ok()
+        && page.received_bytes() == 0
+    {
+        return Err("the view's page received no update during the flight".into());
+    }
     result.map(|f| Run::from_flown(&f))
+}
+
+/// The live view on an ephemeral port and a page's WebSocket reading it.
+fn view_with_page(
+    args: &SitlArgs,
+) -> Result<(crate::view::live::LiveView, super::page::Page), String> {
+    let airframe = airframe::resolve(&args.plant.airframe).map_err(|e| e.to_string())?;
+    let any_port = SocketAddr::from(([127, 0, 0, 1], 0));
+    let view = crate::view::live::LiveView::start(
+        any_port,
+        args.plant.instance,
+        &airframe.airframe,
+        args.plant.home.0,
+    )?;
+    let page = super::page::Page::connect(view.addr())?;
+    Ok((view, page))
 }
 
 /// The options `quadsitl sitl --speed max --instance I --airframe A` runs with, the GCS

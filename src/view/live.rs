@@ -106,6 +106,11 @@ impl LiveView {
         self.link
     }
 
+    /// Where the page is served.
+    pub fn addr(&self) -> SocketAddr {
+        self.server.addr()
+    }
+
     /// The page's address.
     pub fn url(&self) -> String {
         self.server.url()
