@@ -231,6 +231,10 @@ pub struct FlyArgs {
     /// `sitl --log` does.
     #[arg(long, value_name = "DIR")]
     pub log: Option<PathBuf>,
+    /// Serve the live 3-D view of the flight, with the plan's path, as `sitl --view` does:
+    /// `--view` on port 8600+I, `--view=PORT` on PORT (two processes only).
+    #[arg(long, value_name = "PORT", num_args = 0..=1, require_equals = true)]
+    pub view: Option<Option<u16>>,
 }
 
 /// `quadsitl montecarlo [merge]`.

@@ -125,6 +125,24 @@ pub fn plant_args(args: &FlyArgs, home: Geodetic) -> PlantArgs {
     p
 }
 
+/// The live view of the flight on `port` (default 8600+I), the planned path drawn.
+fn start_view(flight: &Flight, port: Option<u16>) -> Result<crate::view::live::LiveView, String> {
+    let port = port.unwrap_or(crate::view::BASE_PORT + flight.instance);
+    let addr = std::net::SocketAddr::from(([127, 0, 0, 1], port));
+    let view = crate::view::live::LiveView::start(
+        addr,
+        flight.instance,
+        &flight.autopilot_airframe,
+        flight.home,
+    )?;
+    view.feed().set_mission(viewer::Mission {
+        waypoints_ned_m: flight.planned.iter().map(|p| p.ned_m.into()).collect(),
+        ..viewer::Mission::default()
+    });
+    tracing::info!(target: "quadsitl", "view: {}", view.url());
+    Ok(view)
+}
+
 /// The plan in `path`, checked (its warnings printed), or the located error.
 fn load_plan(path: &std::path::Path) -> Result<Plan, String> {
     let (plan, warnings) = missions::read_file(path).map_err(|e| e.to_string())?;
@@ -139,11 +157,23 @@ pub fn fly_plan(args: &FlyArgs, plan: Plan) -> Result<Report, (i32, String)> {
     let flight = prepare(args, plan).map_err(|e| (EXIT_BAD_INPUT, e))?;
     let plant_args = plant_args(args, flight.home);
     if args.in_process {
+        if args.view.is_some() {
+            return Err((
+                EXIT_BAD_INPUT,
+                "--view shows the two-process flight: leave out --in-process".into(),
+            ));
+        }
         let (plant, opts) =
             crate::plant_cmd::build(&plant_args).map_err(|e| (EXIT_BAD_INPUT, e))?;
         return Ok(in_process::fly(&flight, plant, opts.frame_period_us));
     }
-    two_process::fly(&flight, plant_args).map_err(|f| match f {
+    // The view first: a port in use is refused before anything starts.
+    let view = match args.view {
+        Some(port) => Some(start_view(&flight, port).map_err(|e| (EXIT_BAD_INPUT, e))?),
+        None => None,
+    };
+    let view_link = view.as_ref().map(crate::view::live::LiveView::link_addr);
+    two_process::fly(&flight, plant_args, view_link).map_err(|f| match f {
         two_process::Failed::NoSitl(e) => (EXIT_NO_SITL, format!("the SITL did not start: {e}")),
         two_process::Failed::Flight(e) => (EXIT_NOT_COMPLETED, e),
     })

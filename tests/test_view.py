@@ -288,6 +288,68 @@ def ws_send(s: socket.socket, payload: bytes, opcode: int = 1):
     s.sendall(bytes([0x80 | opcode, 0x80 | len(payload)]) + mask + masked)
 
 
+def ws_recv(s: socket.socket) -> tuple[int, bytes]:
+    """One frame from the server (unmasked): its opcode and payload."""
+    def exactly(n: int) -> bytes:
+        out = b""
+        while len(out) < n:
+            chunk = s.recv(n - len(out))
+            assert chunk, "the view closed the WebSocket"
+            out += chunk
+        return out
+    first, second = exactly(2)
+    n = second & 0x7F
+    if n == 126:
+        n = struct.unpack(">H", exactly(2))[0]
+    elif n == 127:
+        n = struct.unpack(">Q", exactly(8))[0]
+    return first & 0x0F, exactly(n)
+
+
+def test_fly_view_streams_the_flight_and_its_planned_path(
+        quadsitl_bin, repo_root, launch, alloc_instance):
+    instance = alloc_instance()
+    port = free_tcp_port()
+    fly = launch([quadsitl_bin, "fly", repo_root / "missions/examples/square.plan",
+                  "--instance", instance, f"--view={port}"], name="fly")
+    wait_view(port, timeout_s=20)
+    s = ws_connect(port)
+    s.settimeout(10)
+    vehicles, waypoints, highest_m, updates, modes = None, None, 0.0, 0, set()
+    while fly.alive() or updates == 0:
+        try:
+            opcode, payload = ws_recv(s)
+        except (AssertionError, OSError):
+            break
+        if opcode != 1:
+            continue
+        u = json.loads(payload)
+        updates += 1
+        vehicles = u.get("vehicles", vehicles)
+        if "mission" in u:
+            waypoints = u["mission"]["waypoints_ned_m"]
+        for sample in u["samples"]:
+            highest_m = max(highest_m, -sample["position_ned_m"][2])
+            modes.add(sample["mode"])
+    s.close()
+    print(f"fly --view: {updates} updates, highest {highest_m:.1f} m, modes {sorted(modes)}, "
+          f"{len(waypoints or [])} planned points")
+    assert fly.popen.wait(120) == 0, fly.stderr()
+    assert vehicles and vehicles[0]["system_id"] == instance + 1
+    assert len(vehicles[0]["rotors"]) == 4
+    assert waypoints and len(waypoints) >= 4, waypoints
+    # The square is flown at 10 m: the plant's truth reached the page in flight.
+    assert highest_m > 8.0, highest_m
+    assert "AUTO.MISSION" in modes, modes
+
+
+def test_fly_in_process_has_no_view(quadsitl_bin, repo_root):
+    out = run_view(quadsitl_bin, "fly", repo_root / "missions/examples/square.plan",
+                   "--in-process", "--view")
+    line = one_line(out)
+    assert "--view" in line and "--in-process" in line, line
+
+
 def test_junk_on_the_websocket_is_ignored_and_counted(quadsitl_bin, launch, flown_log):
     port = free_tcp_port()
     launch([quadsitl_bin, "view", flown_log, "--port", port], name="view")

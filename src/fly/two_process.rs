@@ -47,8 +47,13 @@ pub enum Failed {
     Flight(String),
 }
 
-/// Flies `flight` over the two processes `plant_args` describes; the report, or why not.
-pub fn fly(flight: &Flight, plant_args: PlantArgs) -> Result<Report, Failed> {
+/// Flies `flight` over the two processes `plant_args` describes (the autopilot's view
+/// telemetry to `view_link`, when a view is served); the report, or why not.
+pub fn fly(
+    flight: &Flight,
+    plant_args: PlantArgs,
+    view_link: Option<SocketAddr>,
+) -> Result<Report, Failed> {
     let exe = std::env::current_exe()
         .map_err(|e| Failed::NoSitl(format!("cannot find this executable: {e}")))?;
     let params = std::env::temp_dir().join(format!(
@@ -59,6 +64,7 @@ pub fn fly(flight: &Flight, plant_args: PlantArgs) -> Result<Report, Failed> {
     let _ = std::fs::remove_file(&params);
     let mut args = sitl_args(plant_args, params.clone())?;
     args.links.log = flight.log.clone();
+    args.view_link = view_link;
     let result = run(flight, &exe, &args);
     let _ = std::fs::remove_file(&params);
     result

@@ -28,9 +28,12 @@ use crate::ports;
 
 /// The truth's period, simulated µs: 25 Hz of simulated time, the replay's rate too.
 pub const TRUTH_INTERVAL_US: u64 = 40_000;
-/// The truth is asked again after this much wall-clock silence (a plant starting, or
-/// restarted, knows no stream yet).
-const ASK_AGAIN: Duration = Duration::from_secs(1);
+/// The truth counts as missing after this much wall-clock silence (a plant starting, or
+/// restarted, knows no stream yet)…
+const TRUTH_SILENCE: Duration = Duration::from_secs(1);
+/// …and is asked for this often while it is: at `--speed max` a whole flight may take a
+/// second or two.
+const ASK_AGAIN: Duration = Duration::from_millis(100);
 /// How long one wait on the socket blocks, so a stop is seen soon.
 const POLL: Duration = Duration::from_millis(50);
 /// This listener's MAVLink identity: a ground-station-like peer (MAV_COMP_ID_MISSIONPLANNER).
@@ -40,6 +43,7 @@ const COMPONENT_ID: u8 = 190;
 /// A running live view: the server, and the thread feeding it.
 pub struct LiveView {
     server: ViewServer,
+    feed: LiveFeed,
     link: SocketAddr,
     stop: Arc<AtomicBool>,
     thread: Option<std::thread::JoinHandle<()>>,
@@ -68,7 +72,7 @@ impl LiveView {
         let stop = Arc::new(AtomicBool::new(false));
         let mut listener = Listener {
             socket,
-            feed,
+            feed: feed.clone(),
             plant: SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), ports::hil_port(instance)),
             home,
             channels: super::rotor_channels(airframe),
@@ -95,6 +99,7 @@ impl LiveView {
             .map_err(|e| format!("the view cannot start its thread: {e}"))?;
         Ok(LiveView {
             server,
+            feed,
             link,
             stop,
             thread: Some(thread),
@@ -104,6 +109,11 @@ impl LiveView {
     /// Where the autopilot sends its view telemetry (`--view-link`).
     pub fn link_addr(&self) -> SocketAddr {
         self.link
+    }
+
+    /// The state the page shows (a caller adds what it knows, e.g. the mission).
+    pub fn feed(&self) -> &LiveFeed {
+        &self.feed
     }
 
     /// Where the page is served.
@@ -165,7 +175,7 @@ impl Listener {
     /// SET_MESSAGE_INTERVAL for the truth and the ESCs, while the truth does not come.
     fn ask_for_truth(&mut self) {
         let now = Instant::now();
-        let quiet = self.truth_heard.is_none_or(|t| now - t > ASK_AGAIN);
+        let quiet = self.truth_heard.is_none_or(|t| now - t > TRUTH_SILENCE);
         if !quiet || self.asked.is_some_and(|t| now - t < ASK_AGAIN) {
             return;
         }
