@@ -376,6 +376,10 @@ pub struct SitlArgs {
     /// needed, so a file name after `--view` is never taken for a port). It binds `--bind`.
     #[arg(long, value_name = "PORT", num_args = 0..=1, require_equals = true)]
     pub view: Option<Option<u16>>,
+    /// Show this vehicle on the live view another `sitl --view` serves on PORT (one page for
+    /// several instances, each labelled with its system id).
+    #[arg(long, value_name = "PORT", conflicts_with = "view")]
+    pub view_join: Option<u16>,
     /// Where the autopilot's view telemetry goes: set by the launcher when it serves a view.
     #[arg(skip)]
     pub view_link: Option<std::net::SocketAddr>,

@@ -135,7 +135,7 @@ fn start_view(flight: &Flight, port: Option<u16>) -> Result<crate::view::live::L
         &flight.autopilot_airframe,
         flight.home,
     )?;
-    view.feed().set_mission(viewer::Mission {
+    view.set_mission(viewer::Mission {
         waypoints_ned_m: flight.planned.iter().map(|p| p.ned_m.into()).collect(),
         ..viewer::Mission::default()
     });

@@ -113,16 +113,23 @@ pub fn run(args: &SitlArgs) -> i32 {
     }
 }
 
-/// The live view `--view` asks for, serving before the children start.
+/// The live view `--view` asks for (serving before the children start), or the one
+/// `--view-join` joins.
 fn start_view(args: &SitlArgs) -> Result<Option<LiveView>, String> {
-    let Some(port) = args.view else {
-        return Ok(None);
-    };
     let p = &args.plant;
-    let port = port.unwrap_or(crate::view::BASE_PORT + p.instance);
+    let (port, join) = match (args.view, args.view_join) {
+        (Some(port), _) => (port.unwrap_or(crate::view::BASE_PORT + p.instance), false),
+        (None, Some(port)) => (port, true),
+        (None, None) => return Ok(None),
+    };
     let airframe = airframe::resolve(&p.airframe).map_err(|e| e.to_string())?;
     let addr = std::net::SocketAddr::new(args.links.bind, port);
-    LiveView::start(addr, p.instance, &airframe.airframe, p.home.0).map(Some)
+    let view = if join {
+        LiveView::join(addr, p.instance, &airframe.airframe, p.home.0)
+    } else {
+        LiveView::start(addr, p.instance, &airframe.airframe, p.home.0)
+    };
+    view.map(Some)
 }
 
 /// Refuses a bad `--fault` before the plant starts (the plant would refuse it too, but as a

@@ -2,6 +2,7 @@
 //! logs ([`replay`]), `sitl --view` shows the running vehicle ([`live`]). Here only the
 //! project's own types are turned into the viewer's.
 
+pub mod join;
 pub mod live;
 pub mod log_scene;
 pub mod replay;

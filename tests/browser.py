@@ -61,7 +61,7 @@ class Browser:
                 [path, *CHROMIUM_FLAGS, f"--window-size={width},{height}",
                  f"--user-data-dir={self.profile}", "about:blank"],
                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=err,
-                close_fds=False, preexec_fn=child_fds)
+                close_fds=False, preexec_fn=child_fds, start_new_session=True)
         os.close(to_browser_r)
         os.close(from_browser_w)
         self.pid = self.popen.pid
@@ -149,17 +149,48 @@ class Browser:
             f.write(base64.b64decode(data))
 
     def close(self):
-        """Stops the browser by PID (SIGTERM, then SIGKILL) and removes its profile."""
+        """Stops the browser: Browser.close over the pipe, then by PID (SIGTERM, then
+        SIGKILL to its process group, the renderer and GPU processes it started), and
+        removes its profile. On this project's CI VM a browser that showed a live page
+        sometimes leaves a thread in uninterruptible sleep (D, in the kernel's
+        __flush_work) after SIGKILL: it is killed but not yet reaped, which is said, not
+        waited for."""
         if self.popen.poll() is None:
-            os.kill(self.pid, signal.SIGTERM)
             try:
-                self.popen.wait(5)
+                self._next_id += 1
+                self._send({"id": self._next_id, "method": "Browser.close"})
+            except OSError:
+                pass
+            try:
+                self.popen.wait(3)
             except subprocess.TimeoutExpired:
-                os.kill(self.pid, signal.SIGKILL)
-                self.popen.wait(5)
+                os.killpg(self.pid, signal.SIGTERM)
+                try:
+                    self.popen.wait(2)
+                except subprocess.TimeoutExpired:
+                    os.killpg(self.pid, signal.SIGKILL)
+                    try:
+                        self.popen.wait(10)
+                    except subprocess.TimeoutExpired:
+                        print(f"chromium (pid {self.pid}) was sent SIGKILL and is not reaped "
+                              f"yet: {_state(self.pid)}")
         for fd in (self._to_browser, self._from_browser):
             try:
                 os.close(fd)
             except OSError:
                 pass
         shutil.rmtree(self.profile, ignore_errors=True)
+
+
+def _state(pid: int) -> str:
+    """Each thread's state and kernel wait channel, from /proc."""
+    out = []
+    for task in sorted(os.listdir(f"/proc/{pid}/task")):
+        try:
+            with open(f"/proc/{pid}/task/{task}/stat") as f:
+                state = f.read().rsplit(")", 1)[1].split()[0]
+            with open(f"/proc/{pid}/task/{task}/wchan") as f:
+                out.append(f"{task} {state} {f.read() or '-'}")
+        except OSError:
+            pass
+    return ", ".join(out)

@@ -13,6 +13,7 @@ import socket
 import struct
 import subprocess
 import time
+import urllib.error
 import urllib.request
 import zlib
 
@@ -341,6 +342,38 @@ def test_fly_view_streams_the_flight_and_its_planned_path(
     # The square is flown at 10 m: the plant's truth reached the page in flight.
     assert highest_m > 8.0, highest_m
     assert "AUTO.MISSION" in modes, modes
+
+
+def test_two_instances_share_one_page_through_view_join(start_sitl, browser):
+    host = start_sitl("--view")
+    port = VIEW_BASE_PORT + host.instance
+    guest = start_sitl(f"--view-join={port}")
+    assert wait_view(port)["kind"] == "live"
+    browser.goto(f"http://127.0.0.1:{port}/")
+    both = browser.wait_for(
+        "(() => { const p = window.quadsitlView?.probe();"
+        " return p && p.vehicles.length === 2 && p.vehicles.every(v => v.t_s > 0) && p; })()",
+        20, "both vehicles drawn with their plant's truth")
+    ids = sorted(v["system_id"] for v in both["vehicles"])
+    assert ids == sorted([host.system_id, guest.system_id]), ids
+    labels = browser.evaluate("[...document.querySelectorAll('.label')].map(l => l.textContent)")
+    assert any(f"sys {guest.system_id} " in t for t in labels), labels
+    # A post that is not a vehicle's state is refused and counted; the page goes on.
+    request = urllib.request.Request(f"http://127.0.0.1:{port}/publish", data=b"{junk",
+                                     method="POST")
+    with pytest.raises(urllib.error.HTTPError) as refused:
+        urllib.request.urlopen(request, timeout=5)
+    assert refused.value.code == 400
+    assert get_json(f"http://127.0.0.1:{port}/stats.json")["junk"] == 1
+    assert guest.proc.alive() and host.proc.alive()
+
+
+def test_view_join_without_a_view_there_is_refused(quadsitl_bin, alloc_instance, tmp_path):
+    instance = alloc_instance()
+    out = run_view(quadsitl_bin, "sitl", "--instance", instance, "--params",
+                   tmp_path / "p.toml", f"--view-join={free_tcp_port()}")
+    line = one_line(out)
+    assert "--view-join" in line and "no view answers" in line, line
 
 
 def test_fly_in_process_has_no_view(quadsitl_bin, repo_root):

@@ -168,7 +168,10 @@ fn view_with_page(
         &airframe.airframe,
         args.plant.home.0,
     )?;
-    let page = super::page::Page::connect(view.addr())?;
+    let addr = view
+        .addr()
+        .ok_or("internal: the bench's view serves no page")?;
+    let page = super::page::Page::connect(addr)?;
     Ok((view, page))
 }
 

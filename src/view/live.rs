@@ -23,6 +23,7 @@ use mavlink_io::units::{deg_from_e7, m_from_mm};
 use mavlink_io::{Message, Sequencer, UdpLink, command_long};
 use viewer::{Content, Event, EventKind, LiveFeed, Sample, ViewServer};
 
+use super::join::Poster;
 use crate::mavlink_client::TextChunks;
 use crate::ports;
 
@@ -40,10 +41,41 @@ const POLL: Duration = Duration::from_millis(50);
 const SYSTEM_ID: u8 = 255;
 const COMPONENT_ID: u8 = 190;
 
-/// A running live view: the server, and the thread feeding it.
+/// Where the vehicle's state goes.
+enum Target {
+    /// This launcher's own page.
+    Local(LiveFeed),
+    /// Another launcher's (`--view-join`).
+    Remote(Box<Poster>),
+}
+
+impl Target {
+    fn publish(&mut self, sample: &Sample) {
+        match self {
+            Target::Local(feed) => feed.publish(sample.clone()),
+            Target::Remote(poster) => poster.sample(sample.clone()),
+        }
+    }
+
+    fn event(&mut self, event: Event) {
+        match self {
+            Target::Local(feed) => feed.event(event),
+            Target::Remote(poster) => poster.event(event),
+        }
+    }
+
+    fn flush(&mut self) {
+        if let Target::Remote(poster) = self {
+            poster.flush();
+        }
+    }
+}
+
+/// A running live view: the server (or the view joined), and the thread feeding it.
 pub struct LiveView {
-    server: ViewServer,
-    feed: LiveFeed,
+    /// None when this launcher joined another's view.
+    server: Option<(ViewServer, LiveFeed)>,
+    url: String,
     link: SocketAddr,
     stop: Arc<AtomicBool>,
     thread: Option<std::thread::JoinHandle<()>>,
@@ -59,10 +91,43 @@ impl LiveView {
         home: Geodetic,
     ) -> Result<LiveView, String> {
         let feed = LiveFeed::new();
-        let system_id = ports::system_id(instance);
-        feed.add_vehicle(super::vehicle_model(system_id, airframe));
+        feed.add_vehicle(super::vehicle_model(ports::system_id(instance), airframe));
         let server =
             ViewServer::start(addr, Content::Live(feed.clone())).map_err(|e| e.to_string())?;
+        let url = server.url();
+        let target = Target::Local(feed.clone());
+        LiveView::listen(Some((server, feed)), url, target, instance, airframe, home)
+    }
+
+    /// Shows vehicle `instance` on the live view another launcher serves at `host`.
+    pub fn join(
+        host: SocketAddr,
+        instance: u16,
+        airframe: &airframe::Airframe,
+        home: Geodetic,
+    ) -> Result<LiveView, String> {
+        let model = super::vehicle_model(ports::system_id(instance), airframe);
+        let poster = Poster::connect(host, model)?;
+        let url = format!("http://{host}/");
+        LiveView::listen(
+            None,
+            url,
+            Target::Remote(Box::new(poster)),
+            instance,
+            airframe,
+            home,
+        )
+    }
+
+    fn listen(
+        server: Option<(ViewServer, LiveFeed)>,
+        url: String,
+        target: Target,
+        instance: u16,
+        airframe: &airframe::Airframe,
+        home: Geodetic,
+    ) -> Result<LiveView, String> {
+        let system_id = ports::system_id(instance);
         let local = SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), 0);
         let socket = UdpLink::bind(local, Sequencer::new(SYSTEM_ID, COMPONENT_ID))
             .map_err(|e| format!("the view's telemetry socket: {e}"))?;
@@ -72,7 +137,7 @@ impl LiveView {
         let stop = Arc::new(AtomicBool::new(false));
         let mut listener = Listener {
             socket,
-            feed: feed.clone(),
+            target,
             plant: SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), ports::hil_port(instance)),
             home,
             channels: super::rotor_channels(airframe),
@@ -99,7 +164,7 @@ impl LiveView {
             .map_err(|e| format!("the view cannot start its thread: {e}"))?;
         Ok(LiveView {
             server,
-            feed,
+            url,
             link,
             stop,
             thread: Some(thread),
@@ -111,19 +176,21 @@ impl LiveView {
         self.link
     }
 
-    /// The state the page shows (a caller adds what it knows, e.g. the mission).
-    pub fn feed(&self) -> &LiveFeed {
-        &self.feed
+    /// The mission the page draws (a joined view keeps its own).
+    pub fn set_mission(&self, mission: viewer::Mission) {
+        if let Some((_, feed)) = &self.server {
+            feed.set_mission(mission);
+        }
     }
 
-    /// Where the page is served.
-    pub fn addr(&self) -> SocketAddr {
-        self.server.addr()
+    /// Where the page is served (None for a joined view).
+    pub fn addr(&self) -> Option<SocketAddr> {
+        self.server.as_ref().map(|(s, _)| s.addr())
     }
 
     /// The page's address.
-    pub fn url(&self) -> String {
-        self.server.url()
+    pub fn url(&self) -> &str {
+        &self.url
     }
 }
 
@@ -138,7 +205,7 @@ impl Drop for LiveView {
 
 struct Listener {
     socket: UdpLink,
-    feed: LiveFeed,
+    target: Target,
     plant: SocketAddr,
     home: Geodetic,
     /// Each rotor's HIL channel, in the page's rotor order.
@@ -169,6 +236,7 @@ impl Listener {
             for (from, msg) in heard.drain(..) {
                 self.on_message(from, msg);
             }
+            self.target.flush();
         }
     }
 
@@ -239,7 +307,7 @@ impl Listener {
         for (failed, &channel) in self.sample.rotor_failed.iter_mut().zip(&self.channels) {
             *failed = armed && self.rpm.get(channel) == Some(&0);
         }
-        self.feed.publish(self.sample.clone());
+        self.target.publish(&self.sample);
     }
 
     fn on_escs(&mut self, e: &ESC_STATUS_DATA) {
@@ -279,12 +347,13 @@ impl Listener {
         self.sample.failsafe = failsafe;
     }
 
-    fn event(&self, kind: EventKind, text: String) {
-        self.feed.event(Event {
+    fn event(&mut self, kind: EventKind, text: String) {
+        let event = Event {
             t_s: self.sample.t_s,
             system_id: self.sample.system_id,
             kind,
             text,
-        });
+        };
+        self.target.event(event);
     }
 }

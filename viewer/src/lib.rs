@@ -15,5 +15,7 @@ pub mod scene;
 pub mod server;
 
 pub use live::LiveFeed;
-pub use scene::{Event, EventKind, Mission, RotorModel, Sample, Scene, Track, VehicleModel};
+pub use scene::{
+    Event, EventKind, Mission, Publish, RotorModel, Sample, Scene, Track, VehicleModel,
+};
 pub use server::{Content, ViewError, ViewServer};

@@ -64,6 +64,19 @@ impl LiveFeed {
         s.version += 1;
     }
 
+    /// What a joining launcher posted.
+    pub fn apply(&self, p: crate::scene::Publish) {
+        if let Some(v) = p.vehicle {
+            self.add_vehicle(v);
+        }
+        if let Some(s) = p.sample {
+            self.publish(s);
+        }
+        for e in p.events {
+            self.event(e);
+        }
+    }
+
     /// The mission drawn.
     pub fn set_mission(&self, mission: Mission) {
         let mut s = self.lock();

@@ -1,10 +1,10 @@
 //! What the page draws, as it goes over the wire (JSON): the vehicles' airframes, their
 //! states over time, the mission, and the events a replay can jump to.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A rotor as the page draws it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RotorModel {
     /// The physical name (M1..Mn).
     pub name: String,
@@ -16,7 +16,7 @@ pub struct RotorModel {
 }
 
 /// A vehicle's fixed description: who it is and its airframe.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct VehicleModel {
     /// MAVLink system id, the vehicle's label.
     pub system_id: u8,
@@ -26,7 +26,7 @@ pub struct VehicleModel {
 }
 
 /// One moment of one vehicle.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Sample {
     /// Simulated (or log) time, s.
     pub t_s: f64,
@@ -47,7 +47,7 @@ pub struct Sample {
 }
 
 /// What happened at an instant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EventKind {
     Mode,
@@ -59,7 +59,7 @@ pub enum EventKind {
 }
 
 /// An event of a flight (a replay jumps to them; a live view lists them).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Event {
     pub t_s: f64,
     pub system_id: u8,
@@ -68,7 +68,7 @@ pub struct Event {
 }
 
 /// The mission's points, from home, NED, m.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Mission {
     pub waypoints_ned_m: Vec<[f64; 3]>,
     /// The fence's polygon vertices (the page closes the loop).
@@ -77,7 +77,7 @@ pub struct Mission {
 }
 
 /// One vehicle's recorded flight.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Track {
     pub vehicle: VehicleModel,
     /// Increasing in time.
@@ -85,10 +85,22 @@ pub struct Track {
 }
 
 /// Everything a replay page is given at start.
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Scene {
     pub tracks: Vec<Track>,
     /// Sorted by time.
     pub events: Vec<Event>,
     pub mission: Mission,
+}
+
+/// What a launcher joining another's live view (`sitl --view-join`) posts to it, at most at
+/// the page's rate: its vehicle once, then the latest state and the events since.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Publish {
+    #[serde(default)]
+    pub vehicle: Option<VehicleModel>,
+    #[serde(default)]
+    pub sample: Option<Sample>,
+    #[serde(default)]
+    pub events: Vec<Event>,
 }

@@ -23,6 +23,9 @@ use crate::scene::Scene;
 /// simulation makes.
 const PAGE_PERIOD: Duration = Duration::from_millis(33);
 
+/// How long requests in flight may take to finish once the server is stopped.
+const STOP_GRACE: Duration = Duration::from_millis(200);
+
 /// Why the view could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum ViewError {
@@ -166,16 +169,33 @@ fn serve(
             .route("/scene.json", get(scene))
             .route("/stats.json", get(stats))
             .route("/ws", get(websocket))
+            .route("/publish", axum::routing::post(publish))
             .fallback(get(file))
             .with_state(shared);
+        // A stop closes the listener at once and lets requests in flight finish for
+        // STOP_GRACE; an open WebSocket (a page still connected) is then dropped with the
+        // runtime, so a stop never waits on a browser.
+        let (stopping, mut stop_seen) = tokio::sync::watch::channel(false);
+        let graceful = {
+            let mut seen = stopping.subscribe();
+            async move {
+                let _ = seen.wait_for(|s| *s).await;
+            }
+        };
+        let serving = axum::serve(listener, app).with_graceful_shutdown(graceful);
         let stop = async {
             let _ = stopped.await;
+            let _ = stopping.send(true);
+            let _ = stop_seen.wait_for(|s| *s).await;
+            tokio::time::sleep(STOP_GRACE).await;
         };
-        if let Err(e) = axum::serve(listener, app)
-            .with_graceful_shutdown(stop)
-            .await
-        {
-            eprintln!("quadsitl: view: {e}");
+        tokio::select! {
+            served = serving => {
+                if let Err(e) = served {
+                    eprintln!("quadsitl: view: {e}");
+                }
+            }
+            () = stop => {}
         }
     });
 }
@@ -205,6 +225,24 @@ async fn stats(State(s): State<Arc<Shared>>) -> Response {
         })
         .to_string(),
     )
+}
+
+/// A joining launcher's vehicle state (`sitl --view-join`), into the live feed; a body that
+/// is not a [`crate::Publish`] is refused (400) and counted as junk.
+async fn publish(State(s): State<Arc<Shared>>, body: axum::body::Bytes) -> Response {
+    let Some(feed) = &s.live else {
+        return (StatusCode::NOT_FOUND, "a replay takes no vehicles").into_response();
+    };
+    match serde_json::from_slice::<crate::scene::Publish>(&body) {
+        Ok(p) => {
+            feed.apply(p);
+            StatusCode::NO_CONTENT.into_response()
+        }
+        Err(e) => {
+            s.stats.junk.fetch_add(1, Ordering::Relaxed);
+            (StatusCode::BAD_REQUEST, e.to_string()).into_response()
+        }
+    }
 }
 
 async fn file(uri: Uri) -> Response {
