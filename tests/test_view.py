@@ -345,9 +345,10 @@ def test_fly_view_streams_the_flight_and_its_planned_path(
 
 
 def test_two_instances_share_one_page_through_view_join(start_sitl, browser):
-    host = start_sitl("--view")
+    # Nothing is flown here: real time, so four processes do not crowd out the browser.
+    host = start_sitl("--view", speed="1")
     port = VIEW_BASE_PORT + host.instance
-    guest = start_sitl(f"--view-join={port}")
+    guest = start_sitl(f"--view-join={port}", speed="1")
     assert wait_view(port)["kind"] == "live"
     browser.goto(f"http://127.0.0.1:{port}/")
     both = browser.wait_for(

@@ -28,9 +28,13 @@ impl Pair {
     /// be started and why.
     pub fn start_plant(exe: &Path, args: &SitlArgs) -> Result<Pair, String> {
         let instance = args.plant.instance;
+        // With a view, the pair is not pinned: a pair spinning at --speed max on one CPU
+        // starved that CPU's kernel work enough that a browser showing the page froze, and
+        // could not even exit (a thread in uninterruptible __flush_work), whenever the CPU
+        // was CPU 0 — and a view exists to be watched in a browser on this machine.
         let cpu = match args.plant.speed {
-            Speed::Max => child::lockstep_cpu(instance),
-            Speed::Factor(_) => None,
+            Speed::Max if args.view_link.is_none() => child::lockstep_cpu(instance),
+            Speed::Max | Speed::Factor(_) => None,
         };
         let plant = Child::spawn("plant", exe, &command_lines::plant(args), cpu)
             .map_err(|e| format!("cannot start the plant ({}): {e}", exe.display()))?;
