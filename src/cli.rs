@@ -67,6 +67,27 @@ pub enum Command {
     /// step, from an in-process flight, as CSV with round-trip decimals and a JSON header
     /// (units, rates, parameters) in `--out`. Exit 0 written, 2 bad input.
     ExportVectors(crate::vectors_cmd::VectorArgs),
+    /// The 3-D replay of flight logs in the browser: one page with play, pause, speed,
+    /// scrub and jump to an event, each vehicle labelled with its system id; serves until
+    /// Ctrl-C. Exit 0 stopped, 2 bad input (not a log, nothing to replay, port in use).
+    View(ViewArgs),
+}
+
+/// Options of `quadsitl view`.
+#[derive(Debug, Args, Clone)]
+pub struct ViewArgs {
+    /// The logs: ULogs (`--log`'s `.ulg`, or PX4's) or `.tlog`s, shown together.
+    #[arg(required = true, value_name = "LOG")]
+    pub logs: Vec<PathBuf>,
+    /// The page's port.
+    #[arg(long, default_value_t = crate::view::BASE_PORT)]
+    pub port: u16,
+    /// The address the page binds (127.0.0.1 unless opened to a network on purpose).
+    #[arg(long, default_value = "127.0.0.1")]
+    pub bind: std::net::IpAddr,
+    /// The airframe drawn: quad-x | hexa-x | FILE; default the one the log names.
+    #[arg(long)]
+    pub airframe: Option<String>,
 }
 
 /// Options of `quadsitl plot`.
@@ -219,6 +240,10 @@ pub struct FlyArgs {
     /// `sitl --log` does.
     #[arg(long, value_name = "DIR")]
     pub log: Option<PathBuf>,
+    /// Serve the live 3-D view of the flight, with the plan's path, as `sitl --view` does:
+    /// `--view` on port 8600+I, `--view=PORT` on PORT (two processes only).
+    #[arg(long, value_name = "PORT", num_args = 0..=1, require_equals = true)]
+    pub view: Option<Option<u16>>,
 }
 
 /// `quadsitl montecarlo [merge]`.
@@ -334,6 +359,11 @@ pub struct BenchArgs {
     /// kinds alternately, and report what logging costs.
     #[arg(long)]
     pub log: bool,
+    /// Also fly each two-process flight with the live view served (as `sitl --view` serves
+    /// it) and a page's WebSocket connected, the two kinds alternately, and report what the
+    /// view costs.
+    #[arg(long, conflicts_with = "log")]
+    pub view: bool,
     /// Instead of the flights: the Monte Carlo hover campaign (20 s trials started in the
     /// air, default sensors and dispersion, all cores), `--runs` times; wall time, CPU per
     /// simulated second and parallel efficiency.
@@ -452,6 +482,17 @@ pub struct SitlArgs {
     pub plant: PlantArgs,
     #[command(flatten)]
     pub links: LinkArgs,
+    /// Serve the live 3-D view: `--view` on port 8600+I, `--view=PORT` on PORT (the `=` is
+    /// needed, so a file name after `--view` is never taken for a port). It binds `--bind`.
+    #[arg(long, value_name = "PORT", num_args = 0..=1, require_equals = true)]
+    pub view: Option<Option<u16>>,
+    /// Show this vehicle on the live view another `sitl --view` serves on PORT (one page for
+    /// several instances, each labelled with its system id).
+    #[arg(long, value_name = "PORT", conflicts_with = "view")]
+    pub view_join: Option<u16>,
+    /// Where the autopilot's view telemetry goes: set by the launcher when it serves a view.
+    #[arg(skip)]
+    pub view_link: Option<std::net::SocketAddr>,
 }
 
 /// Options of `quadsitl autopilot`.
@@ -470,6 +511,10 @@ pub struct AutopilotArgs {
     pub airframe: String,
     #[command(flatten)]
     pub links: LinkArgs,
+    /// An extra telemetry output, for a view: the vehicle's streams (HEARTBEAT,
+    /// SERVO_OUTPUT_RAW, STATUSTEXT, mission progress…) sent to HOST:PORT from a port of its own.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub view_link: Option<std::net::SocketAddr>,
 }
 
 /// What the autopilot's GCS/API links and parameters are set up with (shared by `sitl`).

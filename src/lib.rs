@@ -31,3 +31,4 @@ pub mod sim;
 pub mod sitl;
 pub mod swarm;
 pub mod vectors_cmd;
+pub mod view;
