@@ -111,7 +111,11 @@ impl Server {
                 .set_for_run(&o.name, o.value)
                 .map_err(|e| format!("--param {}={}: {e}", o.name, o.value))?;
         }
-        let vehicle = Vehicle::new(&airframe, store.params().clone());
+        let gain = args.links.controller.gain(&airframe, None)?;
+        let mut vehicle = Vehicle::new(&airframe, store.params().clone());
+        if let Some(gain) = gain {
+            vehicle.fly_lqr(gain);
+        }
 
         let seq = || Sequencer::new(system_id, AUTOPILOT_COMPONENT_ID);
         let hil = match args.hil {

@@ -240,6 +240,8 @@ pub struct FlyArgs {
     /// `sitl --log` does.
     #[arg(long, value_name = "DIR")]
     pub log: Option<PathBuf>,
+    #[command(flatten)]
+    pub controller: crate::lqr_gain::ControllerArgs,
     /// Serve the live 3-D view of the flight, with the plan's path, as `sitl --view` does:
     /// `--view` on port 8600+I, `--view=PORT` on PORT (two processes only).
     #[arg(long, value_name = "PORT", num_args = 0..=1, require_equals = true)]
@@ -333,6 +335,8 @@ pub struct MontecarloArgs {
     /// Worker threads (default: one per core).
     #[arg(long, value_name = "T")]
     pub threads: Option<usize>,
+    #[command(flatten)]
+    pub controller: crate::lqr_gain::ControllerArgs,
 }
 
 /// Options of `quadsitl bench`.
@@ -527,6 +531,8 @@ pub struct LinkArgs {
     /// A parameter for this run, NAME=VALUE (repeatable; not persisted).
     #[arg(long = "param", value_name = "NAME=VALUE")]
     pub param_overrides: Vec<ParamOverride>,
+    #[command(flatten)]
+    pub controller: crate::lqr_gain::ControllerArgs,
     /// MAVLink 2 signing key, 64 hex digits: unsigned messages other than HEARTBEAT and
     /// RADIO_STATUS are then dropped.
     #[arg(long)]

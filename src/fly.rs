@@ -46,6 +46,9 @@ pub struct Flight {
     /// `--log DIR`.
     pub log: Option<std::path::PathBuf>,
     pub instance: u16,
+    /// `--controller` and `--lqr-gain`, and the gain they give (checked).
+    pub controller: crate::lqr_gain::ControllerArgs,
+    pub lqr_gain: Option<autopilot::control::LqrGain>,
 }
 
 /// The thrust axis's angle from vertical, deg.
@@ -92,6 +95,10 @@ pub fn prepare(args: &FlyArgs, mut plan: Plan) -> Result<Flight, String> {
     let home = home_of(args, &plan);
     let planned = path::planned_points(&plan.mission, &home);
     let needed_s = path::time_needed_s(&plan.mission, &home, &params.navigator);
+    let lqr_gain = args.controller.gain(
+        &autopilot_airframe,
+        Some(f64::from(crate::cli::PlantArgs::defaults().rate)),
+    )?;
     Ok(Flight {
         file: args.file.display().to_string(),
         plan,
@@ -104,6 +111,8 @@ pub fn prepare(args: &FlyArgs, mut plan: Plan) -> Result<Flight, String> {
         time_limit_s: args.time_limit_s.unwrap_or(needed_s),
         log: args.log.clone(),
         instance: args.instance,
+        controller: args.controller.clone(),
+        lqr_gain,
     })
 }
 

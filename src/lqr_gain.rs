@@ -34,8 +34,14 @@ pub struct ControllerArgs {
 }
 
 impl ControllerArgs {
-    /// The gain to fly, if the LQR flies; checked for `airframe` at `frame_rate_hz`.
-    pub fn gain(&self, airframe: &Airframe, frame_rate_hz: f64) -> Result<Option<LqrGain>, String> {
+    /// The gain to fly, if the LQR flies; checked for `airframe`, and for `frame_rate_hz`
+    /// where the caller knows the frame rate (the launcher and `fly` do; the autopilot
+    /// process alone takes the frames as they come).
+    pub fn gain(
+        &self,
+        airframe: &Airframe,
+        frame_rate_hz: Option<f64>,
+    ) -> Result<Option<LqrGain>, String> {
         match (self.controller, &self.lqr_gain) {
             (ControllerName::Cascade, None) => Ok(None),
             (ControllerName::Cascade, Some(p)) => Err(format!(
@@ -65,7 +71,11 @@ impl ControllerArgs {
 }
 
 /// Reads and checks the gain file at `path`.
-pub fn load(path: &Path, airframe: &Airframe, frame_rate_hz: f64) -> Result<LqrGain, String> {
+pub fn load(
+    path: &Path,
+    airframe: &Airframe,
+    frame_rate_hz: Option<f64>,
+) -> Result<LqrGain, String> {
     let text = std::fs::read_to_string(path).map_err(|e| e.to_string())?;
     let file = GainFile::parse(&text)?;
     of_file(&file, airframe, frame_rate_hz)
@@ -76,7 +86,7 @@ pub fn load(path: &Path, airframe: &Airframe, frame_rate_hz: f64) -> Result<LqrG
 pub fn of_file(
     file: &GainFile,
     airframe: &Airframe,
-    frame_rate_hz: f64,
+    frame_rate_hz: Option<f64>,
 ) -> Result<LqrGain, String> {
     if file.airframe != airframe.name {
         return Err(format!(
@@ -99,9 +109,9 @@ pub fn of_file(
             file.inputs
         ));
     }
-    if (file.rate_hz - frame_rate_hz).abs() > 1e-9 * frame_rate_hz {
+    if let Some(rate) = frame_rate_hz.filter(|r| (file.rate_hz - r).abs() > 1e-9 * r) {
         return Err(format!(
-            "it is for {} Hz; this vehicle's controller runs at {frame_rate_hz} Hz",
+            "it is for {} Hz; this vehicle's controller runs at {rate} Hz",
             file.rate_hz
         ));
     }

@@ -52,6 +52,9 @@ pub fn run(args: &SitlArgs) -> i32 {
     if let Err(e) = check_faults(&args.plant) {
         return refuse(e);
     }
+    if let Err(e) = check_controller(args) {
+        return refuse(e);
+    }
     if let Err(e) = signals::install() {
         return refuse(format!("cannot handle SIGINT/SIGTERM: {e}"));
     }
@@ -130,6 +133,21 @@ fn start_view(args: &SitlArgs) -> Result<Option<LiveView>, String> {
         LiveView::start(addr, p.instance, &airframe.airframe, p.home.0)
     };
     view.map(Some)
+}
+
+/// A gain file that does not fit the vehicle (its airframe, or the plant's frame rate) is
+/// refused before anything starts.
+fn check_controller(args: &SitlArgs) -> Result<(), String> {
+    let c = &args.links.controller;
+    if c.controller == crate::lqr_gain::ControllerName::Cascade && c.lqr_gain.is_none() {
+        // Nothing to check: the airframe is not opened here (see `check_faults`).
+        return Ok(());
+    }
+    let airframe = crate::cli::load_airframe(&args.plant.airframe).map_err(|e| e.to_string())?;
+    args.links
+        .controller
+        .gain(&airframe, Some(f64::from(args.plant.rate)))
+        .map(|_| ())
 }
 
 /// Refuses a bad `--fault` before the plant starts (the plant would refuse it too, but as a

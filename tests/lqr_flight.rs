@@ -50,7 +50,7 @@ fn gain_file(airframe: &airframe::Airframe) -> GainFile {
 }
 
 fn gain(airframe: &airframe::Airframe) -> LqrGain {
-    quadsitl::lqr_gain::of_file(&gain_file(airframe), airframe, 250.0).unwrap()
+    quadsitl::lqr_gain::of_file(&gain_file(airframe), airframe, Some(250.0)).unwrap()
 }
 
 fn windy() -> WindConfig {
@@ -197,7 +197,7 @@ fn a_gain_file_that_does_not_fit_is_refused() {
     let file = gain_file(&quad);
     let hexa = airframe::resolve("hexa-x").unwrap().airframe;
     let refused = |f: &GainFile, a: &airframe::Airframe, rate: f64| {
-        quadsitl::lqr_gain::of_file(f, a, rate).expect_err("refused")
+        quadsitl::lqr_gain::of_file(f, a, Some(rate)).expect_err("refused")
     };
     assert!(refused(&file, &hexa, 250.0).contains("not \"hexa-x\""));
     assert!(refused(&file, &quad, 500.0).contains("500 Hz"));
@@ -210,4 +210,89 @@ fn a_gain_file_that_does_not_fit_is_refused() {
     let mut nan = file.clone();
     nan.k[2][7] = f64::NAN;
     assert!(refused(&nan, &quad, 250.0).contains("k[2][7]"));
+}
+
+/// The README's LQR lines run as written: the gain designed, then a plan flown on it.
+#[test]
+fn the_readme_lines_run_as_written() {
+    let dir = common::scratch_dir("lqr-readme");
+    let lines = common::cli::readme_sh_lines("### An LQR flight controller: --controller lqr");
+    assert_eq!(lines.len(), 3, "{lines:?}");
+    for line in &lines {
+        // The README's paths are from the checkout's root; the gain file is written in the
+        // scratch directory.
+        let line = line.replace(
+            "missions/",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/missions/"),
+        );
+        let o = common::cli::run_in(dir.path(), &line);
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            o.status.success(),
+            "{line}: {}{out}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        if line.contains("fly ") {
+            assert!(out.contains("completed"), "{line}: {out}");
+        }
+    }
+}
+
+/// On the command line: the law needs its gain, a gain needs the law, and a gain that does
+/// not fit the vehicle is one line and exit 2 before anything starts.
+#[test]
+fn the_command_line_refuses_what_does_not_fit() {
+    let dir = common::scratch_dir("lqr-cli");
+    let run = |line: &str| common::cli::run_in(dir.path(), line);
+    assert!(run("quadsitl analyze lqr --out quad.toml").status.success());
+    assert!(
+        run("quadsitl analyze lqr --airframe hexa-x --out hexa.toml")
+            .status
+            .success()
+    );
+    assert!(
+        run("quadsitl analyze lqr --motors --out motors.toml")
+            .status
+            .success()
+    );
+    let plan = concat!(env!("CARGO_MANIFEST_DIR"), "/missions/examples/square.plan");
+    let cases = [
+        (
+            format!("quadsitl fly {plan} --in-process --controller lqr"),
+            "needs --lqr-gain",
+        ),
+        (
+            format!("quadsitl fly {plan} --in-process --lqr-gain quad.toml"),
+            "only --controller lqr",
+        ),
+        (
+            format!("quadsitl fly {plan} --in-process --controller lqr --lqr-gain hexa.toml"),
+            "not \"quad-x\"",
+        ),
+        (
+            format!("quadsitl fly {plan} --in-process --controller lqr --lqr-gain motors.toml"),
+            "no rotor states",
+        ),
+        (
+            format!("quadsitl fly {plan} --in-process --controller lqr --lqr-gain nope.toml"),
+            "nope.toml",
+        ),
+        (
+            "quadsitl sitl --instance 151 --rate 500 --controller lqr --lqr-gain quad.toml"
+                .to_string(),
+            "500 Hz",
+        ),
+        (
+            "quadsitl montecarlo --trials 2 --scenario hover --controller lqr --lqr-gain hexa.toml"
+                .to_string(),
+            "not \"quad-x\"",
+        ),
+    ];
+    for (line, why) in cases {
+        let o = run(&line);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{line}: {err}");
+        assert_eq!(err.lines().count(), 1, "{line}: {err}");
+        assert!(err.contains(why), "{line}: {err}");
+    }
 }

@@ -24,6 +24,9 @@ pub fn fly(flight: &Flight, plant: Plant, frame_period_us: u64) -> Report {
         flight.params.clone(),
         frame_period_us,
     );
+    if let Some(gain) = &flight.lqr_gain {
+        sim.fly_lqr(gain.clone());
+    }
     let mut rec = Recorder::new(flight.planned.clone(), flight.params.navigator.nav_acc_rad);
     let vehicle = sim
         .vehicle_mut()

@@ -64,6 +64,7 @@ pub fn fly(
     let _ = std::fs::remove_file(&params);
     let mut args = sitl_args(plant_args, params.clone())?;
     args.links.log = flight.log.clone();
+    args.links.controller = flight.controller.clone();
     args.view_link = view_link;
     let result = run(flight, &exe, &args);
     let _ = std::fs::remove_file(&params);

@@ -2,6 +2,8 @@
 //! from the identity alone (the campaign's `options` spell it as the command line did), so a
 //! run, a shard on another machine and `--replay K` fly the same trials.
 
+use crate::lqr_gain::{ControllerArgs, ControllerName};
+use autopilot::control::LqrGain;
 use std::collections::BTreeMap;
 
 use airframe::Airframe;
@@ -20,6 +22,10 @@ const SENSORS: &str = "sensors";
 const WIND: &str = "wind";
 const GUSTS: &str = "gusts";
 const FAULTS: &str = "faults";
+/// The frame rate trials fly at (`SimOptions`' default frame period).
+const CONTROLLER_RATE_HZ: f64 = 250.0;
+/// Present only when a campaign flies the LQR (a cascade campaign's files stay as they were).
+const LQR_GAIN: &str = "lqr_gain";
 
 /// What every trial of a campaign flies, before its draw.
 #[derive(Debug, Clone)]
@@ -36,6 +42,9 @@ pub struct TrialSetup {
     pub faults: Vec<String>,
     /// `--duration`, s; `None`: the scenario's own.
     pub duration_s: Option<f64>,
+    /// `--controller lqr --lqr-gain FILE`, and the gain (checked for the airframe).
+    pub controller: ControllerArgs,
+    pub lqr_gain: Option<LqrGain>,
 }
 
 /// The campaign `args` describe, or the one-line refusal.
@@ -65,6 +74,18 @@ pub fn campaign(args: &MontecarloArgs) -> Result<Campaign, String> {
     );
     options.insert(GUSTS.to_string(), lower(gusts));
     options.insert(FAULTS.to_string(), args.faults.join(" "));
+    match (&args.controller.controller, &args.controller.lqr_gain) {
+        (ControllerName::Lqr, Some(path)) => {
+            options.insert(LQR_GAIN.to_string(), path.display().to_string());
+        }
+        _ => {
+            // Refused here with its reason, or nothing to record.
+            args.controller.gain(
+                &crate::cli::load_airframe(&args.airframe).map_err(|e| e.to_string())?,
+                None,
+            )?;
+        }
+    }
     let campaign = Campaign {
         scenario: label.to_string(),
         seed: args.seed,
@@ -89,6 +110,13 @@ pub fn setup(campaign: &Campaign) -> Result<TrialSetup, String> {
     };
     let scenario = Scenario::parse(&campaign.scenario)?;
     let airframe = crate::cli::load_airframe(option(AIRFRAME)?).map_err(|e| e.to_string())?;
+    let controller = match campaign.options.get(LQR_GAIN) {
+        Some(path) => ControllerArgs {
+            controller: ControllerName::Lqr,
+            lqr_gain: Some(path.into()),
+        },
+        None => ControllerArgs::default(),
+    };
     let params = VehicleParams::for_airframe(&airframe).map_err(|e| e.to_string())?;
     let sensors: SensorPreset = option(SENSORS)?
         .parse()
@@ -110,6 +138,7 @@ pub fn setup(campaign: &Campaign) -> Result<TrialSetup, String> {
         ));
     }
     scenario.check(&airframe)?;
+    let lqr_gain = controller.gain(&airframe, Some(CONTROLLER_RATE_HZ))?;
     Ok(TrialSetup {
         scenario,
         airframe,
@@ -122,6 +151,8 @@ pub fn setup(campaign: &Campaign) -> Result<TrialSetup, String> {
         },
         faults,
         duration_s: campaign.duration_s,
+        lqr_gain,
+        controller,
     })
 }
 

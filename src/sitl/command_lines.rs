@@ -83,6 +83,7 @@ pub fn autopilot(args: &SitlArgs) -> Vec<OsString> {
     for o in &l.param_overrides {
         flag("param", format!("{}={}", o.name, o.value));
     }
+    out.extend(l.controller.command_line());
     // A path need not be UTF-8, so these are built as OsStrings.
     for (flag, path) in [("--params=", &l.params), ("--log=", &l.log)] {
         if let Some(path) = path {

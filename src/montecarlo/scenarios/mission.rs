@@ -28,6 +28,7 @@ pub fn fly(run: &TrialRun, file: &Path) -> Result<TrialOutcome, String> {
         instance: 0,
         log: run.log_dir.map(Path::to_path_buf),
         view: None,
+        controller: setup.controller.clone(),
     };
     let (plan, _warnings) = missions::read_file(file).map_err(|e| e.to_string())?;
     let flight = crate::fly::prepare(&args, plan)?;

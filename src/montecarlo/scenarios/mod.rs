@@ -186,6 +186,9 @@ impl TrialRun<'_> {
     }
 
     fn flight(&self, mut sim: Sim) -> Result<Flight, String> {
+        if let Some(gain) = &self.setup.lqr_gain {
+            sim.fly_lqr(gain.clone());
+        }
         let (g, a) = (
             self.trial.draw.gyro_bias_radps,
             self.trial.draw.accel_bias_mps2,
