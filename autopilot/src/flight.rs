@@ -6,8 +6,8 @@ use airframe::{Airframe, MAX_ROTORS};
 use nalgebra::{Vector2, Vector3};
 
 use crate::control::{
-    Allocation, Allocator, AttitudeSetpoint, ControlParams, InnerLoop, InnerSetpoint,
-    PositionController, Saturation, SpinControl, TrajectorySetpoint,
+    Allocation, Allocator, AttitudeSetpoint, ControlParams, Excitation, ExciteOffset, InnerLoop,
+    InnerSetpoint, PositionController, Saturation, SpinControl, TrajectorySetpoint,
 };
 use crate::estimator::{Ekf, EkfParams, Estimate, EstimatorFlags};
 use crate::sensors::{Commanded, ImuEvent, ImuVoter, SensorInput, StandIn, StandInInput, widened};
@@ -153,6 +153,8 @@ pub struct FlightCore {
     /// The heading is left where the body turns it: the rotors left cannot make yaw of
     /// both signs (a hexa-x without one rotor).
     heading_free: bool,
+    /// The identification manoeuvre, flown on top of a hover (none in ordinary flight).
+    excitation: Option<Excitation>,
 }
 
 impl FlightCore {
@@ -182,7 +184,19 @@ impl FlightCore {
             airframe: airframe.clone(),
             rotor_count: airframe.rotor_count(),
             heading_free: false,
+            excitation: None,
         }
+    }
+
+    /// Fly `excitation` on top of whatever position or attitude is held, while airborne
+    /// (`None`: stop).
+    pub fn set_excitation(&mut self, excitation: Option<Excitation>) {
+        self.excitation = excitation;
+    }
+
+    /// The identification manoeuvre set, if any.
+    pub fn excitation(&self) -> Option<&Excitation> {
+        self.excitation.as_ref()
     }
 
     /// New gains and limits, taking effect from the next frame without resetting any
@@ -371,6 +385,12 @@ impl FlightCore {
                 InnerSetpoint::Attitude(sp)
             }
         };
+        // The excitation rides on a held attitude only, in the air: a rate or idle setpoint
+        // is someone else's manoeuvre.
+        let excite = match (&self.excitation, inner_sp) {
+            (Some(e), InnerSetpoint::Attitude(_)) if self.in_air => e.offset(now),
+            _ => ExciteOffset::default(),
+        };
         if let InnerSetpoint::Attitude(sp) = inner_sp {
             trace.attitude = Some(sp);
         }
@@ -380,6 +400,7 @@ impl FlightCore {
             &inner_sp,
             dt,
             &self.saturation,
+            &excite,
         );
         let allocation = self
             .allocator

@@ -15,6 +15,7 @@ use nalgebra::{UnitQuaternion, Vector3, Vector4};
 
 use super::allocator::Saturation;
 use super::attitude::AttitudeController;
+use super::excitation::ExciteOffset;
 use super::params::ControlParams;
 use super::rate::RateController;
 use super::setpoint::AttitudeSetpoint;
@@ -79,7 +80,8 @@ impl InnerLoop {
     }
 
     /// One step from the estimated attitude and body rate toward `sp`, `dt_s` after the
-    /// last, with the allocator's last report (anti-windup).
+    /// last, with the allocator's last report (anti-windup); `excite` is added to the rate
+    /// setpoint and the collective (system identification; zero otherwise).
     pub fn update(
         &mut self,
         attitude_est: &UnitQuaternion<f64>,
@@ -87,6 +89,7 @@ impl InnerLoop {
         sp: &InnerSetpoint,
         dt_s: f64,
         saturation: &Saturation,
+        excite: &ExciteOffset,
     ) -> InnerOutput {
         match self {
             InnerLoop::Cascade { attitude, rate } => {
@@ -97,6 +100,8 @@ impl InnerLoop {
                         a.thrust_norm,
                     ),
                 };
+                let rate_sp_radps = rate_sp_radps + excite.rate_radps;
+                let thrust_norm = thrust_norm + excite.thrust_norm;
                 let torque_norm =
                     rate.update(rate_est_radps, rate_sp_radps, dt_s, saturation, false);
                 InnerOutput {

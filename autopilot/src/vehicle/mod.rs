@@ -288,6 +288,12 @@ impl Vehicle {
         self.core.estimate()
     }
 
+    /// Fly an identification manoeuvre on top of the holds (`None`: stop); see
+    /// [`FlightCore::set_excitation`].
+    pub fn set_excitation(&mut self, excitation: Option<crate::control::Excitation>) {
+        self.core.set_excitation(excitation);
+    }
+
     /// The flight core (for logs and tests).
     pub fn core(&self) -> &FlightCore {
         &self.core
