@@ -108,7 +108,8 @@ impl Server {
                 .set_for_run(&o.name, o.value)
                 .map_err(|e| format!("--param {}={}: {e}", o.name, o.value))?;
         }
-        let vehicle = Vehicle::new(&airframe, store.params().clone());
+        let mut vehicle = Vehicle::new(&airframe, store.params().clone());
+        vehicle.set_excitation(args.links.excite.excitation());
 
         let seq = || Sequencer::new(system_id, AUTOPILOT_COMPONENT_ID);
         let hil = match args.hil {
@@ -444,7 +445,7 @@ fn open_logs(
         debug_assert_eq!(link.name.to_lowercase(), *name);
         link.set_tap(Some(Box::new(TlogTap::create(path)?)));
     }
-    let log = FlightLog::create(
+    let mut log = FlightLog::create(
         &files.ulog,
         &LogStart {
             system_id: ports::system_id(args.instance),
@@ -455,6 +456,9 @@ fn open_logs(
             start_us: 0,
         },
     )?;
+    if args.links.excite.excite.is_some() {
+        log.log_for_identification();
+    }
     tracing::info!(target: "autopilot::log", "logging to {}", files.ulog.display());
     Ok(log)
 }

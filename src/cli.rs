@@ -214,6 +214,12 @@ pub struct FlyArgs {
     /// `sitl --log` does.
     #[arg(long, value_name = "DIR")]
     pub log: Option<PathBuf>,
+    /// The plant's airframe when it differs from the autopilot's model (`--airframe`):
+    /// quad-x | hexa-x | FILE, e.g. a dispersed copy to identify or to test a model against.
+    #[arg(long, value_name = "AIRFRAME")]
+    pub plant_airframe: Option<String>,
+    #[command(flatten)]
+    pub excite: crate::excite_args::ExciteArgs,
 }
 
 /// `quadsitl montecarlo [merge]`.
@@ -346,6 +352,10 @@ pub struct SitlArgs {
     pub plant: PlantArgs,
     #[command(flatten)]
     pub links: LinkArgs,
+    /// The plant's airframe when it differs from the autopilot's model (`--airframe`):
+    /// quad-x | hexa-x | FILE, e.g. a dispersed copy to identify or to test a model against.
+    #[arg(long, value_name = "AIRFRAME")]
+    pub plant_airframe: Option<String>,
 }
 
 /// Options of `quadsitl autopilot`.
@@ -396,6 +406,8 @@ pub struct LinkArgs {
     /// by date, time and instance.
     #[arg(long, value_name = "DIR")]
     pub log: Option<PathBuf>,
+    #[command(flatten)]
+    pub excite: crate::excite_args::ExciteArgs,
 }
 
 /// A `NAME=VALUE` parameter given on the command line.

@@ -46,6 +46,8 @@ pub struct Flight {
     /// `--log DIR`.
     pub log: Option<std::path::PathBuf>,
     pub instance: u16,
+    /// `--excite`: the identification manoeuvre flown on top of the mission's holds.
+    pub excitation: Option<autopilot::control::Excitation>,
 }
 
 /// The thrust axis's angle from vertical, deg.
@@ -104,6 +106,7 @@ pub fn prepare(args: &FlyArgs, mut plan: Plan) -> Result<Flight, String> {
         time_limit_s: args.time_limit_s.unwrap_or(needed_s),
         log: args.log.clone(),
         instance: args.instance,
+        excitation: args.excite.excitation(),
     })
 }
 
@@ -112,7 +115,11 @@ pub fn plant_args(args: &FlyArgs, home: Geodetic) -> PlantArgs {
     let mut p = PlantArgs::defaults();
     p.instance = args.instance;
     p.speed = args.speed;
-    p.airframe = args.airframe.clone();
+    p.airframe = args
+        .plant_airframe
+        .as_ref()
+        .unwrap_or(&args.airframe)
+        .clone();
     p.sensors = args.sensors;
     p.seed = args.seed;
     p.home = Home(home);

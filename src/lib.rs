@@ -8,6 +8,7 @@ pub mod autopilot_server;
 pub mod bench;
 pub mod cli;
 pub mod diagnostics;
+pub mod excite_args;
 pub mod feed;
 pub mod flight_log;
 pub mod fly;

@@ -170,6 +170,23 @@ impl FlightLog {
         })
     }
 
+    /// PX4's system-identification logging profile (SDLOG_PROFILE bit 2): the IMU, the
+    /// estimated rates, their setpoints and the motor commands on every frame, and every ESC
+    /// report, for `quadsitl identify`.
+    pub fn log_for_identification(&mut self) {
+        // 1 µs on the grid: due on every frame, whatever the frame period.
+        const EVERY_FRAME_US: u64 = 1;
+        for t in [
+            Topic::SensorCombined,
+            Topic::VehicleAngularVelocity,
+            Topic::VehicleRatesSetpoint,
+            Topic::ActuatorMotors,
+            Topic::EscStatus,
+        ] {
+            self.topics[t as usize].interval_us = EVERY_FRAME_US;
+        }
+    }
+
     /// The ULog file.
     pub fn path(&self) -> &Path {
         &self.path

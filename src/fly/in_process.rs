@@ -28,6 +28,7 @@ pub fn fly(flight: &Flight, plant: Plant, frame_period_us: u64) -> Report {
     let vehicle = sim
         .vehicle_mut()
         .expect("with_plant flies the whole vehicle");
+    vehicle.set_excitation(flight.excitation.clone());
     // As `fly` uploads them over MAVLink: the fence first (the mission is judged against
     // it), then the rally points, then the mission.
     if !flight.plan.fence.is_empty() {
@@ -138,7 +139,7 @@ fn open_log(dir: &std::path::Path, flight: &Flight, sim: &Sim) -> Result<FlightL
     let unix_s = files::unix_now_s();
     let file = LogFiles::create_in(dir, flight.instance, unix_s)?.ulog;
     let store = autopilot::params::ParamStore::new(flight.params.clone());
-    FlightLog::create(
+    let mut log = FlightLog::create(
         &file,
         &LogStart {
             system_id: crate::ports::system_id(flight.instance),
@@ -148,7 +149,11 @@ fn open_log(dir: &std::path::Path, flight: &Flight, sim: &Sim) -> Result<FlightL
             unix_us: unix_s * 1_000_000,
             start_us: (sim.time_s() * 1e6) as u64,
         },
-    )
+    )?;
+    if flight.excitation.is_some() {
+        log.log_for_identification();
+    }
+    Ok(log)
 }
 
 fn head(flight: &Flight, start: Instant) -> ReportHead {

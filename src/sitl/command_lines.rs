@@ -24,7 +24,10 @@ pub fn plant(args: &SitlArgs) -> Vec<OsString> {
         triple(&Triple([h.lat_deg, h.lon_deg, h.alt_amsl_m]))
     });
     flag("seed", p.seed.to_string());
-    flag("airframe", p.airframe.clone());
+    flag(
+        "airframe",
+        args.plant_airframe.as_ref().unwrap_or(&p.airframe).clone(),
+    );
     flag("sensors", sensors(p.sensors).to_string());
     flag("wind", triple(&p.wind));
     flag("gusts", gusts(p.gusts).to_string());
@@ -77,6 +80,7 @@ pub fn autopilot(args: &SitlArgs) -> Vec<OsString> {
     for o in &l.param_overrides {
         flag("param", format!("{}={}", o.name, o.value));
     }
+    out.extend(l.excite.to_args().into_iter().map(OsString::from));
     // A path need not be UTF-8, so these are built as OsStrings.
     for (flag, path) in [("--params=", &l.params), ("--log=", &l.log)] {
         if let Some(path) = path {

@@ -27,6 +27,8 @@ pub fn fly(run: &TrialRun, file: &Path) -> Result<TrialOutcome, String> {
         time_limit_s: setup.duration_s,
         instance: 0,
         log: run.log_dir.map(Path::to_path_buf),
+        plant_airframe: None,
+        excite: Default::default(),
     };
     let (plan, _warnings) = missions::read_file(file).map_err(|e| e.to_string())?;
     let flight = crate::fly::prepare(&args, plan)?;
