@@ -7,5 +7,6 @@
 
 pub mod analysis;
 pub mod campaign;
+pub mod ident;
 pub mod plot;
 pub mod vectors;
