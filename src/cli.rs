@@ -58,6 +58,10 @@ pub enum Command {
     /// plant's own equations of motion; text, or `--json`. Exit 0 done, 2 bad input or no
     /// solution (one line saying why).
     Analyze(crate::analyze_cmd::AnalyzeCommand),
+    /// Parameter identification from an identification flight's ULog (`--excite`): kT, kQ,
+    /// Ixx, Iyy, Izz, the horizontal drag and the motor time constant, each with its 95 %
+    /// interval, written as an airframe TOML. Exit 0 done, 2 bad input or no fit.
+    Identify(crate::identify_cmd::IdentifyArgs),
     /// Test vectors for firmware: each control loop's inputs, state and outputs, step by
     /// step, from an in-process flight, as CSV with round-trip decimals and a JSON header
     /// (units, rates, parameters) in `--out`. Exit 0 written, 2 bad input.

@@ -13,6 +13,7 @@ pub mod feed;
 pub mod flight_log;
 pub mod fly;
 pub mod gcs;
+pub mod identify_cmd;
 pub mod init;
 pub mod judge;
 pub mod mavlink_client;

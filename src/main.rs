@@ -22,6 +22,7 @@ fn main() {
         Some(Command::Fly(args)) => std::process::exit(fly::run(&args)),
         Some(Command::Mission(m)) => std::process::exit(mission_cmd::run(&m)),
         Some(Command::Analyze(a)) => std::process::exit(analyze_cmd::run(&a)),
+        Some(Command::Identify(a)) => std::process::exit(quadsitl::identify_cmd::run(&a)),
         Some(Command::ExportVectors(v)) => std::process::exit(vectors_cmd::run(&v)),
         Some(Command::Plot(p)) => std::process::exit(plot_cmd::run(&p.log, p.out.as_deref())),
         Some(Command::Montecarlo(m)) => std::process::exit(match &m.action {
