@@ -19,7 +19,8 @@ const AIRBORNE_HEIGHT_M: f64 = 3.0;
 /// Options of `quadsitl identify`.
 #[derive(Debug, Args, Clone)]
 pub struct IdentifyArgs {
-    /// The ULog of an identification flight (`sitl --excite … --log DIR`, or `fly --excite`).
+    /// The ULog of an identification flight (`sitl --excite … --log DIR`, or `fly --excite`),
+    /// or a `--log` directory: its latest `.ulg` (the names sort by date and time).
     pub log: PathBuf,
     /// The starting airframe: its mass, geometry and rotor inertia are taken as known, its
     /// other values as the fit's starting point: quad-x | hexa-x | FILE.
@@ -46,8 +47,9 @@ pub fn run(args: &IdentifyArgs) -> i32 {
 
 fn identify(args: &IdentifyArgs) -> Result<(), String> {
     let (nominal_toml, nominal) = nominal(&args.airframe)?;
-    let where_ = args.log.display();
-    let bytes = std::fs::read(&args.log).map_err(|e| format!("{where_}: {e}"))?;
+    let log_path = latest_log(&args.log)?;
+    let where_ = log_path.display();
+    let bytes = std::fs::read(&log_path).map_err(|e| format!("{where_}: {e}"))?;
     if !bytes.starts_with(b"ULog") {
         return Err(format!("{where_}: not a ULog file"));
     }
@@ -55,7 +57,7 @@ fn identify(args: &IdentifyArgs) -> Result<(), String> {
     let signals = signals(&log, &nominal).map_err(|e| format!("{where_}: {e}"))?;
     let id =
         workbench::ident::identify(&signals, &nominal).map_err(|e| format!("{where_}: {e}"))?;
-    let out = args.out.clone().unwrap_or_else(|| default_out(&args.log));
+    let out = args.out.clone().unwrap_or_else(|| default_out(&log_path));
     let name = format!("{}-identified", nominal.name);
     let text = workbench::ident::output::identified_toml(&nominal_toml, &nominal, &id, &name)
         .map_err(|e| e.to_string())?;
@@ -86,6 +88,19 @@ fn nominal(name_or_path: &str) -> Result<(String, airframe::Airframe), String> {
         }
     };
     Ok((text, airframe))
+}
+
+/// `path` itself, or the latest `.ulg` in it when it is a directory.
+fn latest_log(path: &Path) -> Result<PathBuf, String> {
+    if !path.is_dir() {
+        return Ok(path.to_path_buf());
+    }
+    let entries = std::fs::read_dir(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "ulg"))
+        .max()
+        .ok_or_else(|| format!("{}: no .ulg file in the directory", path.display()))
 }
 
 fn default_out(log: &Path) -> PathBuf {

@@ -1,7 +1,8 @@
 //! The identified airframe file: the starting airframe's TOML with the fitted values put in.
 //!
 //! The combined horizontal drag is written as the file's two drag terms scaled together in
-//! the starting airframe's proportion (near hover the log cannot tell them apart).
+//! the starting airframe's proportion (near hover the log cannot tell them apart); the hover
+//! collective the fit implies goes into `[params]` as MPC_THR_HOVER.
 
 use super::Identified;
 
@@ -70,6 +71,16 @@ pub fn identified_toml(
         "rotor_drag_ns_per_m_rad",
         nominal.rotor.rotor_drag_ns_per_m_rad * scale,
     )?;
+    // The hover collective the fitted airframe needs at the flight's density: PX4's
+    // MPC_THR_HOVER, which the position loop's thrust scaling reads (PX4 learns it in flight;
+    // here the fit knows it).
+    let hover = fitted.hover_thrust_fraction() / id.density_ratio;
+    let params = doc
+        .entry("params")
+        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    if let Some(t) = params.as_table_mut() {
+        t.insert("MPC_THR_HOVER".into(), toml::Value::Float(hover));
+    }
     let body = toml::to_string(&doc).map_err(|e| OutputError::Write(e.to_string()))?;
     Ok(format!(
         "# {name}: identified by `quadsitl identify` from {:.0} s of flight (ρ/ρ₀ = {:.4}),\n\
