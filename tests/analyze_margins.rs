@@ -8,7 +8,7 @@ use serde_json::Value;
 
 mod common;
 
-use common::cli::{readme_sh_lines, run_in};
+use common::cli::{readme_sh_lines, run_in, run_ok};
 use common::{TempPath, scratch_dir};
 
 fn readme_lines() -> Vec<String> {
@@ -28,18 +28,8 @@ impl Scratch {
     }
 }
 
-fn ok(dir: &Path, line: &str) -> String {
-    let o = run_in(dir, line);
-    assert!(
-        o.status.success(),
-        "{line}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
 fn json(dir: &Path, line: &str) -> Value {
-    serde_json::from_str(&ok(dir, line)).unwrap_or_else(|e| panic!("{line}: {e}"))
+    serde_json::from_str(&run_ok(dir, line)).unwrap_or_else(|e| panic!("{line}: {e}"))
 }
 
 fn num(v: &Value, path: &[&str]) -> f64 {
@@ -57,7 +47,7 @@ fn the_readme_lines_run_as_written() {
     let lines = readme_lines();
     assert_eq!(lines.len(), 4, "{lines:?}");
     for line in &lines {
-        ok(s.dir(), line);
+        run_ok(s.dir(), line);
     }
     let csv = std::fs::read_to_string(s.dir().join("bode/bode-rate-roll.csv")).expect("Bode CSV");
     let png = std::fs::read(s.dir().join("bode/bode-rate-roll.png")).expect("Bode PNG");
@@ -183,7 +173,7 @@ fn delay_and_sampling_cost_what_they_should() {
 #[test]
 fn an_unstable_loop_is_named_and_flies_unstable() {
     let s = Scratch::new("unstable");
-    let text = ok(
+    let text = run_ok(
         s.dir(),
         "quadsitl analyze margins --axis yaw --delay-frames 2 --flown",
     );
@@ -195,7 +185,7 @@ fn an_unstable_loop_is_named_and_flies_unstable() {
         text.contains("growing amplitude already at the set gains"),
         "{text}"
     );
-    let stable = ok(
+    let stable = run_ok(
         s.dir(),
         "quadsitl analyze margins --axis yaw --delay-frames 1",
     );

@@ -36,3 +36,14 @@ pub fn run_in(dir: &Path, line: &str) -> Output {
         .output()
         .expect("quadsitl runs")
 }
+
+/// Runs `line` in `dir`, requires it to succeed, and gives its standard output.
+pub fn run_ok(dir: &Path, line: &str) -> String {
+    let o = run_in(dir, line);
+    assert!(
+        o.status.success(),
+        "{line}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
