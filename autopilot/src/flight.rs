@@ -648,4 +648,43 @@ mod tests {
         assert!(!out.armed && core.trace().allocation.is_none());
         assert_eq!(core.thrust_norm(), 0.0);
     }
+
+    #[test]
+    fn the_excitation_rides_on_a_held_attitude_in_the_air_only() {
+        use crate::control::{Excitation, ExciteAxis, ExciteSignal};
+        let mut core = FlightCore::new(&airframe::quad_x(), FlightParams::default());
+        core.set_excitation(Some(Excitation {
+            signal: ExciteSignal::Doublet,
+            axes: vec![ExciteAxis::Roll],
+            start_us: 0,
+            axis_duration_s: 10.0,
+            gap_s: 2.0,
+        }));
+        let hold = Setpoint::Trajectory(TrajectorySetpoint::position(Vector3::zeros(), 0.0));
+        let rates = Setpoint::Rates {
+            rate_radps: Vector3::zeros(),
+            thrust_norm: 0.3,
+        };
+        // 0.55 s in: the doublet's negative pulse, past the 0.5 s taper.
+        let at = 550_000;
+        let roll_sp = |core: &mut FlightCore, sp: &Setpoint, in_air: bool, t: u64| {
+            core.set_in_air(in_air);
+            core.step(&SensorInput::at_rest(t), sp);
+            core.trace().rate_sp_radps.x
+        };
+        let on_ground = roll_sp(&mut core, &hold, false, at);
+        let mut flying = core.clone();
+        let in_air = roll_sp(&mut flying, &hold, true, at + 4000);
+        let mut plain = FlightCore::new(&airframe::quad_x(), FlightParams::default());
+        roll_sp(&mut plain, &hold, false, at);
+        let without = roll_sp(&mut plain, &hold, true, at + 4000);
+        let amplitude = ExciteAxis::Roll.default_amplitude();
+        assert!(on_ground.abs() < 0.5 * amplitude, "{on_ground}");
+        assert!(
+            (in_air - without + amplitude).abs() < 1e-9,
+            "{in_air} vs {without}"
+        );
+        // A rate setpoint is flown as given.
+        assert_eq!(roll_sp(&mut core, &rates, true, at + 8000), 0.0);
+    }
 }

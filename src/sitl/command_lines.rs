@@ -279,4 +279,26 @@ mod tests {
             "{line:?}"
         );
     }
+
+    #[test]
+    fn the_excitation_goes_to_the_autopilot_and_the_plant_airframe_to_the_plant() {
+        let a = sitl(&[
+            "--plant-airframe=dispersed.toml",
+            "--excite=doublet",
+            "--axis=yaw,thrust",
+            "--excite-at=40",
+            "--excite-for=12.5",
+        ]);
+        assert_eq!(reparse_plant(&a).airframe, "dispersed.toml");
+        let ap = reparse_autopilot(&a);
+        assert_eq!(ap.airframe, "quad-x");
+        assert_eq!(ap.links.excite.excitation(), a.links.excite.excitation());
+        let e = ap.links.excite.excitation().expect("an excitation");
+        assert_eq!(e.axes.len(), 2);
+        assert_eq!((e.start_us, e.axis_duration_s), (40_000_000, 12.5));
+        assert_eq!(
+            reparse_autopilot(&sitl(&[])).links.excite.excitation(),
+            None
+        );
+    }
 }
