@@ -100,8 +100,16 @@ impl InnerLoop {
                         a.thrust_norm,
                     ),
                 };
-                let rate_sp_radps = rate_sp_radps + excite.rate_radps;
-                let thrust_norm = thrust_norm + excite.thrust_norm;
+                // Added only when there is something to add: x + 0.0 turns a −0.0 into +0.0,
+                // and flights without an excitation stay bit for bit what they were.
+                let (rate_sp_radps, thrust_norm) = if *excite == ExciteOffset::default() {
+                    (rate_sp_radps, thrust_norm)
+                } else {
+                    (
+                        rate_sp_radps + excite.rate_radps,
+                        thrust_norm + excite.thrust_norm,
+                    )
+                };
                 let torque_norm =
                     rate.update(rate_est_radps, rate_sp_radps, dt_s, saturation, false);
                 InnerOutput {
