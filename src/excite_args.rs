@@ -39,10 +39,11 @@ pub struct ExciteArgs {
         requires = "excite"
     )]
     pub axes: Vec<AxisArg>,
-    /// When the manoeuvre starts, simulated seconds (it runs only while the vehicle is in the
-    /// air holding a position or an attitude).
-    #[arg(long = "excite-at", value_name = "S", default_value_t = 30.0, value_parser = positive_s, requires = "excite")]
-    pub at_s: f64,
+    /// When the manoeuvre starts, simulated seconds after lift-off (leave the takeoff time to
+    /// finish); it is flown only while the vehicle is in the air holding a position or an
+    /// attitude.
+    #[arg(long = "excite-after", value_name = "S", default_value_t = 15.0, value_parser = positive_s, requires = "excite")]
+    pub after_s: f64,
     /// How long each axis is excited, simulated seconds; 2 s of quiet separate the axes.
     #[arg(long = "excite-for", value_name = "S", default_value_t = 15.0, value_parser = positive_s, requires = "excite")]
     pub for_s: f64,
@@ -72,7 +73,7 @@ impl ExciteArgs {
         Some(Excitation {
             signal,
             axes,
-            start_us: (self.at_s * 1e6) as u64,
+            start_us: (self.after_s * 1e6) as u64,
             axis_duration_s: self.for_s,
             gap_s: GAP_S,
         })
@@ -87,7 +88,7 @@ impl ExciteArgs {
         vec![
             format!("--excite={}", typed(signal)),
             format!("--axis={}", axes.join(",")),
-            format!("--excite-at={}", self.at_s),
+            format!("--excite-after={}", self.after_s),
             format!("--excite-for={}", self.for_s),
         ]
     }

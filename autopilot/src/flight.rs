@@ -155,6 +155,9 @@ pub struct FlightCore {
     heading_free: bool,
     /// The identification manoeuvre, flown on top of a hover (none in ordinary flight).
     excitation: Option<Excitation>,
+    /// When the commander first said the vehicle is in the air, µs: the excitation's clock
+    /// starts there.
+    airborne_since_us: Option<u64>,
 }
 
 impl FlightCore {
@@ -185,6 +188,7 @@ impl FlightCore {
             rotor_count: airframe.rotor_count(),
             heading_free: false,
             excitation: None,
+            airborne_since_us: None,
         }
     }
 
@@ -385,10 +389,15 @@ impl FlightCore {
                 InnerSetpoint::Attitude(sp)
             }
         };
-        // The excitation rides on a held attitude only, in the air: a rate or idle setpoint
-        // is someone else's manoeuvre.
-        let excite = match (&self.excitation, inner_sp) {
-            (Some(e), InnerSetpoint::Attitude(_)) if self.in_air => e.offset(now),
+        // The excitation rides on a held attitude only, in the air, timed from lift-off: a
+        // rate or idle setpoint is someone else's manoeuvre.
+        if self.in_air {
+            self.airborne_since_us.get_or_insert(now);
+        }
+        let excite = match (&self.excitation, inner_sp, self.airborne_since_us) {
+            (Some(e), InnerSetpoint::Attitude(_), Some(t0)) if self.in_air => {
+                e.offset(now.saturating_sub(t0))
+            }
             _ => ExciteOffset::default(),
         };
         if let InnerSetpoint::Attitude(sp) = inner_sp {
@@ -665,21 +674,24 @@ mod tests {
             rate_radps: Vector3::zeros(),
             thrust_norm: 0.3,
         };
-        // 0.55 s in: the doublet's negative pulse, past the 0.5 s taper.
-        let at = 550_000;
         let roll_sp = |core: &mut FlightCore, sp: &Setpoint, in_air: bool, t: u64| {
             core.set_in_air(in_air);
             core.step(&SensorInput::at_rest(t), sp);
             core.trace().rate_sp_radps.x
         };
-        let on_ground = roll_sp(&mut core, &hold, false, at);
-        let mut flying = core.clone();
-        let in_air = roll_sp(&mut flying, &hold, true, at + 4000);
-        let mut plain = FlightCore::new(&airframe::quad_x(), FlightParams::default());
-        roll_sp(&mut plain, &hold, false, at);
-        let without = roll_sp(&mut plain, &hold, true, at + 4000);
         let amplitude = ExciteAxis::Roll.default_amplitude();
+        // On the ground nothing is added, whenever it is; lift-off at 1 s starts the clock.
+        let on_ground = roll_sp(&mut core, &hold, false, 550_000);
         assert!(on_ground.abs() < 0.5 * amplitude, "{on_ground}");
+        let lift_off = 1_000_000;
+        let mut plain = FlightCore::new(&airframe::quad_x(), FlightParams::default());
+        for (c, t) in [(&mut core, lift_off), (&mut plain, lift_off)] {
+            roll_sp(c, &hold, true, t);
+        }
+        // 0.55 s after lift-off: the doublet's negative pulse, past the 0.5 s taper.
+        let at = lift_off + 550_000;
+        let in_air = roll_sp(&mut core, &hold, true, at);
+        let without = roll_sp(&mut plain, &hold, true, at);
         assert!(
             (in_air - without + amplitude).abs() < 1e-9,
             "{in_air} vs {without}"

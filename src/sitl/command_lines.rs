@@ -286,7 +286,7 @@ mod tests {
             "--plant-airframe=dispersed.toml",
             "--excite=doublet",
             "--axis=yaw,thrust",
-            "--excite-at=40",
+            "--excite-after=40",
             "--excite-for=12.5",
         ]);
         assert_eq!(reparse_plant(&a).airframe, "dispersed.toml");

@@ -61,7 +61,8 @@ pub struct Excitation {
     pub signal: ExciteSignal,
     /// The axes, excited in this order.
     pub axes: Vec<ExciteAxis>,
-    /// When the first axis starts, simulated µs.
+    /// When the first axis starts, µs after lift-off (the time [`Excitation::offset`] and
+    /// [`Excitation::active`] are given is counted from lift-off too).
     pub start_us: u64,
     /// How long each axis is excited, s.
     pub axis_duration_s: f64,
@@ -79,7 +80,7 @@ pub struct ExciteOffset {
 }
 
 impl Excitation {
-    /// When the last axis ends, simulated µs.
+    /// When the last axis ends, µs after lift-off.
     pub fn end_us(&self) -> u64 {
         let n = self.axes.len() as f64;
         let total_s = n * self.axis_duration_s + (n - 1.0).max(0.0) * self.gap_s;
