@@ -13,8 +13,9 @@ use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use workbench::ident::{FlightSignals, Identified};
 
 /// Height above the estimator's origin above which a frame counts as airborne, m: clear of
-/// ground effect (one rotor diameter) and of the gear by a wide margin.
-const AIRBORNE_HEIGHT_M: f64 = 3.0;
+/// ground effect (one rotor diameter) and of the gear by a wide margin, and below PX4's
+/// default takeoff height (MIS_TAKEOFF_ALT, 2.5 m).
+const AIRBORNE_HEIGHT_M: f64 = 1.5;
 
 /// Options of `quadsitl identify`.
 #[derive(Debug, Args, Clone)]
