@@ -116,6 +116,7 @@ impl Server {
         if let Some(gain) = gain {
             vehicle.fly_lqr(gain);
         }
+        vehicle.set_excitation(args.links.excite.excitation());
 
         let seq = || Sequencer::new(system_id, AUTOPILOT_COMPONENT_ID);
         let hil = match args.hil {
@@ -478,7 +479,7 @@ fn open_logs(
         debug_assert_eq!(link.name.to_lowercase(), *name);
         link.set_tap(Some(Box::new(TlogTap::create(path)?)));
     }
-    let log = FlightLog::create(
+    let mut log = FlightLog::create(
         &files.ulog,
         &LogStart {
             system_id: ports::system_id(args.instance),
@@ -489,6 +490,9 @@ fn open_logs(
             start_us: 0,
         },
     )?;
+    if args.links.excite.excite.is_some() {
+        log.log_for_identification();
+    }
     tracing::info!(target: "autopilot::log", "logging to {}", files.ulog.display());
     Ok(log)
 }

@@ -63,6 +63,10 @@ pub enum Command {
     /// plant's own equations of motion; text, or `--json`. Exit 0 done, 2 bad input or no
     /// solution (one line saying why).
     Analyze(crate::analyze_cmd::AnalyzeCommand),
+    /// Parameter identification from an identification flight's ULog (`--excite`): kT, kQ,
+    /// Ixx, Iyy, Izz, the horizontal drag and the motor time constant, each with its 95 %
+    /// interval, written as an airframe TOML. Exit 0 done, 2 bad input or no fit.
+    Identify(crate::identify_cmd::IdentifyArgs),
     /// Test vectors for firmware: each control loop's inputs, state and outputs, step by
     /// step, from an in-process flight, as CSV with round-trip decimals and a JSON header
     /// (units, rates, parameters) in `--out`. Exit 0 written, 2 bad input.
@@ -246,6 +250,12 @@ pub struct FlyArgs {
     /// `--view` on port 8600+I, `--view=PORT` on PORT (two processes only).
     #[arg(long, value_name = "PORT", num_args = 0..=1, require_equals = true)]
     pub view: Option<Option<u16>>,
+    /// The plant's airframe when it differs from the autopilot's model (`--airframe`):
+    /// quad-x | hexa-x | FILE, e.g. a dispersed copy to identify or to test a model against.
+    #[arg(long, value_name = "AIRFRAME")]
+    pub plant_airframe: Option<String>,
+    #[command(flatten)]
+    pub excite: crate::excite_args::ExciteArgs,
 }
 
 /// `quadsitl montecarlo [merge]`.
@@ -497,6 +507,10 @@ pub struct SitlArgs {
     /// Where the autopilot's view telemetry goes: set by the launcher when it serves a view.
     #[arg(skip)]
     pub view_link: Option<std::net::SocketAddr>,
+    /// The plant's airframe when it differs from the autopilot's model (`--airframe`):
+    /// quad-x | hexa-x | FILE, e.g. a dispersed copy to identify or to test a model against.
+    #[arg(long, value_name = "AIRFRAME")]
+    pub plant_airframe: Option<String>,
 }
 
 /// Options of `quadsitl autopilot`.
@@ -557,6 +571,8 @@ pub struct LinkArgs {
     /// by date, time and instance.
     #[arg(long, value_name = "DIR")]
     pub log: Option<PathBuf>,
+    #[command(flatten)]
+    pub excite: crate::excite_args::ExciteArgs,
 }
 
 /// A `NAME=VALUE` parameter given on the command line.

@@ -49,6 +49,8 @@ pub struct Flight {
     /// `--controller` and `--lqr-gain`, and the gain they give (checked).
     pub controller: crate::lqr_gain::ControllerArgs,
     pub lqr_gain: Option<autopilot::control::LqrGain>,
+    /// `--excite`: the identification manoeuvre flown on top of the mission's holds.
+    pub excitation: Option<autopilot::control::Excitation>,
 }
 
 /// The thrust axis's angle from vertical, deg.
@@ -113,6 +115,7 @@ pub fn prepare(args: &FlyArgs, mut plan: Plan) -> Result<Flight, String> {
         instance: args.instance,
         controller: args.controller.clone(),
         lqr_gain,
+        excitation: args.excite.excitation(),
     })
 }
 
@@ -121,7 +124,11 @@ pub fn plant_args(args: &FlyArgs, home: Geodetic) -> PlantArgs {
     let mut p = PlantArgs::defaults();
     p.instance = args.instance;
     p.speed = args.speed;
-    p.airframe = args.airframe.clone();
+    p.airframe = args
+        .plant_airframe
+        .as_ref()
+        .unwrap_or(&args.airframe)
+        .clone();
     p.sensors = args.sensors;
     p.seed = args.seed;
     p.home = Home(home);

@@ -6,8 +6,9 @@ use airframe::{Airframe, MAX_ROTORS};
 use nalgebra::{Vector2, Vector3};
 
 use crate::control::{
-    Allocation, Allocator, AttitudeSetpoint, ControlParams, InnerLoop, InnerSetpoint, LqrGain,
-    LqrInput, LqrLaw, PositionController, Saturation, SpinControl, TrajectorySetpoint,
+    Allocation, Allocator, AttitudeSetpoint, ControlParams, Excitation, ExciteOffset, InnerLoop,
+    InnerSetpoint, LqrGain, LqrInput, LqrLaw, PositionController, Saturation, SpinControl,
+    TrajectorySetpoint,
 };
 use crate::estimator::{Ekf, EkfParams, Estimate, EstimatorFlags};
 use crate::sensors::{Commanded, ImuEvent, ImuVoter, SensorInput, StandIn, StandInInput, widened};
@@ -156,6 +157,11 @@ pub struct FlightCore {
     /// A state-feedback law flying trajectory setpoints in place of the cascade
     /// (`--controller lqr`); none: the cascade flies everything.
     lqr: Option<Box<LqrLaw>>,
+    /// The identification manoeuvre, flown on top of a hover (none in ordinary flight).
+    excitation: Option<Excitation>,
+    /// When the commander first said the vehicle is in the air, µs: the excitation's clock
+    /// starts there.
+    airborne_since_us: Option<u64>,
 }
 
 impl FlightCore {
@@ -186,7 +192,20 @@ impl FlightCore {
             rotor_count: airframe.rotor_count(),
             heading_free: false,
             lqr: None,
+            excitation: None,
+            airborne_since_us: None,
         }
+    }
+
+    /// Fly `excitation` on top of whatever position or attitude is held, while airborne
+    /// (`None`: stop).
+    pub fn set_excitation(&mut self, excitation: Option<Excitation>) {
+        self.excitation = excitation;
+    }
+
+    /// The identification manoeuvre set, if any.
+    pub fn excitation(&self) -> Option<&Excitation> {
+        self.excitation.as_ref()
     }
 
     /// New gains and limits, taking effect from the next frame without resetting any
@@ -393,6 +412,17 @@ impl FlightCore {
                 InnerSetpoint::Attitude(sp)
             }
         };
+        // The excitation rides on a held attitude only, in the air, timed from lift-off: a
+        // rate or idle setpoint is someone else's manoeuvre.
+        if self.in_air {
+            self.airborne_since_us.get_or_insert(now);
+        }
+        let excite = match (&self.excitation, inner_sp, self.airborne_since_us) {
+            (Some(e), InnerSetpoint::Attitude(_), Some(t0)) if self.in_air => {
+                e.offset(now.saturating_sub(t0))
+            }
+            _ => ExciteOffset::default(),
+        };
         if let InnerSetpoint::Attitude(sp) = inner_sp {
             trace.attitude = Some(sp);
         }
@@ -402,6 +432,7 @@ impl FlightCore {
             &inner_sp,
             dt,
             &self.saturation,
+            &excite,
         );
         let allocation = self
             .allocator
@@ -696,5 +727,47 @@ mod tests {
         let out = core.step(&SensorInput::at_rest(12_000), &Setpoint::Idle);
         assert!(!out.armed && core.trace().allocation.is_none());
         assert_eq!(core.thrust_norm(), 0.0);
+    }
+
+    #[test]
+    fn the_excitation_rides_on_a_held_attitude_in_the_air_only() {
+        use crate::control::{Excitation, ExciteAxis, ExciteSignal};
+        let mut core = FlightCore::new(&airframe::quad_x(), FlightParams::default());
+        core.set_excitation(Some(Excitation {
+            signal: ExciteSignal::Doublet,
+            axes: vec![ExciteAxis::Roll],
+            start_us: 0,
+            axis_duration_s: 10.0,
+            gap_s: 2.0,
+        }));
+        let hold = Setpoint::Trajectory(TrajectorySetpoint::position(Vector3::zeros(), 0.0));
+        let rates = Setpoint::Rates {
+            rate_radps: Vector3::zeros(),
+            thrust_norm: 0.3,
+        };
+        let roll_sp = |core: &mut FlightCore, sp: &Setpoint, in_air: bool, t: u64| {
+            core.set_in_air(in_air);
+            core.step(&SensorInput::at_rest(t), sp);
+            core.trace().rate_sp_radps.x
+        };
+        let amplitude = ExciteAxis::Roll.default_amplitude();
+        // On the ground nothing is added, whenever it is; lift-off at 1 s starts the clock.
+        let on_ground = roll_sp(&mut core, &hold, false, 550_000);
+        assert!(on_ground.abs() < 0.5 * amplitude, "{on_ground}");
+        let lift_off = 1_000_000;
+        let mut plain = FlightCore::new(&airframe::quad_x(), FlightParams::default());
+        for (c, t) in [(&mut core, lift_off), (&mut plain, lift_off)] {
+            roll_sp(c, &hold, true, t);
+        }
+        // 0.55 s after lift-off: the doublet's negative pulse, past the 0.5 s taper.
+        let at = lift_off + 550_000;
+        let in_air = roll_sp(&mut core, &hold, true, at);
+        let without = roll_sp(&mut plain, &hold, true, at);
+        assert!(
+            (in_air - without + amplitude).abs() < 1e-9,
+            "{in_air} vs {without}"
+        );
+        // A rate setpoint is flown as given.
+        assert_eq!(roll_sp(&mut core, &rates, true, at + 8000), 0.0);
     }
 }

@@ -24,7 +24,10 @@ pub fn plant(args: &SitlArgs) -> Vec<OsString> {
         triple(&Triple([h.lat_deg, h.lon_deg, h.alt_amsl_m]))
     });
     flag("seed", p.seed.to_string());
-    flag("airframe", p.airframe.clone());
+    flag(
+        "airframe",
+        args.plant_airframe.as_ref().unwrap_or(&p.airframe).clone(),
+    );
     flag("sensors", sensors(p.sensors).to_string());
     flag("wind", triple(&p.wind));
     flag("gusts", gusts(p.gusts).to_string());
@@ -84,6 +87,7 @@ pub fn autopilot(args: &SitlArgs) -> Vec<OsString> {
         flag("param", format!("{}={}", o.name, o.value));
     }
     out.extend(l.controller.command_line());
+    out.extend(l.excite.to_args().into_iter().map(OsString::from));
     // A path need not be UTF-8, so these are built as OsStrings.
     for (flag, path) in [("--params=", &l.params), ("--log=", &l.log)] {
         if let Some(path) = path {
@@ -281,6 +285,28 @@ mod tests {
         assert!(
             line.contains(&"--param=EKF2_GPS_DELAY=0".into()),
             "{line:?}"
+        );
+    }
+
+    #[test]
+    fn the_excitation_goes_to_the_autopilot_and_the_plant_airframe_to_the_plant() {
+        let a = sitl(&[
+            "--plant-airframe=dispersed.toml",
+            "--excite=doublet",
+            "--axis=yaw,thrust",
+            "--excite-after=40",
+            "--excite-for=12.5",
+        ]);
+        assert_eq!(reparse_plant(&a).airframe, "dispersed.toml");
+        let ap = reparse_autopilot(&a);
+        assert_eq!(ap.airframe, "quad-x");
+        assert_eq!(ap.links.excite.excitation(), a.links.excite.excitation());
+        let e = ap.links.excite.excitation().expect("an excitation");
+        assert_eq!(e.axes.len(), 2);
+        assert_eq!((e.start_us, e.axis_duration_s), (40_000_000, 12.5));
+        assert_eq!(
+            reparse_autopilot(&sitl(&[])).links.excite.excitation(),
+            None
         );
     }
 }

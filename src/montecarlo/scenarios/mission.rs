@@ -29,6 +29,8 @@ pub fn fly(run: &TrialRun, file: &Path) -> Result<TrialOutcome, String> {
         log: run.log_dir.map(Path::to_path_buf),
         view: None,
         controller: setup.controller.clone(),
+        plant_airframe: None,
+        excite: Default::default(),
     };
     let (plan, _warnings) = missions::read_file(file).map_err(|e| e.to_string())?;
     let flight = crate::fly::prepare(&args, plan)?;
