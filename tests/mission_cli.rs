@@ -42,6 +42,7 @@ fn every_example_plan_is_valid_and_counted() {
         ("delivery.plan", 3, 0, 0),
         ("fenced.plan", 7, 2, 1),
         ("figure_eight.plan", 12, 0, 0),
+        ("identify.plan", 3, 0, 0),
         ("square.plan", 6, 0, 0),
         ("survey.plan", 10, 0, 0),
     ];

@@ -98,6 +98,7 @@ fn every_example_is_valid_short_and_ends_on_the_ground() {
             "delivery.plan",
             "fenced.plan",
             "figure_eight.plan",
+            "identify.plan",
             "square.plan",
             "survey.plan"
         ]
