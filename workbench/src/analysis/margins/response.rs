@@ -68,10 +68,8 @@ impl Responses {
                 expected: format!("{n}×1"),
             });
         }
-        for (name, m) in [
-            ("A", &plant.a),
-            ("B", &DMatrix::from_column_slice(n, 1, plant.b.as_slice())),
-        ] {
+        let b = DMatrix::from_column_slice(n, 1, plant.b.as_slice());
+        for (name, m) in [("A", &plant.a), ("B", &b)] {
             if let Some(k) = m.iter().position(|v| !v.is_finite()) {
                 return Err(AnalysisError::NonFinite {
                     name,
@@ -81,7 +79,6 @@ impl Responses {
             }
         }
         let period_s = 1.0 / rate_hz;
-        let b = DMatrix::from_column_slice(n, 1, plant.b.as_slice());
         let (phi, gamma) = zoh_matrices(&plant.a, &b, period_s);
         Ok(Responses {
             gamma: gamma.column(0).into_owned(),
