@@ -88,7 +88,8 @@ fn hover_errors(sensors: SensorConfig, seed: u64) -> Errors {
 /// yaw 2°, velocity 0.2 m/s, altitude 0.3 m RMS, the horizontal error no larger than the
 /// GPS's own, the estimate at least 3× smoother than the fixes. The measurements sit 2-18×
 /// inside them, so each has a guard at 1.5× the worst of the five seeds as well (worst
-/// measured: 0.044°, 0.112°, 0.036 m/s, 0.137 m; 45.9× smoother).
+/// measured: 0.045°, 0.114°, 0.035 m/s, 0.137 m; 17.1× smoother: the fixes step by
+/// decimetres, as a receiver's do).
 #[test]
 fn default_sensors_hover_meets_the_estimator_targets() {
     let mut worst = [0.0f64; 4];
@@ -134,7 +135,7 @@ fn default_sensors_hover_meets_the_estimator_targets() {
     }
     assert!(least_smoothing >= 3.0, "not smoother than the fixes");
     assert!(
-        least_smoothing >= 30.0,
+        least_smoothing >= 11.0,
         "{least_smoothing}× smoother, under its guard"
     );
 }

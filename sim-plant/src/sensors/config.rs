@@ -155,12 +155,17 @@ impl SensorConfig {
             gps: GpsConfig {
                 rate_hz: 10,
                 latency_us: 100_000,
+                // A receiver's navigation filter smooths its output: the error is almost
+                // all slow wander, and fixes step by centimetres to decimetres. Metre-level
+                // white noise at 10 Hz fails PX4's on-ground drift checks (a 10 s low-pass
+                // of the fix-to-fix rate against EKF2_REQ_HDRIFT 0.1 m/s and EKF2_REQ_VDRIFT
+                // 0.2 m/s), and PX4 would never start fusing GPS.
                 horiz_gm_sigma_m: 1.0,
                 horiz_gm_tau_s: 100.0,
-                horiz_white_m: 0.5,
+                horiz_white_m: 0.1,
                 vert_gm_sigma_m: 2.0,
                 vert_gm_tau_s: 100.0,
-                vert_white_m: 1.0,
+                vert_white_m: 0.2,
                 vel_white_mps: 0.1,
                 satellites: 12,
             },

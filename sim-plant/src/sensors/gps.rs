@@ -257,12 +257,82 @@ mod tests {
         let diff = (diff2 / (2.0 * (n - 1.0))).sqrt();
         let vel = (vel2 / (3.0 * n)).sqrt();
         let expect = |v: f64, e: f64| (v / e - 1.0).abs() < 0.15;
-        assert!(expect(horiz, 1.0f64.hypot(0.5)), "horizontal σ {horiz}");
-        assert!(expect(vert, 2.0f64.hypot(1.0)), "vertical σ {vert}");
-        // Fix-to-fix steps are the white part's √2·σ: the wander is slow.
-        assert!(expect(diff, 0.5 * 2f64.sqrt()), "lag-1 difference σ {diff}");
+        let c = config;
+        assert!(
+            expect(horiz, c.horiz_gm_sigma_m.hypot(c.horiz_white_m)),
+            "horizontal σ {horiz}"
+        );
+        assert!(
+            expect(vert, c.vert_gm_sigma_m.hypot(c.vert_white_m)),
+            "vertical σ {vert}"
+        );
+        // Fix-to-fix steps: the white part's √2·σ and the wander's one-step change,
+        // 2σ²(1 − e^(−dt/τ)) in variance: decimetres, as a receiver's are, not metres.
+        let gm_step2 = 2.0 * c.horiz_gm_sigma_m.powi(2) * (1.0 - (-0.1 / c.horiz_gm_tau_s).exp());
+        let step = (2.0 * c.horiz_white_m.powi(2) + gm_step2).sqrt();
+        assert!(
+            expect(diff, step) && diff < 0.2,
+            "lag-1 difference σ {diff}, expected {step}"
+        );
         assert!(expect(vel, 0.1), "velocity σ {vel}");
-        assert!((gps.eph_m - 1.118).abs() < 1e-3 && (gps.epv_m - 2.236).abs() < 1e-3);
+        assert!((gps.eph_m - 1.005).abs() < 1e-3 && (gps.epv_m - 2.010).abs() < 1e-3);
+    }
+
+    /// PX4's EKF2 fuses GPS only once its on-ground checks have passed for EKF2_REQ_GPS_H
+    /// (10 s) without a break. Two of them, on by default, low-pass the fix-to-fix position
+    /// rate over 10 s (EKF2's gps_checks.cpp, which clamps the filter's state at ten times
+    /// the limit) and fail above EKF2_REQ_HDRIFT (0.1 m/s) and EKF2_REQ_VDRIFT (0.2 m/s). A
+    /// vehicle standing at home with the default receiver passes them within PX4's 10 s.
+    #[test]
+    fn a_px4_at_rest_passes_its_gps_drift_checks_in_ten_seconds() {
+        const HDRIFT_MPS: f64 = 0.1;
+        const VDRIFT_MPS: f64 = 0.2;
+        let config = SensorConfig::preset(SensorPreset::Default).gps;
+        let (mut passed_by, mut failed, mut fixes) = (Vec::new(), 0, 0);
+        for seed in 0..8 {
+            let mut gps = Gps::new(config, DEFAULT_HOME, rng::stream(seed, rng::STREAM_GPS));
+            let (mut filt, mut previous, mut passing_s, mut first_pass) =
+                (Vector3::zeros(), None::<Vector3<f64>>, 0.0, None);
+            // 600 s at 10 Hz.
+            for k in 0..6001u64 {
+                let Some(fix) = gps.sample(&at_rest(k * 100_000), &Vector2::zeros()) else {
+                    continue;
+                };
+                let at = Geodetic {
+                    lat_deg: fix.lat_deg,
+                    lon_deg: fix.lon_deg,
+                    alt_amsl_m: fix.alt_amsl_m,
+                };
+                let e = DEFAULT_HOME.ned_to(&at);
+                let Some(p) = previous.replace(e) else {
+                    continue;
+                };
+                let (dt, tau) = (0.1, 10.0);
+                let limit = Vector3::new(HDRIFT_MPS, HDRIFT_MPS, VDRIFT_MPS) * 10.0;
+                filt = ((e - p) / dt * (dt / tau) + filt * (1.0 - dt / tau))
+                    .zip_map(&limit, |v, l| v.clamp(-l, l));
+                let fail = filt.xy().norm() > HDRIFT_MPS || filt.z.abs() > VDRIFT_MPS;
+                (failed, fixes) = (failed + fail as u32, fixes + 1);
+                passing_s = if fail { 0.0 } else { passing_s + dt };
+                if passing_s >= 10.0 - 1e-9 && first_pass.is_none() {
+                    first_pass = Some(k as f64 * 0.1);
+                }
+            }
+            passed_by.push(first_pass.unwrap_or(f64::INFINITY));
+        }
+        let median = {
+            let mut p = passed_by.clone();
+            p.sort_by(f64::total_cmp);
+            p[p.len() / 2]
+        };
+        assert!(
+            median <= 11.0 && passed_by.iter().all(|&t| t <= 60.0),
+            "passed at {passed_by:?} s"
+        );
+        assert!(
+            f64::from(failed) < 0.02 * f64::from(fixes),
+            "{failed} of {fixes} fixes failed"
+        );
     }
 
     /// (fix time, north reported) with truth moving north at 1 m/s and exact sensors.
