@@ -3,6 +3,7 @@
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use common::*;
@@ -12,9 +13,17 @@ struct Counting;
 
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Counts only on the thread under test: the test harness's own threads allocate as
+    /// they please meanwhile.
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        if COUNTING.with(Cell::get) {
+            ALLOCATIONS.fetch_add(1, Ordering::Relaxed);
+        }
         // SAFETY: forwarded unchanged to the system allocator.
         unsafe { System.alloc(layout) }
     }
@@ -35,6 +44,7 @@ fn hil_sensor_encode_decode_does_not_allocate() {
     let msg = hil_sensor(4000, 0);
     let mut decoded = 0u64;
     let before = ALLOCATIONS.load(Ordering::Relaxed);
+    COUNTING.with(|c| c.set(true));
     for _ in 0..1000 {
         buf.clear();
         encode(seq.next_header(), &msg, &mut buf);
@@ -42,6 +52,7 @@ fn hil_sensor_encode_decode_does_not_allocate() {
             decoded += u64::from(m == msg);
         });
     }
+    COUNTING.with(|c| c.set(false));
     let after = ALLOCATIONS.load(Ordering::Relaxed);
     assert_eq!(decoded, 1000);
     assert_eq!(after - before, 0, "allocations in the encode/decode loop");
