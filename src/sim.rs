@@ -291,6 +291,12 @@ impl Sim {
         self.plant.state()
     }
 
+    /// The plant's battery alone (for judging and reports; the autopilot hears it only as
+    /// BATTERY_STATUS).
+    pub fn true_battery(&self) -> &sim_plant::battery::BatteryState {
+        self.plant.battery()
+    }
+
     /// Ground truth (for judging; the autopilot never reads it).
     pub fn truth(&self) -> Truth {
         self.plant.truth()

@@ -68,15 +68,18 @@ pub fn fly(flight: &Flight, plant: Plant, frame_period_us: u64) -> Report {
             }
         }
         let t_s = sim.time_s();
-        let truth = sim.truth();
+        // The state and the pack alone: `Sim::truth` would also evaluate the forces and the
+        // geodetic position, which the report does not use.
+        let state = sim.true_state();
         let sample = TruthSample {
             t_s,
-            pos_ned_m: truth.state.pos_ned_m,
-            vel_ned_mps: truth.vel_ned_mps,
-            tilt_deg: crate::fly::tilt_deg(&truth.state.attitude()),
+            pos_ned_m: state.pos_ned_m,
+            vel_ned_mps: state.vel_ned_mps(),
+            tilt_deg: crate::fly::tilt_deg(&state.attitude()),
         };
         rec.truth(sample);
-        rec.power(t_s, truth.battery.voltage_v, truth.battery.current_a);
+        let battery = sim.true_battery();
+        rec.power(t_s, battery.voltage_v, battery.current_a);
         let v = sim.vehicle_mut().expect("the whole vehicle");
         for n in v.take_notices() {
             if let Some(log) = &mut log {
