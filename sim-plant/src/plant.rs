@@ -367,8 +367,12 @@ impl Plant {
     /// Advance one physics step.
     pub fn step(&mut self) {
         let dt = self.physics_dt_us as f64 * 1e-6;
-        let vel_ned = self.state.vel_ned_mps();
-        let air_speed = (vel_ned - self.wind_ned_mps).norm();
+        // The airspeed scales the turbulence only: calm air skips the rotation.
+        let air_speed = if self.wind.is_turbulent() {
+            (self.state.vel_ned_mps() - self.wind_ned_mps).norm()
+        } else {
+            0.0
+        };
         self.wind_ned_mps = self.wind.step(dt, -self.state.pos_ned_m.z, air_speed);
         self.update_density();
         let inputs = self.inputs();
@@ -493,7 +497,7 @@ impl Plant {
         let truth = SensorTruth {
             time_us: self.time_us,
             pos_ned_m: self.state.pos_ned_m,
-            vel_ned_mps: attitude * self.state.vel_body_mps,
+            vel_ned_mps: vel_ned,
             attitude,
             rate_body_radps: self.state.rate_body_radps,
             specific_force_body_mps2: specific,

@@ -207,6 +207,12 @@ impl Wind {
         }
     }
 
+    /// Whether there is turbulence: without it the air is the mean wind, whatever the
+    /// airspeed.
+    pub fn is_turbulent(&self) -> bool {
+        self.w20_mps != 0.0
+    }
+
     /// Advances time by `dt_s` at `alt_agl_m` and `airspeed_mps`; returns the air's velocity,
     /// NED, m/s (mean + turbulence).
     pub fn step(&mut self, dt_s: f64, alt_agl_m: f64, airspeed_mps: f64) -> Vector3<f64> {
