@@ -88,7 +88,7 @@ fn the_readme_lines_fit_a_dispersed_plant_within_5_percent_and_the_fit_flies_it(
         ("izz_kgm2", truth.inertia_kgm2[(2, 2)]),
         (
             "horizontal_drag_n_per_mps",
-            workbench::ident::horizontal_drag(&truth, rho),
+            truth.hover_horizontal_drag_n_per_mps(rho),
         ),
         ("tau_motor_s", truth.rotor.tau_motor_s),
     ];

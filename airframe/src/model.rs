@@ -180,6 +180,20 @@ impl Airframe {
             .sqrt()
     }
 
+    /// The combined horizontal drag near hover at density ratio `density_ratio`: the linear
+    /// drag plus the rotor drag at the hover speeds, N/(m/s). Near hover both are linear in
+    /// the airspeed, so one coefficient carries the two (and no flight can tell them apart).
+    pub fn hover_horizontal_drag_n_per_mps(&self, density_ratio: f64) -> f64 {
+        let rotor = if self.effects.rotor_drag {
+            self.rotor.rotor_drag_ns_per_m_rad
+                * self.rotor_count() as f64
+                * self.hover_omega_at_density_ratio(density_ratio)
+        } else {
+            0.0
+        };
+        self.linear_drag_n_per_mps + rotor
+    }
+
     /// Hover thrust as a fraction of the maximum total thrust (about 0.22 for quad-x).
     pub fn hover_thrust_fraction(&self) -> f64 {
         let max = self.rotor_count() as f64 * self.rotor.kt * self.rotor.omega_max_radps.powi(2);

@@ -306,7 +306,7 @@ pub fn all(
         .map(|(k, _)| *k)
         .filter(|k| frames.contains(k))
         .collect();
-    let d_nom = super::horizontal_drag(a, mean(rho));
+    let d_nom = a.hover_horizontal_drag_n_per_mps(mean(rho));
     let drag = lm::minimize(
         |x| {
             DVector::from_iterator(

@@ -110,19 +110,6 @@ impl Identified {
     }
 }
 
-/// The combined horizontal drag of `a` near hover at density ratio `density_ratio`:
-/// linear drag plus rotor drag at the hover speeds, N/(m/s).
-pub fn horizontal_drag(a: &airframe::Airframe, density_ratio: f64) -> f64 {
-    let rotor = if a.effects.rotor_drag {
-        a.rotor.rotor_drag_ns_per_m_rad
-            * a.rotor_count() as f64
-            * a.hover_omega_at_density_ratio(density_ratio)
-    } else {
-        0.0
-    };
-    a.linear_drag_n_per_mps + rotor
-}
-
 /// Fits the parameters of `nominal` that the log `s` can tell (module doc).
 pub fn identify(s: &FlightSignals, nominal: &airframe::Airframe) -> Result<Identified, IdentError> {
     let flight = fits::Prepared::new(s, nominal)?;

@@ -32,8 +32,8 @@ pub fn identified_toml(
     // at the fitted hover speed.
     let mut fitted = nominal.clone();
     fitted.rotor.kt = id.kt_n_per_radps2.value;
-    let scale =
-        id.horizontal_drag_n_per_mps.value / super::horizontal_drag(&fitted, id.density_ratio);
+    let scale = id.horizontal_drag_n_per_mps.value
+        / fitted.hover_horizontal_drag_n_per_mps(id.density_ratio);
     doc.insert("name".into(), toml::Value::String(name.to_owned()));
     let set = |doc: &mut toml::Table, table: &'static str, key: &str, v: f64| {
         doc.get_mut(table)
