@@ -162,7 +162,8 @@ impl Default for ControlParams {
             // it takes 0.455. Left to the integrator alone (PX4's I = 0.4 against P = 1.8),
             // the drag of a 5 m/s leg took seconds to learn and as long to unlearn after a
             // turn or a stop: a 2 m/s setpoint made 1.80 m/s after 3 s, and a stop overshot
-            // by half a metre and crept back for 10 s.
+            // by half a metre and crept back for 10 s. An airframe's parameter store sets it
+            // from that airframe's model, as EKF2_MCOEF (`ParamStore::for_airframe`).
             mpc_xy_vel_ff: 0.45,
             mpc_z_vel_p_acc: 4.0,
             mpc_z_vel_i_acc: 2.0,

@@ -127,7 +127,8 @@ pub struct EkfParams {
     /// EKF2_MCOEF: drag deceleration per unit airspeed, 1/s — body and rotor drag together,
     /// (linear drag + rotor-drag coefficient·Σω_hover) / mass; quad-x: (0.10 + 5e-5·4084)
     /// / 0.68 ≈ 0.45 (PX4's parameter is the rotor-momentum part alone; this build's body
-    /// drag is linear too, so one coefficient carries both).
+    /// drag is linear too, so one coefficient carries both). An airframe's parameter store
+    /// sets it from that airframe's model (`ParamStore::for_airframe`).
     pub mcoef: f64,
     /// EKF2_DRAG_NOISE: drag specific-force noise, m/s² (what the linear model misses:
     /// turbulence, thrust changes).

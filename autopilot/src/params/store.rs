@@ -33,6 +33,18 @@ fn def(index: usize) -> Option<&'static ParamDef> {
     None
 }
 
+/// The parameters the airframe's model sets: the horizontal drag deceleration near hover at
+/// sea level, (linear drag + rotor drag at the hover speeds) / mass, 1/s, both where the
+/// estimator's drag fusion reads the airspeed from the accelerometer (EKF2_MCOEF) and where
+/// the velocity loop holds a speed against drag (MPC_XY_VEL_FF). Taken from the structs'
+/// quad-x value instead, an airframe with 25 % more drag has its velocity and position
+/// estimated ahead of the truth in every manoeuvre (0.3 m/s and 0.37 m in a 10 m step, with
+/// ideal sensors), and stops short.
+fn model_defaults(airframe: &Airframe) -> [(&'static str, f64); 2] {
+    let k = airframe.hover_horizontal_drag_n_per_mps(1.0) / airframe.mass_kg;
+    [("EKF2_MCOEF", k), ("MPC_XY_VEL_FF", k)]
+}
+
 /// The vehicle's parameters, with every write checked against the table.
 #[derive(Debug, Clone)]
 pub struct ParamStore {
@@ -56,11 +68,15 @@ impl ParamStore {
         Self::with_defaults(VehicleParams::default(), params)
     }
 
-    /// A store at `airframe`'s defaults: the structs' with the airframe file's `[params]`
-    /// over them, each checked against the table (PX4's `param set-default`: the parameter
-    /// file then keeps only what differs from the airframe's own defaults).
+    /// A store at `airframe`'s defaults: the structs', then what the airframe's model
+    /// implies (`model_defaults`: its drag), then the airframe file's `[params]` over them,
+    /// each checked against the table (PX4's `param set-default`: the parameter file then
+    /// keeps only what differs from the airframe's own defaults).
     pub fn for_airframe(airframe: &Airframe) -> Result<Self, ParamError> {
         let mut store = Self::default();
+        for (name, value) in model_defaults(airframe) {
+            store.set(name, value)?;
+        }
         for (name, value) in &airframe.param_defaults {
             store.set(name, *value)?;
         }

@@ -266,9 +266,22 @@ fn an_airframe_file_sets_its_own_defaults() {
     // What the file does not name keeps the structs' default; nothing differs from default.
     assert_eq!(s.params().flight.control.mc_yawrate_p, 0.2);
     assert_eq!(s.changed_from_default().count(), 0);
-    // quad-x names none.
+    // quad-x names none; its model sets the drag terms, within 1 % of the structs' values
+    // (which are quad-x's, rounded), and nothing else.
     let quad = VehicleParams::for_airframe(&airframe::quad_x()).unwrap();
-    assert_eq!(quad.flight.control, VehicleParams::default().flight.control);
+    let k = quad.flight.ekf.mcoef;
+    assert!(
+        (k / 0.45 - 1.0).abs() < 0.01,
+        "quad-x's drag deceleration {k}"
+    );
+    let mut control = VehicleParams::default().flight.control;
+    control.mpc_xy_vel_ff = k;
+    assert_eq!(quad.flight.control, control);
+    // hexa-x's, from its file: (linear drag + rotor drag at hover) / mass.
+    let af = &hexa;
+    let expect = af.hover_horizontal_drag_n_per_mps(1.0) / af.mass_kg;
+    assert_eq!(s.params().flight.ekf.mcoef, expect);
+    assert_eq!(s.params().flight.control.mpc_xy_vel_ff, expect);
     // A name the table lacks or a value out of its range is refused.
     let mut bad = hexa.clone();
     bad.param_defaults.push(("MC_NO_SUCH".into(), 1.0));
