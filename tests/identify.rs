@@ -4,9 +4,8 @@
 //! autopilot on the nominal quad-x and default sensors, and `identify` fits from the log.
 //! Every fitted value must be within 5 % of the dispersed plant's truth; then the flight
 //! core, on the written airframe as its model, must meet its step and hold targets (those of
-//! `tests/flight_quality.rs`) on that plant — all but the 10 m step's settling in 4 s, which
-//! no model meets on this plant (its own truth neither: 5.8 s); the fit must do as well as
-//! the truth there. Bad input is one line and exit code 2.
+//! `tests/flight_quality.rs`) on that plant, as it must on the plant's own file. Bad input is
+//! one line and exit code 2.
 
 mod common;
 
@@ -113,20 +112,18 @@ fn the_readme_lines_fit_a_dispersed_plant_within_5_percent_and_the_fit_flies_it(
 
     // The written file is an airframe, and the flight core flies the plant on it.
     let model = load(&written);
-    // The 10 m step's 4 s target is missed on this plant whatever the autopilot's model:
-    // flown with the plant's own file as the model it settles within 0.5 m only after
-    // 5.8 s (quad-x on quad-x: 2.7 s). So the fit is held to flying it no later than the
-    // truth does, and the miss is printed.
+    // The 10 m step within 0.5 m in 4 s, the flight core's target. The autopilot takes its
+    // drag from the model (EKF2_MCOEF, MPC_XY_VEL_FF): on quad-x's the estimator ran ahead
+    // of the truth through the step and it settled only after 5.2 s on the fit, 5.8 s on
+    // the truth.
     let truth_s = flies_to_the_flight_core_targets(&truth, &truth, "the truth");
     let fit_s = flies_to_the_flight_core_targets(&truth, &model, "the fit");
     println!(
         "10 m step within 0.5 m from {fit_s:.2} s on the fit, {truth_s:.2} s on the truth \
-         (target 4 s: missed on this plant)"
+         (target 4 s)"
     );
-    assert!(
-        fit_s <= truth_s + 0.25,
-        "the fit's step {fit_s} s, the truth's {truth_s} s"
-    );
+    assert!(fit_s < 4.0, "the fit's step settles after {fit_s} s");
+    assert!(truth_s < 4.0, "the truth's step settles after {truth_s} s");
 }
 
 /// The flight core on `model` flying the plant `plant`, default sensors, calm air: the
