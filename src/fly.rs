@@ -50,7 +50,7 @@ pub struct Flight {
     pub controller: crate::lqr_gain::ControllerArgs,
     pub lqr_gain: Option<autopilot::control::LqrGain>,
     /// `--excite`: the identification manoeuvre flown on top of the mission's holds.
-    pub excitation: Option<autopilot::control::Excitation>,
+    pub excite: crate::excite_args::ExciteArgs,
 }
 
 /// The thrust axis's angle from vertical, deg.
@@ -115,7 +115,7 @@ pub fn prepare(args: &FlyArgs, mut plan: Plan) -> Result<Flight, String> {
         instance: args.instance,
         controller: args.controller.clone(),
         lqr_gain,
-        excitation: args.excite.excitation(),
+        excite: args.excite.clone(),
     })
 }
 

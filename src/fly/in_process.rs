@@ -31,7 +31,7 @@ pub fn fly(flight: &Flight, plant: Plant, frame_period_us: u64) -> Report {
     let vehicle = sim
         .vehicle_mut()
         .expect("with_plant flies the whole vehicle");
-    vehicle.set_excitation(flight.excitation.clone());
+    vehicle.set_excitation(flight.excite.excitation());
     // As `fly` uploads them over MAVLink: the fence first (the mission is judged against
     // it), then the rally points, then the mission.
     if !flight.plan.fence.is_empty() {
@@ -153,7 +153,7 @@ fn open_log(dir: &std::path::Path, flight: &Flight, sim: &Sim) -> Result<FlightL
             start_us: (sim.time_s() * 1e6) as u64,
         },
     )?;
-    if flight.excitation.is_some() {
+    if flight.excite.excite.is_some() {
         log.log_for_identification();
     }
     Ok(log)

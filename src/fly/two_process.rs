@@ -65,6 +65,7 @@ pub fn fly(
     let mut args = sitl_args(plant_args, params.clone())?;
     args.links.log = flight.log.clone();
     args.links.controller = flight.controller.clone();
+    args.links.excite = flight.excite.clone();
     args.view_link = view_link;
     let result = run(flight, &exe, &args);
     let _ = std::fs::remove_file(&params);
