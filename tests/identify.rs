@@ -4,8 +4,9 @@
 //! autopilot on the nominal quad-x and default sensors, and `identify` fits from the log.
 //! Every fitted value must be within 5 % of the dispersed plant's truth; then the flight
 //! core, on the written airframe as its model, must meet its step and hold targets (those of
-//! `tests/flight_quality.rs`) on that plant, as it must on the plant's own file. Bad input is
-//! one line and exit code 2.
+//! `tests/flight_quality.rs`) on that plant, as it must on the plant's own file. The same
+//! manoeuvre flown over the two-process SITL fits within 5 % too. Bad input is one line and
+//! exit code 2.
 
 mod common;
 
@@ -67,10 +68,55 @@ fn the_readme_lines_fit_a_dispersed_plant_within_5_percent_and_the_fit_flies_it(
     // The --json form of the README's identify line, for the figures.
     let json: serde_json::Value =
         serde_json::from_str(&run_ok(dir, &format!("{identify} --json"))).expect("JSON");
-    let id = &json["identified"];
     let written = dir.join(json["airframe_file"].as_str().expect("a file name"));
-
     let truth = load(&dir.join(DISPERSED));
+    fits_within_5_percent(&json, &truth);
+    // The written file is an airframe, and the flight core flies the plant on it.
+    let model = load(&written);
+    // The 10 m step within 0.5 m in 4 s, the flight core's target. The autopilot takes its
+    // drag from the model (EKF2_MCOEF, MPC_XY_VEL_FF): on quad-x's the estimator ran ahead
+    // of the truth through the step and it settled only after 5.2 s on the fit, 5.8 s on
+    // the truth.
+    let truth_s = flies_to_the_flight_core_targets(&truth, &truth, "the truth");
+    let fit_s = flies_to_the_flight_core_targets(&truth, &model, "the fit");
+    println!(
+        "10 m step within 0.5 m from {fit_s:.2} s on the fit, {truth_s:.2} s on the truth \
+         (target 4 s)"
+    );
+    assert!(fit_s < 4.0, "the fit's step settles after {fit_s} s");
+    assert!(truth_s < 4.0, "the truth's step settles after {truth_s} s");
+}
+
+/// The manoeuvre over the two-process SITL: `quadsitl fly` without `--in-process` starts
+/// `quadsitl plant` and `quadsitl autopilot --excite …` as `quadsitl sitl` does (instance 70),
+/// flies the plan as a ground station over MAVLink, and the autopilot process writes the log;
+/// `identify` on that log fits within 5 % as in process.
+#[test]
+fn over_the_two_process_sitl_the_fit_is_within_5_percent_too() {
+    let scratch = scratch("two-process");
+    let dir = scratch.path();
+    let report: serde_json::Value = serde_json::from_str(&run_ok(
+        dir,
+        &format!(
+            "quadsitl fly {PLAN} --instance 70 --plant-airframe {DISPERSED} \
+             --excite multisine --axis roll,pitch,yaw,thrust --log ident"
+        ),
+    ))
+    .expect("a JSON report");
+    assert_eq!(report["path"], "two-process", "{report}");
+    assert_eq!(report["completed"], true, "{report}");
+    let json: serde_json::Value = serde_json::from_str(&run_ok(
+        dir,
+        "quadsitl identify ident --out quad-x-identified.toml --json",
+    ))
+    .expect("JSON");
+    fits_within_5_percent(&json, &load(&dir.join(DISPERSED)));
+}
+
+/// Every value `identify --json` printed within 5 % of `truth`, each with a finite
+/// interval; the figures printed.
+fn fits_within_5_percent(json: &serde_json::Value, truth: &airframe::Airframe) {
+    let id = &json["identified"];
     let nominal = airframe::quad_x();
     // The file says what the tests say it is.
     let ratio = |t: f64, n: f64| t / n;
@@ -109,21 +155,6 @@ fn the_readme_lines_fit_a_dispersed_plant_within_5_percent_and_the_fit_flies_it(
         worst = worst.max(err.abs());
     }
     println!("worst {:.2} %", 100.0 * worst);
-
-    // The written file is an airframe, and the flight core flies the plant on it.
-    let model = load(&written);
-    // The 10 m step within 0.5 m in 4 s, the flight core's target. The autopilot takes its
-    // drag from the model (EKF2_MCOEF, MPC_XY_VEL_FF): on quad-x's the estimator ran ahead
-    // of the truth through the step and it settled only after 5.2 s on the fit, 5.8 s on
-    // the truth.
-    let truth_s = flies_to_the_flight_core_targets(&truth, &truth, "the truth");
-    let fit_s = flies_to_the_flight_core_targets(&truth, &model, "the fit");
-    println!(
-        "10 m step within 0.5 m from {fit_s:.2} s on the fit, {truth_s:.2} s on the truth \
-         (target 4 s)"
-    );
-    assert!(fit_s < 4.0, "the fit's step settles after {fit_s} s");
-    assert!(truth_s < 4.0, "the truth's step settles after {truth_s} s");
 }
 
 /// The flight core on `model` flying the plant `plant`, default sensors, calm air: the
