@@ -13,14 +13,19 @@ pub fn process_cpu_s(pid: u32) -> Result<f64, String> {
     }
 }
 
-/// The summed first field (time on a CPU, ns) of every thread's schedstat.
+/// The summed first field (time on a CPU, ns) of every thread's schedstat; `None` when no
+/// thread has one. A thread that ends between the listing and the read is skipped: its time
+/// is gone from schedstat either way.
 fn threads_run_time_s(pid: u32) -> Option<f64> {
-    let mut ns = 0u64;
-    for thread in std::fs::read_dir(format!("/proc/{pid}/task")).ok()? {
-        let stat = std::fs::read_to_string(thread.ok()?.path().join("schedstat")).ok()?;
+    let (mut ns, mut read) = (0u64, 0usize);
+    for thread in std::fs::read_dir(format!("/proc/{pid}/task")).ok()?.flatten() {
+        let Ok(stat) = std::fs::read_to_string(thread.path().join("schedstat")) else {
+            continue;
+        };
         ns += stat.split_whitespace().next()?.parse::<u64>().ok()?;
+        read += 1;
     }
-    Some(ns as f64 * 1e-9)
+    (read > 0).then(|| ns as f64 * 1e-9)
 }
 
 /// utime + stime (`/proc/<pid>/stat` fields 14 and 15, clock ticks of sysconf(_SC_CLK_TCK)).
@@ -77,7 +82,12 @@ mod tests {
 
     #[test]
     fn this_process_is_readable_both_ways() {
-        let busy: u64 = (0..2_000_000u64).map(|k| k % 7).sum();
+        // Busy for longer than a clock tick, so even utime + stime has counted some.
+        let start = self_cpu_s();
+        let mut busy = 0u64;
+        while self_cpu_s() - start < 0.03 {
+            busy += (0..100_000u64).map(|k| k % 7).sum::<u64>();
+        }
         assert!(busy > 0);
         let pid = std::process::id();
         assert!(process_cpu_s(pid).is_ok_and(|s| s > 0.0));
