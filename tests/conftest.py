@@ -266,14 +266,20 @@ def _api_port_free(instance: int) -> bool:
 @pytest.fixture
 def start_sitl(quadsitl_bin, launch, alloc_instance, tmp_path):
     """Returns start(*extra_flags, speed="max") -> Sitl: the whole SITL on a fresh instance
-    (its parameter file in the test's tmp dir), once the launcher says where to connect."""
-    def start(*extra: str, speed: str = "max", params: Path | None = None) -> Sitl:
-        instance = alloc_instance()
-        while not _api_port_free(instance):
+    (its parameter file in the test's tmp dir), once the launcher says where to connect.
+    `instance` asks for that one (its ports must be free); `cwd` is the SITL's working
+    directory (the repository's by default)."""
+    def start(*extra: str, speed: str = "max", params: Path | None = None,
+              instance: int | None = None, cwd: Path = REPO_ROOT) -> Sitl:
+        if instance is None:
             instance = alloc_instance()
+            while not _api_port_free(instance):
+                instance = alloc_instance()
+        elif not _api_port_free(instance):
+            pytest.fail(f"instance {instance}: its ports are in use", pytrace=False)
         params_path = params or tmp_path / f"params-{instance}.toml"
         proc = launch([quadsitl_bin, "sitl", "--instance", instance, "--speed", speed,
-                       "--params", params_path, *extra], name=f"sitl{instance}")
+                       "--params", params_path, *extra], name=f"sitl{instance}", cwd=cwd)
         sitl = Sitl(proc, instance, params_path)
         sitl.wait_ready()
         return sitl
