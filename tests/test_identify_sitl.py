@@ -22,11 +22,11 @@ from gcs_client import Gcs, mavlink
 INSTANCE = 75
 SECTION = "## The control engineer's workbench: parameter identification"
 DISPERSED = "examples/identify/quad-x-dispersed.toml"
-# The manoeuvre's timing as the line leaves it (the defaults of `--excite-after`,
+# The manoeuvre's timing where the line leaves it (the defaults of `--excite-after` and
 # `--excite-for`, and the quiet between axes: src/excite_args.rs), simulated seconds counted
 # from lift-off.
 EXCITE_AFTER_S = 15.0
-EXCITE_FOR_S = 15.0
+DEFAULT_EXCITE_FOR_S = 15.0
 GAP_S = 2.0
 # Hover held on after the last axis ends: the lift-off instant is known only to the stream's
 # period, and the last axis's response dies out.
@@ -83,7 +83,7 @@ def test_readme_sitl_excite_line_flown_over_mavlink_fits_within_5_percent(
     words = readme_sitl_line(repo_root)
     assert flag(words, "--plant-airframe") == DISPERSED, words
     assert "--sensors" not in words, f"{words}: default sensors"
-    for own in ("--excite-after", "--excite-for", "--instance", "--params"):
+    for own in ("--excite-after", "--instance", "--params"):
         assert own not in words, f"{words}: {own} is this test's"
     axes = flag(words, "--axis").split(",")
     log_dir = tmp_path / flag(words, "--log")
@@ -94,7 +94,9 @@ def test_readme_sitl_excite_line_flown_over_mavlink_fits_within_5_percent(
     flags = words[2:i] + words[i + 2:]
     (tmp_path / "examples").symlink_to(repo_root / "examples")
     sitl = start_sitl(*flags, speed=speed, instance=INSTANCE, cwd=tmp_path)
-    excite_end_s = EXCITE_AFTER_S + len(axes) * EXCITE_FOR_S + (len(axes) - 1) * GAP_S
+    excite_for_s = float(flag(words, "--excite-for")) if "--excite-for" in words \
+        else DEFAULT_EXCITE_FOR_S
+    excite_end_s = EXCITE_AFTER_S + len(axes) * excite_for_s + (len(axes) - 1) * GAP_S
 
     gcs = Gcs(sitl.api_port, sitl.system_id)
     try:
