@@ -1,7 +1,9 @@
 //! `quadsitl swarm N`: N vehicles, each a `sitl`'s [`Pair`] on its own instance, supervised
 //! by one launcher. The plants start first, each autopilot once its plant's HIL port is
 //! open, and the table of where to connect is printed once every API port is open. All
-//! children are in the launcher's process group, so one Ctrl-C reaches them all.
+//! children are in the launcher's process group, so one Ctrl-C reaches them all. With
+//! `--view[=PORT]` the launcher serves one live page showing every vehicle (or, with
+//! `--view-join PORT`, puts them all on another launcher's).
 //!
 //! A vehicle whose plant or autopilot dies is reported with its instance and the dead
 //! child's last words, and its other child is stopped; the rest fly on, unless
@@ -18,6 +20,7 @@ use crate::cli::{SitlArgs, SwarmArgs};
 use crate::sitl::child::{self, Child};
 use crate::sitl::ready::{self, Transport};
 use crate::sitl::{Pair, check_faults};
+use crate::view::live::LiveView;
 use crate::{ports, signals};
 
 /// Wall-clock period of the supervision loop while vehicles start.
@@ -40,10 +43,16 @@ struct Vehicle {
 /// Runs the swarm until Ctrl-C, SIGTERM, or (with `--all-or-nothing`) a death; returns the
 /// exit code.
 pub fn run(args: &SwarmArgs) -> i32 {
-    let plan = match plan::plan(args) {
+    let mut plan = match plan::plan(args) {
         Ok(p) => p,
         Err(e) => return refuse(e),
     };
+    // The page first: a port in use is refused before anything starts.
+    let views = match start_views(args, &mut plan.vehicles) {
+        Ok(v) => v,
+        Err(e) => return refuse(e),
+    };
+    let view_url = views.first().map(|v| v.url().to_string());
     for v in &plan.vehicles {
         if let Err(e) = check_faults(&v.plant) {
             return refuse(e);
@@ -97,11 +106,50 @@ pub fn run(args: &SwarmArgs) -> i32 {
             return refuse(e);
         }
         if !table_printed && all_ready(&vehicles, late) {
-            print_table(&vehicles, args);
+            print_table(&vehicles, args, view_url.as_deref());
             table_printed = true;
         }
         std::thread::sleep(if table_printed { RUN_POLL } else { START_POLL });
     }
+}
+
+/// One live page for the whole swarm (`--view[=PORT]`, PORT 8600 + the first instance by
+/// default; or another launcher's, `--view-join PORT`), fed by a listener per vehicle whose
+/// autopilot is pointed at it; nothing without either option. The views live as long as the
+/// swarm.
+fn start_views(args: &SwarmArgs, vehicles: &mut [SitlArgs]) -> Result<Vec<LiveView>, String> {
+    let base = &args.sitl;
+    let (port, join) = match (base.view, base.view_join) {
+        (Some(port), _) => {
+            let first = vehicles.first().map_or(0, |v| v.plant.instance);
+            (port.unwrap_or(crate::view::BASE_PORT + first), false)
+        }
+        (None, Some(port)) => (port, true),
+        (None, None) => return Ok(Vec::new()),
+    };
+    let airframe = airframe::resolve(&base.plant.airframe)
+        .map_err(|e| e.to_string())?
+        .airframe;
+    let addr = std::net::SocketAddr::new(base.links.bind, port);
+    // One frame for the page: every vehicle's truth measured from the first one's home, so
+    // the layout's spacing shows.
+    let Some(home) = vehicles.first().map(|v| v.plant.home.0) else {
+        return Ok(Vec::new());
+    };
+    let mut views: Vec<LiveView> = Vec::with_capacity(vehicles.len());
+    for v in vehicles.iter_mut() {
+        let instance = v.plant.instance;
+        let view = match views.first() {
+            _ if join => LiveView::join(addr, instance, &airframe, home),
+            None => LiveView::start(addr, instance, &airframe, home),
+            Some(host) => LiveView::beside(host, instance, &airframe, home)
+                .expect("the first vehicle's view serves the page"),
+        }
+        .map_err(|e| format!("instance {instance}: {e}"))?;
+        v.view_link = Some(view.link_addr());
+        views.push(view);
+    }
+    Ok(views)
 }
 
 /// The ports bound now, or `None` when the kernel's tables cannot be read.
@@ -192,7 +240,7 @@ fn stop_all(vehicles: &mut [Vehicle]) {
 
 /// The table of where to connect, on stdout: one QGroundControl for all, and each vehicle's
 /// API and HIL ports.
-fn print_table(vehicles: &[Vehicle], args: &SwarmArgs) {
+fn print_table(vehicles: &[Vehicle], args: &SwarmArgs, view_url: Option<&str>) {
     use std::io::Write;
     let living = vehicles.iter().filter(|v| !v.dead).count();
     let links = &args.sitl.links;
@@ -211,6 +259,9 @@ fn print_table(vehicles: &[Vehicle], args: &SwarmArgs) {
          instance  sysid  API port  HIL       home\n",
         plan::GCS_PORT_MSGS_PER_S
     );
+    if let Some(url) = view_url {
+        out = out.replacen('\n', &format!("\n3-D view of them all: {url}\n"), 1);
+    }
     let hil = if args.sitl.plant.tcp { "tcp" } else { "udp" };
     for v in vehicles.iter().filter(|v| !v.dead) {
         let (i, home) = (v.args.plant.instance, v.args.plant.home.0);

@@ -76,6 +76,18 @@ fn bad_layouts_faults_and_options_are_refused_before_anything_starts() {
     refused(&["2", "--speed", "0"], "speed");
 }
 
+#[test]
+fn a_view_on_a_port_in_use_or_none_to_join_is_refused_before_anything_starts() {
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").expect("a loopback port");
+    let port = taken.local_addr().expect("its address").port();
+    // Instances no other test runs: nothing may start, so none does.
+    let view = format!("--view={port}");
+    refused(&["--instances", "150..=151", &view], &port.to_string());
+    drop(taken);
+    let join = format!("--view-join={port}");
+    refused(&["--instances", "150..=151", &join], "--view-join");
+}
+
 /// A swarm started by a test, stopped and its instances' children killed when it ends.
 struct Swarm {
     process: Child,

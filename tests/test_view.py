@@ -7,6 +7,7 @@ projected through the camera — not the state the page was sent. Also the view'
 import base64
 import hashlib
 import json
+import math
 import os
 import shutil
 import socket
@@ -367,6 +368,42 @@ def test_two_instances_share_one_page_through_view_join(start_sitl, browser):
     assert refused.value.code == 400
     assert get_json(f"http://127.0.0.1:{port}/stats.json")["junk"] == 1
     assert guest.proc.alive() and host.proc.alive()
+
+
+# A swarm's own block of instances (tests/test_swarm.py's, which also runs alone).
+SWARM_INSTANCES = range(170, 173)
+
+
+@pytest.mark.gcs_port
+def test_a_swarm_shows_every_vehicle_on_one_page(quadsitl_bin, launch, browser, tmp_path):
+    # Real time and on the ground: three vehicles' six processes and the browser share the
+    # machine. Every vehicle streams to 14550 (the swarm's one GCS port), so it runs alone.
+    port = free_tcp_port()
+    first, last = SWARM_INSTANCES[0], SWARM_INSTANCES[-1]
+    swarm = launch([quadsitl_bin, "swarm", f"--instances={first}..={last}", "--speed", "1",
+                    "--layout", "grid:10m", f"--view={port}"], name="swarm", cwd=tmp_path)
+    end = time.monotonic() + 30.0
+    while "3-D view of them all" not in swarm.stdout_path.read_text():
+        assert swarm.alive(), f"the swarm exited: {swarm.stderr()[-3000:]}"
+        assert time.monotonic() < end, f"no table within 30 s: {swarm.stderr()[-3000:]}"
+        time.sleep(0.1)
+    assert f"http://127.0.0.1:{port}/" in swarm.stdout_path.read_text()
+    assert wait_view(port)["kind"] == "live"
+    browser.goto(f"http://127.0.0.1:{port}/")
+    drawn = browser.wait_for(
+        "(() => { const p = window.quadsitlView?.probe();"
+        f" return p && p.vehicles.length === {len(SWARM_INSTANCES)}"
+        " && p.vehicles.every(v => v.t_s > 0) && p; })()",
+        20, "every vehicle drawn with its plant's truth")
+    ids = sorted(v["system_id"] for v in drawn["vehicles"])
+    assert ids == [i + 1 for i in SWARM_INSTANCES], ids
+    # Drawn where the grid put their homes, in one frame: 10 m apart (the third a
+    # diagonal's 14.1 m from the second), not one on top of another at its own home.
+    at = {v["system_id"]: v["ned_m"] for v in drawn["vehicles"]}
+    gaps = sorted(math.dist(at[a][:2], at[b][:2]) for a in at for b in at if a < b)
+    assert [round(g, 1) for g in gaps] == [10.0, 10.0, 14.1], (gaps, at)
+    assert swarm.alive(), swarm.stderr()[-3000:]
+    assert swarm.stop() == 0, swarm.stderr()[-3000:]
 
 
 def test_view_join_without_a_view_there_is_refused(quadsitl_bin, alloc_instance, tmp_path):

@@ -73,7 +73,8 @@ impl Target {
 
 /// A running live view: the server (or the view joined), and the thread feeding it.
 pub struct LiveView {
-    /// None when this launcher joined another's view.
+    /// None when the page is served elsewhere: another launcher's (`--view-join`), or
+    /// another vehicle's of this swarm.
     server: Option<(ViewServer, LiveFeed)>,
     url: String,
     link: SocketAddr,
@@ -97,6 +98,27 @@ impl LiveView {
         let url = server.url();
         let target = Target::Local(feed.clone());
         LiveView::listen(Some((server, feed)), url, target, instance, airframe, home)
+    }
+
+    /// Shows vehicle `instance` on the page `host` serves, from this launcher (a swarm's
+    /// vehicles on one page); `None` when `host` joined another launcher's view.
+    pub fn beside(
+        host: &LiveView,
+        instance: u16,
+        airframe: &airframe::Airframe,
+        home: Geodetic,
+    ) -> Option<Result<LiveView, String>> {
+        let (_, feed) = host.server.as_ref()?;
+        feed.add_vehicle(super::vehicle_model(ports::system_id(instance), airframe));
+        let target = Target::Local(feed.clone());
+        Some(LiveView::listen(
+            None,
+            host.url.clone(),
+            target,
+            instance,
+            airframe,
+            home,
+        ))
     }
 
     /// Shows vehicle `instance` on the live view another launcher serves at `host`.
