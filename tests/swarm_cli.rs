@@ -2,7 +2,7 @@
 //! anything starts, and a vehicle that dies reported with its instance and last words while
 //! the others fly on (or, with `--all-or-nothing`, all stop).
 //!
-//! The tests that start vehicles use instances in 161..=168 (sitl_launcher.rs has 150..160),
+//! The tests that start vehicles use instances in 161..=169 (sitl_launcher.rs has 150..160),
 //! at `--speed max`; every child of those instances is SIGKILLed by PID when a test ends.
 
 mod common;
@@ -234,4 +234,44 @@ fn ctrl_c_with_every_vehicle_alive_is_exit_0() {
     for role in ["plant", "autopilot"] {
         assert!(s.children(role).is_empty(), "{role}s left after Ctrl-C");
     }
+}
+
+#[test]
+fn each_vehicle_of_a_swarm_writes_its_own_flight_log() {
+    let dir = common::scratch_dir("swarm-log");
+    let at = dir.path().to_str().expect("a UTF-8 path");
+    let mut s = Swarm::start(169..=169, &["--log", at]);
+    s.wait_all_up();
+    // A few simulated seconds on the ground at --speed max, then Ctrl-C: the autopilot
+    // closes its log on the way out.
+    std::thread::sleep(Duration::from_secs(2));
+    // SAFETY: kill(2) on our own unreaped child.
+    unsafe { libc::kill(s.process.id() as libc::pid_t, libc::SIGINT) };
+    let status = s
+        .wait_exit(Duration::from_secs(5))
+        .expect("the swarm stops");
+    let stderr = s.stderr();
+    assert_eq!(status.code(), Some(0), "{stderr}");
+    let ulogs: Vec<_> = std::fs::read_dir(dir.path())
+        .expect("the log directory")
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|x| x == "ulg"))
+        .collect();
+    assert_eq!(ulogs.len(), 1, "{ulogs:?}");
+    let name = ulogs[0].file_name().unwrap().to_string_lossy().into_owned();
+    assert!(
+        name.ends_with("_i169.ulg"),
+        "{name}: the instance in the name"
+    );
+    let bytes = std::fs::read(&ulogs[0]).expect("the log reads");
+    let log = flightlog::ulog::Log::parse(&bytes).expect("a whole ULog");
+    let attitude = log
+        .datasets
+        .iter()
+        .find(|d| d.name() == "vehicle_attitude")
+        .expect("vehicle_attitude logged");
+    // At --speed max two seconds of wall time are well over a simulated second at 100 Hz.
+    assert!(attitude.len() > 100, "{} attitude rows", attitude.len());
+    assert!(log.dropouts.is_empty(), "{:?}", log.dropouts);
 }
