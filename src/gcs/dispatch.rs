@@ -210,8 +210,19 @@ impl Gcs {
                     Severity::Warning,
                     format!("{} {seq}: {why}", part.item_name()),
                 );
+                return;
             }
-            None => {}
+            None => return,
+        }
+        let ids = Onboard {
+            mission: vehicle.mission(),
+            fence: vehicle.fence(),
+            rally: vehicle.rally(),
+            judge: &|_| Ok(()),
+        }
+        .ids();
+        for l in &mut self.links {
+            l.set_plan_ids(ids);
         }
     }
 

@@ -13,7 +13,7 @@ use mavlink_io::mavlink::dialects::common::{HOME_POSITION_DATA, MISSION_CURRENT_
 use mavlink_io::{Message, Received, Sequencer, Signing, UdpLink};
 
 use crate::gcs::budget::StreamBudget;
-use crate::gcs::mission_transfer::{self, MissionTransfer};
+use crate::gcs::mission_transfer::{self, MissionTransfer, PlanIds};
 use crate::gcs::service::StatusTexts;
 use crate::gcs::side::WallTime;
 use crate::gcs::telemetry::{self, Streams};
@@ -46,6 +46,8 @@ pub struct GcsLink {
     received: Vec<Received>,
     last_home: Option<autopilot::status::Home>,
     last_mission: Option<autopilot::status::MissionStatus>,
+    /// What MISSION_CURRENT says is on board.
+    plan_ids: PlanIds,
 }
 
 impl GcsLink {
@@ -79,6 +81,7 @@ impl GcsLink {
             received: Vec::with_capacity(64),
             last_home: None,
             last_mission: None,
+            plan_ids: PlanIds::default(),
         })
     }
 
@@ -212,9 +215,21 @@ impl GcsLink {
         // MISSION_CURRENT is built here, from the mission state, not by the telemetry
         // builders.
         if id == MISSION_CURRENT_DATA::ID {
-            return Some(mission_transfer::mission_current(&status.mission));
+            return Some(mission_transfer::mission_current(
+                &status.mission,
+                self.plan_ids,
+            ));
         }
         telemetry::build(id, status, unix_us)
+    }
+
+    /// The plan on board changed: MISSION_CURRENT says so after the next frame, outside the
+    /// budget, as for any change of the mission's state.
+    pub fn set_plan_ids(&mut self, ids: PlanIds) {
+        if ids != self.plan_ids {
+            self.plan_ids = ids;
+            self.last_mission = None;
+        }
     }
 
     /// MISSION_ITEM_REACHED and MISSION_CURRENT as the navigator reports them.
@@ -222,7 +237,7 @@ impl GcsLink {
         match *event {
             NavEvent::ItemReached(seq) => self.send(&mission_transfer::mission_item_reached(seq)),
             NavEvent::CurrentChanged(_) => {
-                let msg = mission_transfer::mission_current(&status.mission);
+                let msg = mission_transfer::mission_current(&status.mission, self.plan_ids);
                 self.send(&msg);
             }
             _ => {}

@@ -153,6 +153,56 @@ impl Onboard<'_> {
     }
 }
 
+/// Each part's plan id: MISSION_CURRENT's mission_id, fence_id and rally_points_id, and the
+/// opaque_id of a download's MISSION_COUNT. A ground station that keeps a copy compares it to
+/// know whether the copy is still what is on board, without downloading.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct PlanIds {
+    pub mission: u32,
+    pub fence: u32,
+    pub rally: u32,
+}
+
+impl Onboard<'_> {
+    /// What is on board, by id.
+    pub fn ids(&self) -> PlanIds {
+        let id = |part| plan_id(&self.items(part, (0, 0)));
+        PlanIds {
+            mission: id(Part::Mission),
+            fence: id(Part::Fence),
+            rally: id(Part::Rally),
+        }
+    }
+}
+
+/// The id of a part that a download serves as `items`: a hash of every field but the
+/// addressee, so the same plan has the same id whoever uploaded it and whenever; 0 (the
+/// protocol's "no plan") for none.
+pub fn plan_id(items: &[MISSION_ITEM_INT_DATA]) -> u32 {
+    use std::hash::{Hash, Hasher};
+    if items.is_empty() {
+        return 0;
+    }
+    let mut h = std::hash::DefaultHasher::new();
+    for i in items {
+        (
+            i.seq,
+            i.frame as u32,
+            i.command as u32,
+            i.current,
+            i.autocontinue,
+        )
+            .hash(&mut h);
+        (i.x, i.y, i.mission_type as u32).hash(&mut h);
+        for p in [i.param1, i.param2, i.param3, i.param4, i.z] {
+            p.to_bits().hash(&mut h);
+        }
+    }
+    // Folded to 32 bits, never 0.
+    let wide = h.finish();
+    ((wide ^ (wide >> 32)) as u32).max(1)
+}
+
 /// What the vehicle must do after a message.
 #[derive(Debug, Clone, PartialEq)]
 pub enum MissionEvent {
@@ -238,13 +288,13 @@ fn request(to: (u8, u8), seq: u16, mission_type: MavMissionType) -> Message {
     })
 }
 
-fn count(to: (u8, u8), count: u16, mission_type: MavMissionType) -> Message {
+fn count(to: (u8, u8), items: &[MISSION_ITEM_INT_DATA], mission_type: MavMissionType) -> Message {
     Message::MISSION_COUNT(MISSION_COUNT_DATA {
-        count,
+        count: u16::try_from(items.len()).unwrap_or(u16::MAX),
         target_system: to.0,
         target_component: to.1,
         mission_type,
-        opaque_id: 0,
+        opaque_id: plan_id(items),
     })
 }
 
@@ -518,8 +568,7 @@ impl MissionTransfer {
             return;
         };
         let items = onboard.items(part, from);
-        let n = u16::try_from(items.len()).unwrap_or(u16::MAX);
-        out.push(count(from, n, mission_type));
+        out.push(count(from, &items, mission_type));
         self.download = Some(Download {
             peer: from,
             part,
@@ -637,8 +686,9 @@ fn take_item(up: &mut Upload, seq: u16, item: &Incoming) -> Result<(), Refused> 
     Ok(())
 }
 
-/// MISSION_CURRENT for the vehicle's mission status (streamed, and sent on change).
-pub fn mission_current(status: &MissionStatus) -> Message {
+/// MISSION_CURRENT for the vehicle's mission status and plan (streamed, and sent on
+/// change).
+pub fn mission_current(status: &MissionStatus, ids: PlanIds) -> Message {
     let (mission_state, mission_mode) = match status.state {
         VehicleMissionState::NoMission => (MissionState::MISSION_STATE_NO_MISSION, 0),
         VehicleMissionState::NotStarted => (MissionState::MISSION_STATE_NOT_STARTED, 0),
@@ -659,9 +709,9 @@ pub fn mission_current(status: &MissionStatus) -> Message {
         total,
         mission_state,
         mission_mode,
-        mission_id: 0,
-        fence_id: 0,
-        rally_points_id: 0,
+        mission_id: ids.mission,
+        fence_id: ids.fence,
+        rally_points_id: ids.rally,
     })
 }
 

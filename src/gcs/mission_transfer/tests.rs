@@ -237,9 +237,16 @@ fn five_item_upload_then_download_gives_the_same_items() {
     );
 
     // Download from another peer on the same link.
+    let id = link.ids().mission;
     assert_eq!(
         link.send(QGC, list_request(MISSION), 10 * MS),
-        vec![count(QGC, 5, MISSION)]
+        vec![Message::MISSION_COUNT(MISSION_COUNT_DATA {
+            count: 5,
+            target_system: QGC.0,
+            target_component: QGC.1,
+            mission_type: MISSION,
+            opaque_id: id,
+        })]
     );
     for (seq, sent) in items.iter().enumerate() {
         let back = link.send(QGC, item_request(seq as u16), 11 * MS);
@@ -480,7 +487,7 @@ fn clear_all_and_count_zero_clear() {
     );
     assert_eq!(
         link.send(GCS, list_request(MISSION), 0),
-        vec![count(GCS, 0, MISSION)]
+        vec![count(GCS, &[], MISSION)]
     );
 }
 
@@ -602,6 +609,72 @@ fn download_as(link: &mut Link, mission_type: MavMissionType) -> Vec<Message> {
         .collect()
 }
 
+fn items_of(msgs: &[Message]) -> Vec<MISSION_ITEM_INT_DATA> {
+    msgs.iter()
+        .map(|m| match m {
+            Message::MISSION_ITEM_INT(m) => m.clone(),
+            other => panic!("not an item: {other:?}"),
+        })
+        .collect()
+}
+
+impl Link {
+    fn ids(&self) -> PlanIds {
+        Onboard {
+            mission: &self.mission,
+            fence: &self.fence,
+            rally: &self.rally,
+            judge: &|_| Ok(()),
+        }
+        .ids()
+    }
+
+    /// The opaque_id of the MISSION_COUNT a download of `mission_type` starts with.
+    fn listed_id(&mut self, mission_type: MavMissionType) -> u32 {
+        match &self.send(QGC, list_request(mission_type), 0)[..] {
+            [Message::MISSION_COUNT(c)] => c.opaque_id,
+            other => panic!("{other:?}"),
+        }
+    }
+}
+
+#[test]
+fn plan_ids_change_with_what_is_on_board_and_only_then() {
+    let mut link = Link::new();
+    assert_eq!(
+        link.ids(),
+        PlanIds::default(),
+        "no plan: 0, the protocol's none"
+    );
+    link.upload(&five_items());
+    let first = link.ids();
+    assert_ne!(first.mission, 0);
+    assert_eq!((first.fence, first.rally), (0, 0));
+    // A download is listed with the id MISSION_CURRENT gives, whoever asks.
+    assert_eq!(link.listed_id(MISSION), first.mission);
+    assert_eq!(
+        plan_id(&items_of(&download_as(&mut link, MISSION))),
+        first.mission
+    );
+    // The same plan again keeps its id; one altitude changed changes it.
+    link.upload(&five_items());
+    assert_eq!(link.ids(), first);
+    let mut higher = five_items();
+    higher[3] = waypoint(3, 473_985_000, 85_455_000, 16.0);
+    link.upload(&higher);
+    assert_ne!(link.ids().mission, first.mission);
+    assert_ne!(link.ids().mission, 0);
+    // Each part has its own.
+    link.upload_as(FENCE, &fence_upload());
+    link.upload_as(RALLY, &rally_upload());
+    let all = link.ids();
+    assert!(all.fence != 0 && all.rally != 0 && all.fence != all.rally);
+    assert_eq!(link.listed_id(FENCE), all.fence);
+    assert_eq!(link.listed_id(RALLY), all.rally);
+    link.send(GCS, clear_all(MavMissionType::MAV_MISSION_TYPE_ALL), 0);
+    assert_eq!(link.ids(), PlanIds::default());
+}
+
 /// Retargeted to QGC, as a download addresses them.
 fn to_qgc(items: &[Message]) -> Vec<Message> {
     items
@@ -658,7 +731,7 @@ fn fence_and_rally_round_trip_each_stored_apart() {
     assert!(link.fence.is_empty() && link.rally.len() == 2 && link.mission.items.len() == 5);
     assert_eq!(
         link.send(GCS, list_request(FENCE), 0),
-        vec![count(GCS, 0, FENCE)]
+        vec![count(GCS, &[], FENCE)]
     );
     let all = MavMissionType::MAV_MISSION_TYPE_ALL;
     assert_eq!(
@@ -909,13 +982,19 @@ fn mission_current_reports_state_and_total() {
         ),
     ];
     for (s, state, mode, total) in cases {
-        let Message::MISSION_CURRENT(m) = mission_current(&s) else {
+        let ids = PlanIds {
+            mission: 7,
+            fence: 8,
+            rally: 9,
+        };
+        let Message::MISSION_CURRENT(m) = mission_current(&s, ids) else {
             panic!()
         };
         assert_eq!(
             (m.seq, m.total, m.mission_state, m.mission_mode),
             (s.current, total, state, mode)
         );
+        assert_eq!((m.mission_id, m.fence_id, m.rally_points_id), (7, 8, 9));
     }
     assert_eq!(
         mission_item_reached(3),
