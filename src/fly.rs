@@ -141,7 +141,7 @@ pub fn plant_args(args: &FlyArgs, home: Geodetic) -> PlantArgs {
     p
 }
 
-/// The live view of the flight on `port` (default 8600+I), the planned path drawn.
+/// The live view of the flight on `port` (default 8600+I), the plan drawn.
 fn start_view(flight: &Flight, port: Option<u16>) -> Result<crate::view::live::LiveView, String> {
     let port = port.unwrap_or(crate::view::BASE_PORT + flight.instance);
     let addr = std::net::SocketAddr::from(([127, 0, 0, 1], port));
@@ -151,10 +151,13 @@ fn start_view(flight: &Flight, port: Option<u16>) -> Result<crate::view::live::L
         &flight.autopilot_airframe,
         flight.home,
     )?;
-    view.set_mission(viewer::Mission {
-        waypoints_ned_m: flight.planned.iter().map(|p| p.ned_m.into()).collect(),
-        ..viewer::Mission::default()
-    });
+    let plan = &flight.plan;
+    view.set_mission(crate::view::plan::drawn(
+        &plan.mission,
+        &plan.fence,
+        &plan.rally,
+        &flight.home,
+    ));
     tracing::info!(target: "quadsitl", "view: {}", view.url());
     Ok(view)
 }

@@ -5,6 +5,8 @@
 pub mod join;
 pub mod live;
 pub mod log_scene;
+pub mod plan;
+pub mod plan_fetch;
 pub mod replay;
 
 use viewer::{RotorModel, VehicleModel};

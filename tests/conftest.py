@@ -265,12 +265,17 @@ def _api_port_free(instance: int) -> bool:
 
 @pytest.fixture
 def start_sitl(quadsitl_bin, launch, alloc_instance, tmp_path):
-    """Returns start(*extra_flags, speed="max") -> Sitl: the whole SITL on a fresh instance
-    (its parameter file in the test's tmp dir), once the launcher says where to connect."""
-    def start(*extra: str, speed: str = "max", params: Path | None = None) -> Sitl:
-        instance = alloc_instance()
-        while not _api_port_free(instance):
+    """Returns start(*extra_flags, speed="max", instance=None) -> Sitl: the whole SITL on a
+    fresh instance, or on `instance` when its ports are free (its parameter file in the
+    test's tmp dir), once the launcher says where to connect."""
+    def start(*extra: str, speed: str = "max", params: Path | None = None,
+              instance: int | None = None) -> Sitl:
+        if instance is None:
             instance = alloc_instance()
+            while not _api_port_free(instance):
+                instance = alloc_instance()
+        else:
+            assert _api_port_free(instance), f"instance {instance}'s ports are in use"
         params_path = params or tmp_path / f"params-{instance}.toml"
         proc = launch([quadsitl_bin, "sitl", "--instance", instance, "--speed", speed,
                        "--params", params_path, *extra], name=f"sitl{instance}")

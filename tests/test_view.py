@@ -7,6 +7,7 @@ projected through the camera — not the state the page was sent. Also the view'
 import base64
 import hashlib
 import json
+import math
 import os
 import shutil
 import socket
@@ -20,10 +21,15 @@ import zlib
 import pytest
 
 from browser import Browser
-from gcs_client import mavlink
-from test_gcs_pymavlink import ACCEPTED, expect, gcs_for  # noqa: F401
+from gcs_client import mavlink, offset_e7
+from test_gcs_pymavlink import ACCEPTED, connect, expect, gcs_for  # noqa: F401
 
 VIEW_BASE_PORT = 8600
+# Instances of the flights added here, apart from those the fixtures hand out (and so the
+# view ports 8660..8669 apart from the rest).
+PLAN_INSTANCE = 60
+# The SITL's default home, where a plan's points are measured from.
+HOME_E7 = (473977420, 85455940)
 # The README's screenshot is written here when asked (docs/make-view.sh sets it).
 SCREENSHOT_ENV = "QUADSITL_VIEW_SCREENSHOT"
 
@@ -193,6 +199,105 @@ def test_live_view_climbs_on_takeoff_and_a_right_roll_lowers_the_right_arm(
     assert drop > 6.0, drop
     save_screenshot(browser, tmp_path, "live.png")
     assert not browser.console_errors(), browser.console_errors()
+
+
+def project(view_projection: list[float], viewport: list[float], ned_m) -> tuple:
+    """Where the page's camera puts a NED point on screen, computed here from the camera's
+    matrix (the page's world is x east, y up, z south): pixel x, y and the clip w (> 0: in
+    front of the camera)."""
+    n, e, d = ned_m
+    world = (e, -d, -n, 1.0)
+    m = view_projection  # column-major, as three.js stores it
+    clip = [sum(m[col * 4 + row] * world[col] for col in range(4)) for row in range(4)]
+    x, y, w = clip[0] / clip[3], clip[1] / clip[3], clip[3]
+    width, height = viewport
+    return (x + 1) / 2 * width, (1 - y) / 2 * height, w
+
+
+def plan_item(seq, command, north_m=0.0, east_m=0.0, z=0.0, param1=0.0,
+              frame=mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
+    x, y = offset_e7(*HOME_E7, north_m, east_m) if (north_m, east_m) != (0.0, 0.0) else (0, 0)
+    return dict(seq=seq, frame=frame, command=command, param1=param1, x=x, y=y, z=z)
+
+
+def upload_accepted(gcs, items, mission_type):
+    ack = gcs.upload(items, mission_type)[0]
+    assert ack.type == mavlink.MAV_MISSION_ACCEPTED, (ack, gcs.recent_texts())
+
+
+def assert_drawn_at(probe: dict, drawn: list[dict], expected_ned: list, what: str):
+    """Each drawn marker is where the plan puts it (read back from the rendered object),
+    and on screen where the page's camera projects that place, inside the view."""
+    assert len(drawn) == len(expected_ned), (what, len(drawn), len(expected_ned))
+    width, height = probe["viewport"]
+    for k, (marker, ned) in enumerate(zip(drawn, expected_ned)):
+        error_m = max(abs(a - b) for a, b in zip(marker["ned_m"], ned))
+        x, y, w = project(probe["view_projection"], probe["viewport"], ned)
+        off_px = max(abs(x - marker["screen"][0]), abs(y - marker["screen"][1]))
+        print(f"{what} {k}: drawn at {[round(v, 2) for v in marker['ned_m']]} m "
+              f"(planned {ned}, off {error_m:.3f} m), on screen "
+              f"{[round(v) for v in marker['screen']]} px ({off_px:.2f} px from the projection)")
+        assert error_m < 0.1, (what, k, marker, ned)
+        assert w > 0 and 0 <= x <= width and 0 <= y <= height, (what, k, x, y, w)
+        assert off_px < 1.0, (what, k, marker["screen"], (x, y))
+
+
+def test_live_view_draws_the_plan_the_vehicle_holds_and_redraws_it_when_it_changes(
+        start_sitl, gcs_for, browser):  # noqa: F811
+    # Nothing is flown: real time, so the SITL leaves the browser its share of the CPU.
+    sitl = start_sitl("--view", speed="1", instance=PLAN_INSTANCE)
+    port = VIEW_BASE_PORT + PLAN_INSTANCE
+    assert wait_view(port)["kind"] == "live"
+    browser.goto(f"http://127.0.0.1:{port}/")
+    browser.wait_for("(() => { const p = window.quadsitlView?.probe();"
+                     " return p && p.vehicles.length && p.vehicles[0].t_s > 0; })()",
+                     20, "a drawn vehicle")
+    assert browser.probe()["mission"]["waypoints"] == [], "no plan on board yet"
+
+    gcs = connect(sitl, gcs_for)
+    # Ahead of the vehicle (it faces north on the ground) and low, so the chase camera, a
+    # few metres behind it, sees every point.
+    fence_radius_m = 80.0
+    upload_accepted(gcs, [plan_item(0, mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
+                                    param1=fence_radius_m, frame=mavlink.MAV_FRAME_GLOBAL_INT,
+                                    north_m=1e-3)],
+                    mavlink.MAV_MISSION_TYPE_FENCE)
+    upload_accepted(gcs, [plan_item(0, mavlink.MAV_CMD_NAV_RALLY_POINT, 25.0, -8.0, 1.0)],
+                    mavlink.MAV_MISSION_TYPE_RALLY)
+    points = [(30.0, -6.0, 2.0), (45.0, 0.0, 2.5), (35.0, 8.0, 1.5)]
+    mission = [plan_item(k, mavlink.MAV_CMD_NAV_WAYPOINT, n, e, up)
+               for k, (n, e, up) in enumerate(points)]
+    upload_accepted(gcs, mission, mavlink.MAV_MISSION_TYPE_MISSION)
+    expected = [[n, e, -up] for n, e, up in points]
+
+    drawn = browser.wait_for(
+        "(() => { const p = window.quadsitlView.probe(); const m = p.mission;"
+        f" return m.waypoints.length === {len(expected)} && m.rally.length === 1"
+        " && m.fence.length === 1 && p; })()", 10, "the uploaded plan drawn")
+    assert_drawn_at(drawn, drawn["mission"]["waypoints"], expected, "waypoint")
+    assert_drawn_at(drawn, drawn["mission"]["rally"], [[25.0, -8.0, -1.0]], "rally point")
+    radii = [math.hypot(n, e) for n, e, _ in drawn["mission"]["fence"][0]["ned_m"]]
+    print(f"fence: {len(radii)} vertices, {min(radii):.2f}..{max(radii):.2f} m from home")
+    assert len(radii) >= 24 and all(abs(r - fence_radius_m) < 0.2 for r in radii), radii
+
+    # A new mission replaces the drawn one, with the same number of items moved.
+    moved = [(28.0, 4.0, 1.0), (40.0, -5.0, 2.0), (50.0, 3.0, 2.5)]
+    upload_accepted(gcs, [plan_item(k, mavlink.MAV_CMD_NAV_WAYPOINT, n, e, up)
+                          for k, (n, e, up) in enumerate(moved)],
+                    mavlink.MAV_MISSION_TYPE_MISSION)
+    redrawn = browser.wait_for(
+        "(() => { const p = window.quadsitlView.probe(); const w = p.mission.waypoints;"
+        " return w.length === 3 && Math.abs(w[0].ned_m[0] - 28) < 0.5 && p; })()", 10,
+        "the new mission drawn")
+    assert_drawn_at(redrawn, redrawn["mission"]["waypoints"],
+                    [[n, e, -up] for n, e, up in moved], "moved waypoint")
+    # Cleared on board, cleared on the page.
+    ack = gcs.clear_missions(mavlink.MAV_MISSION_TYPE_MISSION)
+    assert ack.type == mavlink.MAV_MISSION_ACCEPTED, ack
+    browser.wait_for("window.quadsitlView.probe().mission.waypoints.length === 0", 10,
+                     "the cleared mission gone")
+    assert not browser.console_errors(), browser.console_errors()
+    assert sitl.proc.alive()
 
 
 @pytest.fixture

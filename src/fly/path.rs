@@ -29,7 +29,8 @@ fn ned(home: &Geodetic, lat_deg: f64, lon_deg: f64, alt_amsl_m: f64) -> Vector3<
     })
 }
 
-fn at(home: &Geodetic, p: &GlobalPosition) -> Vector3<f64> {
+/// Where `p` is, NED from `home`, m.
+pub fn at(home: &Geodetic, p: &GlobalPosition) -> Vector3<f64> {
     ned(home, p.lat_deg, p.lon_deg, p.alt.amsl_m(home.alt_amsl_m))
 }
 

@@ -232,7 +232,7 @@ fn home_position(conn: &mut Connection) -> Result<Option<GlobalPosition>, Client
 }
 
 /// Puts one downloaded part into `plan`.
-fn fill(
+pub fn fill(
     plan: &mut Plan,
     mission_type: MavMissionType,
     part: &'static str,

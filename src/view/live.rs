@@ -5,7 +5,8 @@
 //! a stopped rotor), asked for by SET_MESSAGE_INTERVAL as any peer of the plant may (SPEC
 //! §3); and what the vehicle believes and does (HEARTBEAT's mode and arming, SERVO_OUTPUT_RAW,
 //! STATUSTEXT, MISSION_ITEM_REACHED) from the autopilot's extra telemetry output, which the
-//! launcher points here with `autopilot --view-link`. The truth is asked at
+//! launcher points here with `autopilot --view-link`; and the plan it holds, downloaded
+//! over that link whenever MISSION_CURRENT's plan ids change ([`super::plan_fetch`]). The truth is asked at
 //! [`TRUTH_INTERVAL_US`] of simulated time, and the page is sent only each vehicle's latest
 //! state at its own rate: nothing here is on the lockstep path or can slow it.
 
@@ -24,6 +25,7 @@ use mavlink_io::{Message, Sequencer, UdpLink, command_long};
 use viewer::{Content, Event, EventKind, LiveFeed, Sample, ViewServer};
 
 use super::join::Poster;
+use super::plan_fetch::PlanFetch;
 use crate::mavlink_client::TextChunks;
 use crate::ports;
 
@@ -67,6 +69,13 @@ impl Target {
     fn flush(&mut self) {
         if let Target::Remote(poster) = self {
             poster.flush();
+        }
+    }
+
+    /// The plan the vehicle holds (a joined view draws its host's own).
+    fn set_mission(&mut self, mission: viewer::Mission) {
+        if let Target::Local(feed) = self {
+            feed.set_mission(mission);
         }
     }
 }
@@ -156,6 +165,10 @@ impl LiveView {
             truth_heard: None,
             asked: None,
             texts: TextChunks::default(),
+            autopilot: None,
+            plan: PlanFetch::new((system_id, crate::gcs::AUTOPILOT_COMPONENT_ID), SYSTEM_ID),
+            plan_drawn: false,
+            to_autopilot: Vec::new(),
         };
         let stopping = stop.clone();
         let thread = std::thread::Builder::new()
@@ -217,6 +230,13 @@ struct Listener {
     truth_heard: Option<Instant>,
     asked: Option<Instant>,
     texts: TextChunks,
+    /// Where the autopilot's view telemetry comes from (its plan is asked for there).
+    autopilot: Option<SocketAddr>,
+    plan: PlanFetch,
+    /// Whether a fetched plan was drawn yet: until the vehicle holds one, a plan the
+    /// launcher drew itself (`fly`'s) stays.
+    plan_drawn: bool,
+    to_autopilot: Vec<Message>,
 }
 
 impl Listener {
@@ -236,6 +256,8 @@ impl Listener {
             for (from, msg) in heard.drain(..) {
                 self.on_message(from, msg);
             }
+            self.plan.tick(Instant::now(), &mut self.to_autopilot);
+            self.send_to_autopilot();
             self.target.flush();
         }
     }
@@ -264,6 +286,16 @@ impl Listener {
 
     fn on_message(&mut self, from: SocketAddr, msg: Message) {
         let from_plant = from == self.plant;
+        if !from_plant && matches!(msg, Message::HEARTBEAT(_)) {
+            self.autopilot = Some(from);
+        }
+        if !from_plant
+            && self
+                .plan
+                .on_message(&msg, Instant::now(), &mut self.to_autopilot)
+        {
+            self.draw_plan();
+        }
         match msg {
             Message::HIL_STATE_QUATERNION(t) if from_plant => self.on_truth(&t),
             Message::ESC_STATUS(e) if from_plant => self.on_escs(&e),
@@ -291,6 +323,27 @@ impl Listener {
             }
             _ => {}
         }
+    }
+
+    /// The requests of the plan's download, to the autopilot once it is heard.
+    fn send_to_autopilot(&mut self) {
+        if let Some(to) = self.autopilot {
+            for m in &self.to_autopilot {
+                let _ = self.socket.send_to(to, m);
+            }
+        }
+        self.to_autopilot.clear();
+    }
+
+    fn draw_plan(&mut self) {
+        let plan = self.plan.plan();
+        let empty = plan.mission.items.is_empty() && plan.fence.is_empty() && plan.rally.is_empty();
+        if empty && !self.plan_drawn {
+            return;
+        }
+        self.plan_drawn = true;
+        let drawn = super::plan::drawn(&plan.mission, &plan.fence, &plan.rally, &self.home);
+        self.target.set_mission(drawn);
     }
 
     fn on_truth(&mut self, t: &HIL_STATE_QUATERNION_DATA) {

@@ -16,6 +16,7 @@ pub mod server;
 
 pub use live::LiveFeed;
 pub use scene::{
-    Event, EventKind, Mission, Publish, RotorModel, Sample, Scene, Track, VehicleModel,
+    Event, EventKind, FenceOutline, Mission, Publish, RotorModel, Sample, Scene, Track,
+    VehicleModel,
 };
 pub use server::{Content, ViewError, ViewServer};

@@ -21,6 +21,8 @@ pub(crate) struct LiveState {
     pub events: Vec<Event>,
     pub events_dropped: u64,
     pub mission: Mission,
+    /// Bumped on every new mission.
+    pub mission_version: u64,
 }
 
 /// A handle on the live state; clones share it.
@@ -81,6 +83,7 @@ impl LiveFeed {
     pub fn set_mission(&self, mission: Mission) {
         let mut s = self.lock();
         s.mission = mission;
+        s.mission_version += 1;
         s.version += 1;
     }
 
@@ -95,7 +98,7 @@ impl LiveFeed {
 pub(crate) struct Cursor {
     version: u64,
     vehicles: usize,
-    mission_version: Option<usize>,
+    mission_version: Option<u64>,
     /// Events sent, counting the dropped ones.
     events: u64,
 }
@@ -117,11 +120,8 @@ impl Cursor {
             self.vehicles = s.vehicles.len();
             update["vehicles"] = serde_json::json!(s.vehicles.values().collect::<Vec<_>>());
         }
-        let mission_size = s.mission.waypoints_ned_m.len()
-            + s.mission.fence_ned_m.len()
-            + s.mission.rally_ned_m.len();
-        if self.mission_version != Some(mission_size) {
-            self.mission_version = Some(mission_size);
+        if self.mission_version != Some(s.mission_version) {
+            self.mission_version = Some(s.mission_version);
             update["mission"] = serde_json::json!(s.mission);
         }
         let total = s.events_dropped + s.events.len() as u64;

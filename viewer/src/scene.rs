@@ -67,12 +67,21 @@ pub struct Event {
     pub text: String,
 }
 
-/// The mission's points, from home, NED, m.
+/// One fence region as drawn: its outline on the ground (a circle as a polygon).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FenceOutline {
+    /// The vehicle must stay inside (else outside).
+    pub inclusion: bool,
+    /// The vertices, from home, NED, m (the page closes the loop).
+    pub ned_m: Vec<[f64; 3]>,
+}
+
+/// The plan the vehicle holds: the mission's points in the order they are flown, the
+/// fence's regions and the rally points, from home, NED, m.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Mission {
     pub waypoints_ned_m: Vec<[f64; 3]>,
-    /// The fence's polygon vertices (the page closes the loop).
-    pub fence_ned_m: Vec<[f64; 3]>,
+    pub fence: Vec<FenceOutline>,
     pub rally_ned_m: Vec<[f64; 3]>,
 }
 

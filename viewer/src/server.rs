@@ -390,5 +390,21 @@ mod tests {
             serde_json::from_str(&cursor.update(&feed).expect("new")).expect("json");
         assert!(next.get("vehicles").is_none() && next.get("mission").is_none());
         assert_eq!(next["samples"][0]["t_s"], 3.0);
+        // A new mission is sent once, even one of as many points as the last.
+        let mission = |north_m| crate::scene::Mission {
+            waypoints_ned_m: vec![[north_m, 0.0, -5.0]],
+            ..Default::default()
+        };
+        let sent_mission = |cursor: &mut crate::live::Cursor| {
+            let update: serde_json::Value =
+                serde_json::from_str(&cursor.update(&feed).expect("new")).expect("json");
+            update["mission"]["waypoints_ned_m"][0][0].as_f64()
+        };
+        feed.set_mission(mission(10.0));
+        assert_eq!(sent_mission(&mut cursor), Some(10.0));
+        feed.set_mission(mission(20.0));
+        assert_eq!(sent_mission(&mut cursor), Some(20.0));
+        feed.publish(sample(4.0));
+        assert_eq!(sent_mission(&mut cursor), None, "unchanged: not sent again");
     }
 }

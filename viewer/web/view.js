@@ -7,7 +7,7 @@ import {
   LineBasicMaterial, LineLoop, Mesh, MeshBasicMaterial, PerspectiveCamera, RingGeometry,
   Scene, SphereGeometry, Sprite, SpriteMaterial, Vector3, WebGLRenderer,
 } from '/three.bundle.js';
-import { toWorld, yawOf } from '/ned.js';
+import { toNed, toWorld, yawOf } from '/ned.js';
 import { Vehicle } from '/vehicle.js';
 import { Plots } from '/plots.js';
 
@@ -62,25 +62,46 @@ function drawGround() {
 }
 
 const missionObjects = [];
+// The drawn markers by kind, for the test hook.
+const missionMarkers = { waypoints: [], rally: [] };
+let fenceLoops = [];
 function drawMission(mission) {
   for (const o of missionObjects) scene.remove(o);
   missionObjects.length = 0;
-  const add = o => { missionObjects.push(o); scene.add(o); };
-  const points = (list, colour, radius) => list.forEach(p => {
+  const add = o => { missionObjects.push(o); scene.add(o); return o; };
+  const points = (list, colour, radius) => list.map(p => {
     const m = new Mesh(new SphereGeometry(radius, 12, 8), new MeshBasicMaterial({ color: colour }));
     m.position.copy(toWorld(p));
-    add(m);
+    return add(m);
   });
   if (mission.waypoints_ned_m.length > 1) {
     add(new Line(new BufferGeometry().setFromPoints(mission.waypoints_ned_m.map(toWorld)),
                  new LineBasicMaterial({ color: 0x40c4ff })));
   }
-  points(mission.waypoints_ned_m, 0x40c4ff, 0.25);
-  if (mission.fence_ned_m.length > 2) {
-    add(new LineLoop(new BufferGeometry().setFromPoints(mission.fence_ned_m.map(toWorld)),
-                     new LineBasicMaterial({ color: 0xff9100 })));
-  }
-  points(mission.rally_ned_m, 0xea80fc, 0.3);
+  missionMarkers.waypoints = points(mission.waypoints_ned_m, 0x40c4ff, 0.25);
+  // Inclusion regions orange, exclusions red, a little above the grid so they show.
+  fenceLoops = mission.fence.filter(f => f.ned_m.length > 2).map(f => add(new LineLoop(
+    new BufferGeometry().setFromPoints(f.ned_m.map(([n, e, d]) => toWorld([n, e, d - 0.05]))),
+    new LineBasicMaterial({ color: f.inclusion ? 0xff9100 : 0xff1744 }))));
+  missionMarkers.rally = points(mission.rally_ned_m, 0xea80fc, 0.3);
+}
+
+/** Each drawn marker's place, read back from the object: NED from home and screen pixel. */
+function probeMission(w, h) {
+  const at = m => {
+    const world = new Vector3();
+    m.getWorldPosition(world);
+    return { ned_m: toNed(world), screen: Vehicle.pixel(world, camera, w, h) };
+  };
+  return {
+    waypoints: missionMarkers.waypoints.map(at),
+    rally: missionMarkers.rally.map(at),
+    fence: fenceLoops.map(l => ({
+      vertices: l.geometry.attributes.position.count,
+      ned_m: [...Array(l.geometry.attributes.position.count).keys()].map(
+        i => toNed(new Vector3().fromBufferAttribute(l.geometry.attributes.position, i))),
+    })),
+  };
 }
 
 const vehicles = new Map(); // system id -> Vehicle
@@ -171,6 +192,10 @@ function render() {
     viewport: [w, h],
     home_screen: Vehicle.pixel(homeMarker.position, camera, w, h),
     vehicles: [...vehicles.values()].map(v => v.probe(camera, w, h)),
+    mission: probeMission(w, h),
+    // World to clip space (column-major), so a check can project a point of its own.
+    view_projection: camera.projectionMatrix.clone()
+      .multiply(camera.matrixWorldInverse).toArray(),
     replay: replay.active
       ? { t_s: replay.t, start_s: replay.start, end_s: replay.end, index: replay.index,
           count: replay.count, playing: replay.playing, speed: replay.speed,
@@ -317,7 +342,8 @@ let rendered = null;
 window.quadsitlView = {
   kind: null,
   /** The last rendered frame: each vehicle's drawn position (NED, m) and the screen pixels
-   *  of its body and rotors and of home's marker; the replay's place. */
+   *  of its body and rotors, of home's marker and of the mission's markers; the camera's
+   *  projection; the replay's place. */
   probe() {
     return rendered;
   },
