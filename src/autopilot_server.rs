@@ -365,6 +365,9 @@ impl Server {
 
     /// Closes the ULog (its writer thread drains and flushes) and says what it holds.
     fn close_logs(&mut self) {
+        // The links' tlogs are written through buffers that only dropping them flushes, and
+        // the process exits without dropping anything.
+        self.gcs.stop_recording();
         let Some(log) = self.log.take() else { return };
         let path = log.path().display().to_string();
         match log.close() {

@@ -116,6 +116,13 @@ impl Gcs {
         }
     }
 
+    /// Ends every link's recording (its `.tlog`), written out whole.
+    pub fn stop_recording(&mut self) {
+        for l in &mut self.links {
+            l.set_tap(None);
+        }
+    }
+
     /// `msg` on every link now (HEARTBEAT).
     pub fn broadcast(&mut self, msg: &Message) {
         for l in &mut self.links {
