@@ -11,6 +11,7 @@ class Strip {
     this.title = title;
     this.range = range; // [min, max] or null: fit to the data
     this.series = series; // sample -> values
+    this.drawn = { points: 0, series: 0, last: null, t_s: null };
   }
 
   draw(samples, now) {
@@ -43,6 +44,10 @@ class Strip {
     }
     g.fillStyle = '#ccc';
     g.fillText(`${this.title}  [${lo.toFixed(1)} … ${hi.toFixed(1)}]`, 6, 12);
+    // What was drawn, for the test hook: points per line, lines, the newest values and
+    // the times of the oldest and newest points.
+    this.drawn = { points: shown.length, series: lines, last: values.at(-1) ?? null,
+                   t_s: shown.length ? [shown[0].t_s, shown.at(-1).t_s] : null };
   }
 }
 
@@ -62,5 +67,10 @@ export class Plots {
 
   draw(samples, now) {
     for (const s of this.strips) s.draw(samples, now);
+  }
+
+  /** Each strip's title and what it drew last. */
+  probe() {
+    return this.strips.map(s => ({ title: s.title, ...s.drawn }));
   }
 }

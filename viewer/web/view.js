@@ -134,17 +134,18 @@ function addTexts(events) {
 
 function showStatus(now) {
   const lines = [];
-  let failsafe = false;
+  const failsafes = [];
   for (const v of vehicles.values()) {
     const s = v.sample;
     if (!s) continue;
-    failsafe ||= s.failsafe;
+    if (s.failsafe) failsafes.push(`sys ${v.model.system_id} ${s.mode || '?'}`);
     lines.push(`sys ${v.model.system_id}  ${s.mode || '?'}  ${s.armed ? 'ARMED' : 'disarmed'}  `
       + `t ${s.t_s.toFixed(1)} s  alt ${(-s.position_ned_m[2]).toFixed(1)} m`);
   }
   statusBox.textContent = lines.join('\n') || 'waiting for the vehicle…';
-  banner.style.display = failsafe ? 'block' : 'none';
-  banner.textContent = 'FAILSAFE';
+  // Which vehicles, and the mode each failsafe put it in.
+  banner.style.display = failsafes.length ? 'block' : 'none';
+  banner.textContent = failsafes.length ? `FAILSAFE  ${failsafes.join(' · ')}` : '';
   const first = vehicles.keys().next();
   if (!first.done) plots.draw(histories.get(first.value) ?? [], now);
 }
@@ -193,6 +194,8 @@ function render() {
     home_screen: Vehicle.pixel(homeMarker.position, camera, w, h),
     vehicles: [...vehicles.values()].map(v => v.probe(camera, w, h)),
     mission: probeMission(w, h),
+    banner: banner.style.display === 'none' ? null : banner.textContent,
+    plots: plots.probe(),
     // World to clip space (column-major), so a check can project a point of its own.
     view_projection: camera.projectionMatrix.clone()
       .multiply(camera.matrixWorldInverse).toArray(),
@@ -330,9 +333,10 @@ function startLive() {
 
 function frame(wallMs) {
   if (replay.active) stepReplay(wallMs);
-  render();
   const latest = [...vehicles.values()].map(v => v.sample?.t_s ?? -Infinity);
+  // The status and plots first, so the hook's record of this frame has them.
   showStatus(replay.active ? replay.t : Math.max(...latest, 0));
+  render();
   requestAnimationFrame(frame);
 }
 
@@ -343,7 +347,8 @@ window.quadsitlView = {
   kind: null,
   /** The last rendered frame: each vehicle's drawn position (NED, m) and the screen pixels
    *  of its body and rotors, of home's marker and of the mission's markers; the camera's
-   *  projection; the replay's place. */
+   *  projection; the failsafe banner's text (null when hidden); what each plot drew; the
+   *  replay's place. */
   probe() {
     return rendered;
   },
