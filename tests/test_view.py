@@ -300,6 +300,79 @@ def test_live_view_draws_the_plan_the_vehicle_holds_and_redraws_it_when_it_chang
     assert sitl.proc.alive()
 
 
+FAILURE_INSTANCE = 61
+
+
+def test_live_view_shows_a_lost_motor_failed_the_failsafe_banner_and_growing_plots(
+        start_sitl, gcs_for, browser, repo_root):  # noqa: F811
+    import tomllib
+    hexa = tomllib.loads((repo_root / "airframe/airframes/hexa-x.toml").read_text())
+    stopped = next(r["name"] for r in hexa["rotors"] if r["channel"] == 0)
+    sitl = start_sitl("--view", "--airframe", "hexa-x", instance=FAILURE_INSTANCE)
+    port = VIEW_BASE_PORT + FAILURE_INSTANCE
+    wait_view(port)
+    browser.goto(f"http://127.0.0.1:{port}/")
+    browser.wait_for("(() => { const p = window.quadsitlView?.probe();"
+                     " return p && p.vehicles.length && p.vehicles[0].t_s > 0; })()",
+                     20, "a drawn vehicle")
+    gcs = connect(sitl, gcs_for)
+    # A hexa flies on five rotors; COM_ACT_FAIL_ACT 1 holds it there, failsafe on, for as
+    # long as the test looks.
+    int32 = mavlink.MAV_PARAM_TYPE_INT32
+    gcs.param_set("COM_ACT_FAIL_ACT", 1, int32)
+    gcs.param_set("SYS_FAILURE_EN", 1, int32)
+    gcs.wait_armable()
+    expect(gcs.arm(), ACCEPTED, "arm", gcs)
+    expect(gcs.takeoff(), ACCEPTED, "takeoff", gcs)
+    gcs.wait_altitude(2.0, 3.0, sim_s=20.0)
+    before = browser.wait_for(
+        "(() => { const p = window.quadsitlView.probe();"
+        " return p.vehicles[0].ned_m[2] < -2.0 && p; })()", 20, "the drawn vehicle up")
+    assert before["banner"] is None, before["banner"]
+    assert not any(r["failed"] for r in vehicle_of(before)["rotors"])
+
+    # PX4's motor 1 (HIL channel 0) stopped, as MAVSDK's failure plugin asks.
+    since = len(gcs.texts)
+    expect(gcs.command_long(mavlink.MAV_CMD_INJECT_FAILURE, mavlink.FAILURE_UNIT_SYSTEM_MOTOR,
+                            mavlink.FAILURE_TYPE_OFF, 1), ACCEPTED, "INJECT_FAILURE motor 1", gcs)
+    gcs.wait_text(f"Motor 1 ({stopped})", since=since, sim_s=10.0)
+    failed = browser.wait_for(
+        "(() => { const p = window.quadsitlView.probe();"
+        " return p.banner && p.vehicles[0].rotors.some(r => r.failed) && p; })()", 20,
+        "the banner and a failed rotor drawn")
+    rotors = vehicle_of(failed)["rotors"]
+    drawn_failed = [r["name"] for r in rotors if r["failed"]]
+    texts = browser.evaluate("document.getElementById('texts').textContent")
+    print(f"banner {failed['banner']!r}; rotors drawn failed {drawn_failed} (stopped: "
+          f"{stopped}); texts: {texts[-200:]!r}")
+    assert failed["banner"].startswith("FAILSAFE") and f"sys {sitl.system_id} " \
+        in failed["banner"], failed["banner"]
+    assert drawn_failed == [stopped], drawn_failed
+    assert len(rotors) == 6
+    assert f"Motor 1 ({stopped})" in texts, texts
+    # Held on five rotors, still up.
+    assert -vehicle_of(failed)["ned_m"][2] > 1.0, vehicle_of(failed)
+
+    # The plots strip: each strip's lines went on with the flight (their newest point is
+    # the newest sample's), the altitude's newest where the vehicle is drawn, a line per
+    # rotor. At --speed max the page gets a sample per 33 ms of wall clock, so the 20 s
+    # window holds a handful of points: a line, not a curve.
+    altitude, attitude, motors = failed["plots"]
+    print("plots: " + "; ".join(
+        f"{p['title']}: {b['points']} points to {b['t_s'][1]:.1f} s, then {p['points']} to "
+        f"{p['t_s'][1]:.1f} s, {p['series']} series"
+        for b, p in zip(before["plots"], failed["plots"])))
+    for b, p in zip(before["plots"], failed["plots"]):
+        assert p["points"] >= 2 and p["t_s"][1] > b["t_s"][1] + 1.0, (b, p)
+        assert abs(p["t_s"][1] - vehicle_of(failed)["t_s"]) < 0.5, (p, vehicle_of(failed))
+    for probe in (before, failed):
+        drawn_up_m = -vehicle_of(probe)["ned_m"][2]
+        assert abs(probe["plots"][0]["last"][0] - drawn_up_m) < 0.5, (probe["plots"][0],
+                                                                       drawn_up_m)
+    assert (altitude["series"], attitude["series"], motors["series"]) == (1, 2, 6)
+    assert not browser.console_errors(), browser.console_errors()
+
+
 @pytest.fixture
 def flown_log(quadsitl_bin, repo_root, tmp_path):
     """A ULog of the square example flown in process (what `fly --log` writes)."""
@@ -369,6 +442,77 @@ def test_replay_plays_to_the_last_frame_and_jumps_to_events(
     save_screenshot(browser, tmp_path, "replay.png")
     assert not browser.console_errors(), browser.console_errors()
     assert view.alive()
+
+
+TLOG_INSTANCE = 62
+
+
+def last_local_position_from_home(tlog, system_id: int):
+    """The tlog's last LOCAL_POSITION_NED of the vehicle, from its first HOME_POSITION, as
+    pymavlink reads the file."""
+    from pymavlink import mavutil
+    log = mavutil.mavlink_connection(str(tlog), dialect="common")
+    home, last = None, None
+    while (m := log.recv_match(type=["HOME_POSITION", "LOCAL_POSITION_NED"])) is not None:
+        if m.get_srcSystem() != system_id or m.get_srcComponent() != 1:
+            continue
+        if m.get_type() == "HOME_POSITION" and home is None:
+            home = (m.x, m.y, m.z)
+        elif m.get_type() == "LOCAL_POSITION_NED":
+            last = (m.x, m.y, m.z)
+    log.close()
+    assert home and last, (home, last)
+    return [b - a for a, b in zip(home, last)]
+
+
+def test_a_tlog_replays_its_vehicle_mission_and_modes_to_its_last_position(
+        quadsitl_bin, repo_root, launch, browser, tmp_path):
+    # The square flown over MAVLink; the API link's tlog has fly's upload of it.
+    logs = tmp_path / "logs"
+    out = subprocess.run(
+        [quadsitl_bin, "fly", repo_root / "missions/examples/square.plan", "--instance",
+         str(TLOG_INSTANCE), "--log", logs], capture_output=True, timeout=120)
+    assert out.returncode == 0, out.stderr.decode()
+    (tlog,) = logs.glob("*_api.tlog")
+    port = free_tcp_port()
+    launch([quadsitl_bin, "view", tlog, "--port", port], name="view")
+    assert wait_view(port)["kind"] == "replay"
+    browser.goto(f"http://127.0.0.1:{port}/")
+    start = browser.wait_for(
+        "(() => { const p = window.quadsitlView?.probe();"
+        " return p?.replay?.count > 0 && p.mission.waypoints.length > 0 && p; })()", 20,
+        "the tlog's replay loaded")
+    system_id = TLOG_INSTANCE + 1
+    assert [v["system_id"] for v in start["vehicles"]] == [system_id], start["vehicles"]
+    events = browser.evaluate(
+        "[...document.getElementById('events').options].map(o => o.textContent)")
+    waypoints = [w["ned_m"] for w in start["mission"]["waypoints"]]
+    print(f"tlog replay: {start['replay']['count']} frames over "
+          f"{start['replay']['end_s'] - start['replay']['start_s']:.1f} s, "
+          f"{len(waypoints)} waypoints, events {events[1:8]}…")
+    # The whole flight, to its landing (the square takes about 120 s).
+    assert start["replay"]["end_s"] - start["replay"]["start_s"] > 100, start["replay"]
+    # The square's corners, 10 m up, as the tlog's upload carried them.
+    assert len(waypoints) >= 4 and all(abs(w[2] + 10.0) < 0.5 for w in waypoints[1:]), \
+        waypoints
+    assert any("mode AUTO.MISSION" in e for e in events), events
+    # Modes and arming come from HEARTBEATs, sent once a second of wall clock: at --speed
+    # max only the first few of the flight's changes are recorded.
+    assert any("arming: armed" in e for e in events), events
+
+    # Scrubbed to the end, as a user drags the slider: the last frame is the tlog's last
+    # position.
+    browser.evaluate("(() => { const r = document.getElementById('scrub'); r.value = r.max;"
+                     " r.dispatchEvent(new Event('input')); })()")
+    end = browser.wait_for(
+        "(() => { const p = window.quadsitlView.probe(); const r = p.replay;"
+        " return r.index === r.count - 1 && p; })()", 10, "the last frame")
+    drawn = vehicle_of(end)["ned_m"]
+    logged = last_local_position_from_home(tlog, system_id)
+    print(f"last frame drawn at {[round(v, 3) for v in drawn]} m, the tlog's last local "
+          f"position from home {[round(v, 3) for v in logged]} m")
+    assert max(abs(a - b) for a, b in zip(drawn, logged)) < 0.01, (drawn, logged)
+    assert not browser.console_errors(), browser.console_errors()
 
 
 def ws_connect(port: int) -> socket.socket:
@@ -566,3 +710,39 @@ def test_sitl_view_on_a_port_in_use_is_refused_before_anything_starts(
     # `--view PORT` without the `=` is not a port: the value is refused as an argument.
     out = run_view(quadsitl_bin, "sitl", "--instance", instance, "--view", "8123")
     assert out.returncode == 2, out
+
+
+BIND_INSTANCE = 63
+
+
+def listening(port: int) -> set[str]:
+    """The IPv4 addresses a TCP socket listens on at `port` (from /proc/net/tcp)."""
+    out = set()
+    with open("/proc/net/tcp") as f:
+        for line in f.readlines()[1:]:
+            local, state = line.split()[1], line.split()[3]
+            address, at = local.split(":")
+            if state == "0A" and int(at, 16) == port:
+                out.add(socket.inet_ntoa(struct.pack("<I", int(address, 16))))
+    return out
+
+
+def test_bind_names_the_address_the_view_listens_on(
+        quadsitl_bin, launch, flown_log, start_sitl):
+    port = free_tcp_port()
+    view = launch([quadsitl_bin, "view", flown_log, "--bind", "127.0.0.1", "--port", port],
+                  name="view")
+    assert wait_view(port)["kind"] == "replay"
+    assert listening(port) == {"127.0.0.1"}, listening(port)
+    assert f"view: http://127.0.0.1:{port}/" in view.stderr()
+
+    sitl = start_sitl("--view", "--bind", "127.0.0.1", speed="1", instance=BIND_INSTANCE)
+    live = VIEW_BASE_PORT + BIND_INSTANCE
+    assert wait_view(live)["kind"] == "live"
+    assert listening(live) == {"127.0.0.1"}, listening(live)
+    assert f"view: http://127.0.0.1:{live}/" in sitl.proc.stderr()
+
+    for command in (["view", flown_log], ["sitl"]):
+        line = one_line(run_view(quadsitl_bin, *command, "--bind", "nowhere"))
+        assert "--bind" in line and "nowhere" in line, line
+
