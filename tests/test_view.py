@@ -646,15 +646,23 @@ def test_junk_on_the_websocket_is_ignored_and_counted(quadsitl_bin, launch, flow
     frame = s.recv(64)
     assert frame[:1] == b"\x81" and b'"pong"' in frame, frame
     assert get_json(f"http://127.0.0.1:{port}/stats.json")["junk"] == 3
-    # Text that is not UTF-8 breaks the WebSocket protocol itself: that connection is
-    # closed, and the server goes on serving.
+    # Text that is not UTF-8 is junk too; RFC 6455 has that connection failed, and the
+    # server goes on serving.
     ws_send(s, b"\xff\xfe")
+    assert s.recv(64) == b"", "the connection is closed"
     s.close()
+    assert get_json(f"http://127.0.0.1:{port}/stats.json")["junk"] == 4
     assert get_json(f"http://127.0.0.1:{port}/config.json")["kind"] == "replay"
     s = ws_connect(port)
     ws_send(s, b'{"type":"ping"}')
     assert b'"pong"' in s.recv(64)
     s.close()
+    # A connection that just goes away is no junk.
+    s = ws_connect(port)
+    s.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+    s.close()  # a reset, not a close
+    time.sleep(0.2)
+    assert get_json(f"http://127.0.0.1:{port}/stats.json")["junk"] == 4
 
 
 def run_view(quadsitl_bin, *args, timeout_s=20):

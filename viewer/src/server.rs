@@ -51,7 +51,8 @@ pub enum Content {
 /// Counters a test or a user can read at `/stats.json`.
 #[derive(Debug, Default)]
 struct Stats {
-    /// WebSocket messages from pages that were not a known request (ignored).
+    /// WebSocket messages from pages that were not a known request (ignored), and frames
+    /// the protocol refuses.
     junk: AtomicU64,
     /// Pages connected now.
     pages: AtomicU64,
@@ -287,7 +288,16 @@ async fn page_session(mut socket: WebSocket, shared: Arc<Shared>) {
                     shared.stats.junk.fetch_add(1, Ordering::Relaxed);
                 }
                 Some(Ok(Message::Ping(_) | Message::Pong(_))) => {}
-                Some(Ok(Message::Close(_)) | Err(_)) | None => break,
+                // A frame the protocol refuses (text that is not UTF-8, a message too big)
+                // is junk too; RFC 6455 (§8.1) fails the connection there, and the
+                // WebSocket ends with it. A connection that broke is not junk.
+                Some(Err(e)) => {
+                    if refused_frame(e) {
+                        shared.stats.junk.fetch_add(1, Ordering::Relaxed);
+                    }
+                    break;
+                }
+                Some(Ok(Message::Close(_))) | None => break,
             },
             _ = ticks.tick() => {
                 let Some(feed) = &shared.live else { continue };
@@ -300,6 +310,17 @@ async fn page_session(mut socket: WebSocket, shared: Arc<Shared>) {
         }
     }
     shared.stats.pages.fetch_sub(1, Ordering::Relaxed);
+}
+
+/// Whether a WebSocket's read failed on a frame the protocol refuses (text that is not
+/// UTF-8, a message too big, a malformed frame), rather than in the connection under it.
+fn refused_frame(e: axum::Error) -> bool {
+    use tungstenite::error::{Error, ProtocolError};
+    match e.into_inner().downcast::<Error>().map(|e| *e) {
+        Ok(Error::Utf8(_) | Error::Capacity(_) | Error::AttackAttempt) => true,
+        Ok(Error::Protocol(p)) => !matches!(p, ProtocolError::ResetWithoutClosingHandshake),
+        _ => false,
+    }
 }
 
 #[cfg(test)]
