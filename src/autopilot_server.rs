@@ -409,6 +409,9 @@ impl Server {
             self.send_heartbeats();
         }
         let events = self.vehicle.take_nav_events();
+        if let Some(log) = &mut self.log {
+            log.nav_events(status.time_us, &events, &status.mission);
+        }
         self.gcs
             .after_frame(&status, &events, self.wall_time(wall_us));
         self.flush_notices();

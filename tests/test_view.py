@@ -393,8 +393,71 @@ def last_truth_from_home(log):
     return [float(truth[k][-1] - home[k][0]) for k in ("x", "y", "z")]
 
 
+def plan_points_from_home(plan_path):
+    """Each item's horizontal place in a .plan, north and east of its first item, m (flat
+    Earth: centimetres over the square's 40 m)."""
+    items = json.loads(plan_path.read_text())["mission"]["items"]
+    lat0, lon0 = items[0]["params"][4:6]
+    r = 6_371_000.0
+    return [(math.radians(it["params"][4] - lat0) * r,
+             math.radians(it["params"][5] - lon0) * r * math.cos(math.radians(lat0)))
+            for it in items]
+
+
+def jump_to_each_item_reached(browser, flown_log, plan):
+    """Each mission item the log says was reached (PX4's `mission_result`, read with
+    pyulog) is listed as an event; a jump to one draws the vehicle where the log's truth
+    has it then, at that item."""
+    from pyulog import ULog
+    u = ULog(str(flown_log), ["mission_result", "vehicle_local_position_groundtruth",
+                              "home_position"])
+    result = u.get_dataset("mission_result").data
+    logged = [(int(seq), (t - u.start_timestamp) * 1e-6)
+              for seq, t in zip(result["seq_reached"], result["timestamp"])]
+    truth = u.get_dataset("vehicle_local_position_groundtruth").data
+    home = u.get_dataset("home_position").data
+
+    def truth_before(t_s: float, within_s: float) -> list:
+        """The log's truth positions from home in the `within_s` up to `t_s`."""
+        times = (truth["timestamp"] - u.start_timestamp) * 1e-6
+        return [[float(truth[k][i] - home[k][0]) for k in "xyz"]
+                for i in range(len(times)) if t_s - within_s <= times[i] <= t_s]
+    corners = plan_points_from_home(plan)
+    print(f"mission_result (pyulog): {[(seq, round(t, 2)) for seq, t in logged]}")
+    assert [seq for seq, _ in logged[:5]] == [0, 1, 2, 3, 4], logged
+    listed = browser.evaluate(
+        "[...document.getElementById('events').options]"
+        ".filter(o => o.textContent.includes('item_reached'))"
+        ".map(o => [o.value, o.textContent])")
+    assert len(listed) == len(logged), (listed, logged)
+    for (value, text), (seq, t_s) in zip(listed, logged):
+        assert f"mission item {seq} reached" in text and \
+            abs(float(text.split(" s")[0]) - t_s) < 0.05, (text, seq, t_s)
+        if not 1 <= seq <= 4:
+            continue
+        # Jumped to as a user picks it: the vehicle is drawn where the log's truth has it
+        # then (the replay's 25 Hz sample at or before the event), at that corner of the
+        # square (nearer it than any other item), 10 m up.
+        browser.evaluate(
+            f"(() => {{ const s = document.getElementById('events'); s.value = '{value}';"
+            " s.dispatchEvent(new Event('change')); })()")
+        at = browser.wait_for(
+            f"(() => {{ const p = window.quadsitlView.probe();"
+            f" return Math.abs(p.replay.t_s - {t_s}) < 0.05 && p; }})()", 10,
+            f"the jump to item {seq}")
+        n, e, d = vehicle_of(at)["ned_m"]
+        from_truth_m = min(max(abs(a - b) for a, b in zip((n, e, d), p))
+                           for p in truth_before(t_s, 0.05))
+        offs = [math.hypot(n - cn, e - ce) for cn, ce in corners[1:5]]
+        off_m = offs[seq - 1]
+        print(f"item {seq} reached at {t_s:.2f} s: drawn at ({n:.2f}, {e:.2f}, {d:.2f}) m, "
+              f"{off_m:.2f} m from the item, {from_truth_m:.4f} m from the log's truth")
+        assert from_truth_m < 0.01, (seq, (n, e, d), from_truth_m)
+        assert off_m == min(offs) and -d > 8.0, (seq, (n, e, d), offs)
+
+
 def test_replay_plays_to_the_last_frame_and_jumps_to_events(
-        quadsitl_bin, launch, flown_log, browser, tmp_path):
+        quadsitl_bin, repo_root, launch, flown_log, browser, tmp_path):
     port = free_tcp_port()
     view = launch([quadsitl_bin, "view", flown_log, "--port", port], name="view")
     assert wait_view(port)["kind"] == "replay"
@@ -420,6 +483,7 @@ def test_replay_plays_to_the_last_frame_and_jumps_to_events(
     assert vehicle_of(at_event)["t_s"] <= event_t + 1e-6
     assert -vehicle_of(at_event)["ned_m"][2] > 5.0, "the mission flies at 10 m"
     save_screenshot(browser, tmp_path, "replay-rtl.png", for_readme=True)
+    jump_to_each_item_reached(browser, flown_log, repo_root / "missions/examples/square.plan")
 
     # Play from the start at 64x through the controls; it stops on the last frame.
     browser.evaluate(
@@ -447,22 +511,25 @@ def test_replay_plays_to_the_last_frame_and_jumps_to_events(
 TLOG_INSTANCE = 62
 
 
-def last_local_position_from_home(tlog, system_id: int):
-    """The tlog's last LOCAL_POSITION_NED of the vehicle, from its first HOME_POSITION, as
-    pymavlink reads the file."""
+def read_tlog(tlog, system_id: int):
+    """As pymavlink reads the file: the vehicle's last LOCAL_POSITION_NED from its first
+    HOME_POSITION, and the seq of each MISSION_ITEM_REACHED."""
     from pymavlink import mavutil
     log = mavutil.mavlink_connection(str(tlog), dialect="common")
-    home, last = None, None
-    while (m := log.recv_match(type=["HOME_POSITION", "LOCAL_POSITION_NED"])) is not None:
+    home, last, reached = None, None, []
+    kinds = ["HOME_POSITION", "LOCAL_POSITION_NED", "MISSION_ITEM_REACHED"]
+    while (m := log.recv_match(type=kinds)) is not None:
         if m.get_srcSystem() != system_id or m.get_srcComponent() != 1:
             continue
         if m.get_type() == "HOME_POSITION" and home is None:
             home = (m.x, m.y, m.z)
         elif m.get_type() == "LOCAL_POSITION_NED":
             last = (m.x, m.y, m.z)
+        elif m.get_type() == "MISSION_ITEM_REACHED":
+            reached.append(m.seq)
     log.close()
     assert home and last, (home, last)
-    return [b - a for a, b in zip(home, last)]
+    return [b - a for a, b in zip(home, last)], reached
 
 
 def test_a_tlog_replays_its_vehicle_mission_and_modes_to_its_last_position(
@@ -499,6 +566,10 @@ def test_a_tlog_replays_its_vehicle_mission_and_modes_to_its_last_position(
     # Modes and arming come from HEARTBEATs, sent once a second of wall clock: at --speed
     # max only the first few of the flight's changes are recorded.
     assert any("arming: armed" in e for e in events), events
+    logged, reached = read_tlog(tlog, system_id)
+    listed = [e.split("item_reached: ")[1] for e in events if "item_reached: " in e]
+    assert reached and listed == [f"mission item {seq} reached" for seq in reached], \
+        (listed, reached)
 
     # Scrubbed to the end, as a user drags the slider: the last frame is the tlog's last
     # position.
@@ -508,7 +579,6 @@ def test_a_tlog_replays_its_vehicle_mission_and_modes_to_its_last_position(
         "(() => { const p = window.quadsitlView.probe(); const r = p.replay;"
         " return r.index === r.count - 1 && p; })()", 10, "the last frame")
     drawn = vehicle_of(end)["ned_m"]
-    logged = last_local_position_from_home(tlog, system_id)
     print(f"last frame drawn at {[round(v, 3) for v in drawn]} m, the tlog's last local "
           f"position from home {[round(v, 3) for v in logged]} m")
     assert max(abs(a - b) for a, b in zip(drawn, logged)) < 0.01, (drawn, logged)

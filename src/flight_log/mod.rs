@@ -265,6 +265,22 @@ impl FlightLog {
 
     /// A notice of the vehicle, as the autopilot process logs its notices (in process they
     /// reach no stderr, so no diagnostics event).
+    /// The navigator's events of a frame at `time_us`: an item reached is a
+    /// `mission_result` row.
+    pub fn nav_events(
+        &mut self,
+        time_us: u64,
+        events: &[autopilot::navigator::NavEvent],
+        mission: &autopilot::status::MissionStatus,
+    ) {
+        let id = self.topics[Topic::MissionResult as usize].id;
+        for e in events {
+            if let autopilot::navigator::NavEvent::ItemReached(seq) = e {
+                self.write(id, &topics::mission_result(time_us, *seq, mission));
+            }
+        }
+    }
+
     pub fn notice(&mut self, time_us: u64, n: &autopilot::commander::Notice) {
         use autopilot::commander::Severity::*;
         let level = match n.severity {

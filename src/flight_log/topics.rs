@@ -7,7 +7,7 @@ use autopilot::commander::Mode;
 use autopilot::estimator::Estimate;
 use autopilot::flight::FlightTrace;
 use autopilot::sensors::SensorInput;
-use autopilot::status::{Home, LandedState, SystemState, VehicleStatus};
+use autopilot::status::{Home, LandedState, MissionStatus, SystemState, VehicleStatus};
 use flightlog::ulog::{Format, Row, Type};
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -40,6 +40,7 @@ pub enum Topic {
     EscStatus,
     HomePosition,
     NavigatorMissionItem,
+    MissionResult,
     VehicleLocalPositionGroundtruth,
     VehicleAttitudeGroundtruth,
     VehicleGlobalPositionGroundtruth,
@@ -68,6 +69,7 @@ impl Topic {
             Topic::EscStatus => "esc_status",
             Topic::HomePosition => "home_position",
             Topic::NavigatorMissionItem => "navigator_mission_item",
+            Topic::MissionResult => "mission_result",
             Topic::VehicleLocalPositionGroundtruth => "vehicle_local_position_groundtruth",
             Topic::VehicleAttitudeGroundtruth => "vehicle_attitude_groundtruth",
             Topic::VehicleGlobalPositionGroundtruth => "vehicle_global_position_groundtruth",
@@ -97,6 +99,7 @@ pub const TOPICS: &[(Topic, u64)] = &[
     (Topic::EscStatus, 50_000),
     (Topic::HomePosition, 1_000_000),
     (Topic::NavigatorMissionItem, 0),
+    (Topic::MissionResult, 0),
     (Topic::VehicleLocalPositionGroundtruth, 20_000),
     (Topic::VehicleAttitudeGroundtruth, 20_000),
     (Topic::VehicleGlobalPositionGroundtruth, 100_000),
@@ -257,6 +260,10 @@ pub fn formats() -> Vec<Format> {
             .field(F64, "latitude")
             .field(F64, "longitude")
             .field(F32, "altitude"),
+        Format::new("mission_result")
+            .field(I32, "seq_reached")
+            .field(U16, "seq_current")
+            .field(U16, "seq_total"),
         local_position("vehicle_local_position_groundtruth"),
         attitude("vehicle_attitude_groundtruth"),
         global_position("vehicle_global_position_groundtruth"),
@@ -570,6 +577,16 @@ pub fn mission_item(time_us: u64, seq: u16, count: u16, nav_cmd: u16, at: &Geode
         .push_f64(at.lat_deg)
         .push_f64(at.lon_deg)
         .push_f32(f(at.alt_amsl_m));
+    row
+}
+
+/// One `mission_result` row, as PX4 publishes it when an item is reached: that item, the
+/// one flown now, and how many there are.
+pub fn mission_result(time_us: u64, seq_reached: u16, m: &MissionStatus) -> Row {
+    let mut row = Row::new(time_us);
+    row.push_i32(i32::from(seq_reached))
+        .push_u16(m.current)
+        .push_u16(m.count);
     row
 }
 

@@ -84,7 +84,11 @@ pub fn fly(flight: &Flight, plant: Plant, frame_period_us: u64) -> Report {
             }
             rec.message(t_s, &n.text);
         }
-        for e in v.take_nav_events() {
+        let events = v.take_nav_events();
+        if let Some(log) = &mut log {
+            log.nav_events(micros(t_s), &events, &v.mission_status());
+        }
+        for e in events {
             if let NavEvent::ItemReached(seq) = e {
                 rec.item_reached(seq, t_s);
             }

@@ -137,6 +137,10 @@ impl TlogTopics {
                         t.push("actuator_motors", &format!("control[{i}]"), s, u);
                     }
                 }
+                // PX4 logs the item reached as `mission_result`.
+                MavMessage::MISSION_ITEM_REACHED(r) => {
+                    t.push("mission_result", "seq_reached", now_s, f64::from(r.seq));
+                }
                 MavMessage::HOME_POSITION(h) => {
                     let geo = Geodetic {
                         lat_deg: deg_from_e7(h.latitude),

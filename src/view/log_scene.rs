@@ -54,9 +54,10 @@ fn mode_name(state: f64) -> String {
         .map_or_else(String::new, |m| m.name().to_string())
 }
 
-/// The log's flight (positions and attitudes, the mode, arming and failsafe changes as
-/// events) as vehicle `system_id` flying with rotors on `channels` (the page's
-/// rotor order), with its events and mission; None when it has no position and attitude.
+/// The log's flight (positions and attitudes; the mode, arming and failsafe changes and
+/// the mission items reached as events) as vehicle `system_id` flying with rotors on
+/// `channels` (the page's rotor order), with its events and mission; None when it has no
+/// position and attitude.
 pub fn track(
     log: &dyn Topics,
     vehicle: viewer::VehicleModel,
@@ -177,6 +178,19 @@ pub fn track(
     }
     if samples.is_empty() {
         return None;
+    }
+    // Each item reached, as PX4's `mission_result` logs it.
+    if let Some(reached) = log.column("mission_result", "seq_reached") {
+        for (&t_s, &seq) in reached.t_s.iter().zip(&reached.values) {
+            if seq >= 0.0 {
+                events.push(Event {
+                    t_s,
+                    system_id,
+                    kind: EventKind::ItemReached,
+                    text: format!("mission item {} reached", seq as u32),
+                });
+            }
+        }
     }
     let mission = Mission {
         waypoints_ned_m: waypoints(log, &home),
