@@ -176,8 +176,8 @@ impl Onboard<'_> {
 }
 
 /// The id of a part that a download serves as `items`: a hash of every field but the
-/// addressee, so the same plan has the same id whoever uploaded it and whenever; 0 (the
-/// protocol's "no plan") for none.
+/// addressee, so the same plan has the same id whoever uploaded it (and, from one build,
+/// whenever); 0 (the protocol's "no plan") for none.
 pub fn plan_id(items: &[MISSION_ITEM_INT_DATA]) -> u32 {
     use std::hash::{Hash, Hasher};
     if items.is_empty() {
