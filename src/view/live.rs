@@ -72,7 +72,7 @@ impl Target {
         }
     }
 
-    /// The plan the vehicle holds (a joined view draws its host's own).
+    /// The plan the vehicle holds.
     fn set_mission(&mut self, mission: viewer::Mission) {
         if let Target::Local(feed) = self {
             feed.set_mission(mission);
@@ -144,6 +144,7 @@ impl LiveView {
             .local_addr()
             .map_err(|e| format!("the view's telemetry socket: {e}"))?;
         let stop = Arc::new(AtomicBool::new(false));
+        let draws_plan = matches!(target, Target::Local(_));
         let mut listener = Listener {
             socket,
             target,
@@ -166,7 +167,9 @@ impl LiveView {
             asked: None,
             texts: TextChunks::default(),
             autopilot: None,
-            plan: PlanFetch::new((system_id, crate::gcs::AUTOPILOT_COMPONENT_ID), SYSTEM_ID),
+            plan: draws_plan.then(|| {
+                PlanFetch::new((system_id, crate::gcs::AUTOPILOT_COMPONENT_ID), SYSTEM_ID)
+            }),
             plan_drawn: false,
             to_autopilot: Vec::new(),
         };
@@ -232,7 +235,8 @@ struct Listener {
     texts: TextChunks,
     /// Where the autopilot's view telemetry comes from (its plan is asked for there).
     autopilot: Option<SocketAddr>,
-    plan: PlanFetch,
+    /// The plan's download; none on a joined view, which draws its host's plan.
+    plan: Option<PlanFetch>,
     /// Whether a fetched plan was drawn yet: until the vehicle holds one, a plan the
     /// launcher drew itself (`fly`'s) stays.
     plan_drawn: bool,
@@ -256,7 +260,9 @@ impl Listener {
             for (from, msg) in heard.drain(..) {
                 self.on_message(from, msg);
             }
-            self.plan.tick(Instant::now(), &mut self.to_autopilot);
+            if let Some(plan) = &mut self.plan {
+                plan.tick(Instant::now(), &mut self.to_autopilot);
+            }
             self.send_to_autopilot();
             self.target.flush();
         }
@@ -289,10 +295,8 @@ impl Listener {
         if !from_plant && matches!(msg, Message::HEARTBEAT(_)) {
             self.autopilot = Some(from);
         }
-        if !from_plant
-            && self
-                .plan
-                .on_message(&msg, Instant::now(), &mut self.to_autopilot)
+        if let Some(plan) = self.plan.as_mut().filter(|_| !from_plant)
+            && plan.on_message(&msg, Instant::now(), &mut self.to_autopilot)
         {
             self.draw_plan();
         }
@@ -336,7 +340,8 @@ impl Listener {
     }
 
     fn draw_plan(&mut self) {
-        let plan = self.plan.plan();
+        let Some(fetch) = &self.plan else { return };
+        let plan = fetch.plan();
         let empty = plan.mission.items.is_empty() && plan.fence.is_empty() && plan.rally.is_empty();
         if empty && !self.plan_drawn {
             return;
