@@ -21,10 +21,15 @@ import zlib
 import pytest
 
 from browser import Browser
-from gcs_client import mavlink
-from test_gcs_pymavlink import ACCEPTED, expect, gcs_for  # noqa: F401
+from gcs_client import mavlink, offset_e7
+from test_gcs_pymavlink import ACCEPTED, connect, expect, gcs_for  # noqa: F401
 
 VIEW_BASE_PORT = 8600
+# Instances of the flights added here, apart from those the fixtures hand out (and so the
+# view ports 8660..8669 apart from the rest).
+PLAN_INSTANCE = 60
+# The SITL's default home, where a plan's points are measured from.
+HOME_E7 = (473977420, 85455940)
 # The README's screenshot is written here when asked (docs/make-view.sh sets it).
 SCREENSHOT_ENV = "QUADSITL_VIEW_SCREENSHOT"
 
@@ -196,6 +201,178 @@ def test_live_view_climbs_on_takeoff_and_a_right_roll_lowers_the_right_arm(
     assert not browser.console_errors(), browser.console_errors()
 
 
+def project(view_projection: list[float], viewport: list[float], ned_m) -> tuple:
+    """Where the page's camera puts a NED point on screen, computed here from the camera's
+    matrix (the page's world is x east, y up, z south): pixel x, y and the clip w (> 0: in
+    front of the camera)."""
+    n, e, d = ned_m
+    world = (e, -d, -n, 1.0)
+    m = view_projection  # column-major, as three.js stores it
+    clip = [sum(m[col * 4 + row] * world[col] for col in range(4)) for row in range(4)]
+    x, y, w = clip[0] / clip[3], clip[1] / clip[3], clip[3]
+    width, height = viewport
+    return (x + 1) / 2 * width, (1 - y) / 2 * height, w
+
+
+def plan_item(seq, command, north_m=0.0, east_m=0.0, z=0.0, param1=0.0,
+              frame=mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
+    x, y = offset_e7(*HOME_E7, north_m, east_m) if (north_m, east_m) != (0.0, 0.0) else (0, 0)
+    return dict(seq=seq, frame=frame, command=command, param1=param1, x=x, y=y, z=z)
+
+
+def upload_accepted(gcs, items, mission_type):
+    ack = gcs.upload(items, mission_type)[0]
+    assert ack.type == mavlink.MAV_MISSION_ACCEPTED, (ack, gcs.recent_texts())
+
+
+def assert_drawn_at(probe: dict, drawn: list[dict], expected_ned: list, what: str):
+    """Each drawn marker is where the plan puts it (read back from the rendered object),
+    and on screen where the page's camera projects that place, inside the view."""
+    assert len(drawn) == len(expected_ned), (what, len(drawn), len(expected_ned))
+    width, height = probe["viewport"]
+    for k, (marker, ned) in enumerate(zip(drawn, expected_ned)):
+        error_m = max(abs(a - b) for a, b in zip(marker["ned_m"], ned))
+        x, y, w = project(probe["view_projection"], probe["viewport"], ned)
+        off_px = max(abs(x - marker["screen"][0]), abs(y - marker["screen"][1]))
+        print(f"{what} {k}: drawn at {[round(v, 2) for v in marker['ned_m']]} m "
+              f"(planned {ned}, off {error_m:.3f} m), on screen "
+              f"{[round(v) for v in marker['screen']]} px ({off_px:.2f} px from the projection)")
+        assert error_m < 0.1, (what, k, marker, ned)
+        assert w > 0 and 0 <= x <= width and 0 <= y <= height, (what, k, x, y, w)
+        assert off_px < 1.0, (what, k, marker["screen"], (x, y))
+
+
+def test_live_view_draws_the_plan_the_vehicle_holds_and_redraws_it_when_it_changes(
+        start_sitl, gcs_for, browser):  # noqa: F811
+    # Nothing is flown: real time, so the SITL leaves the browser its share of the CPU.
+    sitl = start_sitl("--view", speed="1", instance=PLAN_INSTANCE)
+    port = VIEW_BASE_PORT + PLAN_INSTANCE
+    assert wait_view(port)["kind"] == "live"
+    browser.goto(f"http://127.0.0.1:{port}/")
+    browser.wait_for("(() => { const p = window.quadsitlView?.probe();"
+                     " return p && p.vehicles.length && p.vehicles[0].t_s > 0; })()",
+                     20, "a drawn vehicle")
+    assert browser.probe()["mission"]["waypoints"] == [], "no plan on board yet"
+
+    gcs = connect(sitl, gcs_for)
+    # Ahead of the vehicle (it faces north on the ground) and low, so the chase camera, a
+    # few metres behind it, sees every point.
+    fence_radius_m = 80.0
+    upload_accepted(gcs, [plan_item(0, mavlink.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION,
+                                    param1=fence_radius_m, frame=mavlink.MAV_FRAME_GLOBAL_INT,
+                                    north_m=1e-3)],
+                    mavlink.MAV_MISSION_TYPE_FENCE)
+    upload_accepted(gcs, [plan_item(0, mavlink.MAV_CMD_NAV_RALLY_POINT, 25.0, -8.0, 1.0)],
+                    mavlink.MAV_MISSION_TYPE_RALLY)
+    points = [(30.0, -6.0, 2.0), (45.0, 0.0, 2.5), (35.0, 8.0, 1.5)]
+    mission = [plan_item(k, mavlink.MAV_CMD_NAV_WAYPOINT, n, e, up)
+               for k, (n, e, up) in enumerate(points)]
+    upload_accepted(gcs, mission, mavlink.MAV_MISSION_TYPE_MISSION)
+    expected = [[n, e, -up] for n, e, up in points]
+
+    drawn = browser.wait_for(
+        "(() => { const p = window.quadsitlView.probe(); const m = p.mission;"
+        f" return m.waypoints.length === {len(expected)} && m.rally.length === 1"
+        " && m.fence.length === 1 && p; })()", 10, "the uploaded plan drawn")
+    assert_drawn_at(drawn, drawn["mission"]["waypoints"], expected, "waypoint")
+    assert_drawn_at(drawn, drawn["mission"]["rally"], [[25.0, -8.0, -1.0]], "rally point")
+    radii = [math.hypot(n, e) for n, e, _ in drawn["mission"]["fence"][0]["ned_m"]]
+    print(f"fence: {len(radii)} vertices, {min(radii):.2f}..{max(radii):.2f} m from home")
+    assert len(radii) >= 24 and all(abs(r - fence_radius_m) < 0.2 for r in radii), radii
+
+    # A new mission replaces the drawn one, with the same number of items moved.
+    moved = [(28.0, 4.0, 1.0), (40.0, -5.0, 2.0), (50.0, 3.0, 2.5)]
+    upload_accepted(gcs, [plan_item(k, mavlink.MAV_CMD_NAV_WAYPOINT, n, e, up)
+                          for k, (n, e, up) in enumerate(moved)],
+                    mavlink.MAV_MISSION_TYPE_MISSION)
+    redrawn = browser.wait_for(
+        "(() => { const p = window.quadsitlView.probe(); const w = p.mission.waypoints;"
+        " return w.length === 3 && Math.abs(w[0].ned_m[0] - 28) < 0.5 && p; })()", 10,
+        "the new mission drawn")
+    assert_drawn_at(redrawn, redrawn["mission"]["waypoints"],
+                    [[n, e, -up] for n, e, up in moved], "moved waypoint")
+    # Cleared on board, cleared on the page.
+    ack = gcs.clear_missions(mavlink.MAV_MISSION_TYPE_MISSION)
+    assert ack.type == mavlink.MAV_MISSION_ACCEPTED, ack
+    browser.wait_for("window.quadsitlView.probe().mission.waypoints.length === 0", 10,
+                     "the cleared mission gone")
+    assert not browser.console_errors(), browser.console_errors()
+    assert sitl.proc.alive()
+
+
+FAILURE_INSTANCE = 61
+
+
+def test_live_view_shows_a_lost_motor_failed_the_failsafe_banner_and_growing_plots(
+        start_sitl, gcs_for, browser, repo_root):  # noqa: F811
+    import tomllib
+    hexa = tomllib.loads((repo_root / "airframe/airframes/hexa-x.toml").read_text())
+    stopped = next(r["name"] for r in hexa["rotors"] if r["channel"] == 0)
+    sitl = start_sitl("--view", "--airframe", "hexa-x", instance=FAILURE_INSTANCE)
+    port = VIEW_BASE_PORT + FAILURE_INSTANCE
+    wait_view(port)
+    browser.goto(f"http://127.0.0.1:{port}/")
+    browser.wait_for("(() => { const p = window.quadsitlView?.probe();"
+                     " return p && p.vehicles.length && p.vehicles[0].t_s > 0; })()",
+                     20, "a drawn vehicle")
+    gcs = connect(sitl, gcs_for)
+    # A hexa flies on five rotors; COM_ACT_FAIL_ACT 1 holds it there, failsafe on, for as
+    # long as the test looks.
+    int32 = mavlink.MAV_PARAM_TYPE_INT32
+    gcs.param_set("COM_ACT_FAIL_ACT", 1, int32)
+    gcs.param_set("SYS_FAILURE_EN", 1, int32)
+    gcs.wait_armable()
+    expect(gcs.arm(), ACCEPTED, "arm", gcs)
+    expect(gcs.takeoff(), ACCEPTED, "takeoff", gcs)
+    gcs.wait_altitude(2.0, 3.0, sim_s=20.0)
+    before = browser.wait_for(
+        "(() => { const p = window.quadsitlView.probe();"
+        " return p.vehicles[0].ned_m[2] < -2.0 && p; })()", 20, "the drawn vehicle up")
+    assert before["banner"] is None, before["banner"]
+    assert not any(r["failed"] for r in vehicle_of(before)["rotors"])
+
+    # PX4's motor 1 (HIL channel 0) stopped, as MAVSDK's failure plugin asks.
+    since = len(gcs.texts)
+    expect(gcs.command_long(mavlink.MAV_CMD_INJECT_FAILURE, mavlink.FAILURE_UNIT_SYSTEM_MOTOR,
+                            mavlink.FAILURE_TYPE_OFF, 1), ACCEPTED, "INJECT_FAILURE motor 1", gcs)
+    gcs.wait_text(f"Motor 1 ({stopped})", since=since, sim_s=10.0)
+    failed = browser.wait_for(
+        "(() => { const p = window.quadsitlView.probe();"
+        " return p.banner && p.vehicles[0].rotors.some(r => r.failed) && p; })()", 20,
+        "the banner and a failed rotor drawn")
+    rotors = vehicle_of(failed)["rotors"]
+    drawn_failed = [r["name"] for r in rotors if r["failed"]]
+    texts = browser.evaluate("document.getElementById('texts').textContent")
+    print(f"banner {failed['banner']!r}; rotors drawn failed {drawn_failed} (stopped: "
+          f"{stopped}); texts: {texts[-200:]!r}")
+    assert failed["banner"].startswith("FAILSAFE") and f"sys {sitl.system_id} " \
+        in failed["banner"], failed["banner"]
+    assert drawn_failed == [stopped], drawn_failed
+    assert len(rotors) == 6
+    assert f"Motor 1 ({stopped})" in texts, texts
+    # Held on five rotors, still up.
+    assert -vehicle_of(failed)["ned_m"][2] > 1.0, vehicle_of(failed)
+
+    # The plots strip: each strip's lines went on with the flight (their newest point is
+    # the newest sample's), the altitude's newest where the vehicle is drawn, a line per
+    # rotor. At --speed max the page gets a sample per 33 ms of wall clock, so the 20 s
+    # window holds a handful of points: a line, not a curve.
+    altitude, attitude, motors = failed["plots"]
+    print("plots: " + "; ".join(
+        f"{p['title']}: {b['points']} points to {b['t_s'][1]:.1f} s, then {p['points']} to "
+        f"{p['t_s'][1]:.1f} s, {p['series']} series"
+        for b, p in zip(before["plots"], failed["plots"])))
+    for b, p in zip(before["plots"], failed["plots"]):
+        assert p["points"] >= 2 and p["t_s"][1] > b["t_s"][1] + 1.0, (b, p)
+        assert abs(p["t_s"][1] - vehicle_of(failed)["t_s"]) < 0.5, (p, vehicle_of(failed))
+    for probe in (before, failed):
+        drawn_up_m = -vehicle_of(probe)["ned_m"][2]
+        assert abs(probe["plots"][0]["last"][0] - drawn_up_m) < 0.5, (probe["plots"][0],
+                                                                       drawn_up_m)
+    assert (altitude["series"], attitude["series"], motors["series"]) == (1, 2, 6)
+    assert not browser.console_errors(), browser.console_errors()
+
+
 @pytest.fixture
 def flown_log(quadsitl_bin, repo_root, tmp_path):
     """A ULog of the square example flown in process (what `fly --log` writes)."""
@@ -216,8 +393,71 @@ def last_truth_from_home(log):
     return [float(truth[k][-1] - home[k][0]) for k in ("x", "y", "z")]
 
 
+def plan_points_from_home(plan_path):
+    """Each item's horizontal place in a .plan, north and east of its first item, m (flat
+    Earth: centimetres over the square's 40 m)."""
+    items = json.loads(plan_path.read_text())["mission"]["items"]
+    lat0, lon0 = items[0]["params"][4:6]
+    r = 6_371_000.0
+    return [(math.radians(it["params"][4] - lat0) * r,
+             math.radians(it["params"][5] - lon0) * r * math.cos(math.radians(lat0)))
+            for it in items]
+
+
+def jump_to_each_item_reached(browser, flown_log, plan):
+    """Each mission item the log says was reached (PX4's `mission_result`, read with
+    pyulog) is listed as an event; a jump to one draws the vehicle where the log's truth
+    has it then, at that item."""
+    from pyulog import ULog
+    u = ULog(str(flown_log), ["mission_result", "vehicle_local_position_groundtruth",
+                              "home_position"])
+    result = u.get_dataset("mission_result").data
+    logged = [(int(seq), (t - u.start_timestamp) * 1e-6)
+              for seq, t in zip(result["seq_reached"], result["timestamp"])]
+    truth = u.get_dataset("vehicle_local_position_groundtruth").data
+    home = u.get_dataset("home_position").data
+
+    def truth_before(t_s: float, within_s: float) -> list:
+        """The log's truth positions from home in the `within_s` up to `t_s`."""
+        times = (truth["timestamp"] - u.start_timestamp) * 1e-6
+        return [[float(truth[k][i] - home[k][0]) for k in "xyz"]
+                for i in range(len(times)) if t_s - within_s <= times[i] <= t_s]
+    corners = plan_points_from_home(plan)
+    print(f"mission_result (pyulog): {[(seq, round(t, 2)) for seq, t in logged]}")
+    assert [seq for seq, _ in logged[:5]] == [0, 1, 2, 3, 4], logged
+    listed = browser.evaluate(
+        "[...document.getElementById('events').options]"
+        ".filter(o => o.textContent.includes('item_reached'))"
+        ".map(o => [o.value, o.textContent])")
+    assert len(listed) == len(logged), (listed, logged)
+    for (value, text), (seq, t_s) in zip(listed, logged):
+        assert f"mission item {seq} reached" in text and \
+            abs(float(text.split(" s")[0]) - t_s) < 0.05, (text, seq, t_s)
+        if not 1 <= seq <= 4:
+            continue
+        # Jumped to as a user picks it: the vehicle is drawn where the log's truth has it
+        # then (the replay's 25 Hz sample at or before the event), at that corner of the
+        # square (nearer it than any other item), 10 m up.
+        browser.evaluate(
+            f"(() => {{ const s = document.getElementById('events'); s.value = '{value}';"
+            " s.dispatchEvent(new Event('change')); })()")
+        at = browser.wait_for(
+            f"(() => {{ const p = window.quadsitlView.probe();"
+            f" return Math.abs(p.replay.t_s - {t_s}) < 0.05 && p; }})()", 10,
+            f"the jump to item {seq}")
+        n, e, d = vehicle_of(at)["ned_m"]
+        from_truth_m = min(max(abs(a - b) for a, b in zip((n, e, d), p))
+                           for p in truth_before(t_s, 0.05))
+        offs = [math.hypot(n - cn, e - ce) for cn, ce in corners[1:5]]
+        off_m = offs[seq - 1]
+        print(f"item {seq} reached at {t_s:.2f} s: drawn at ({n:.2f}, {e:.2f}, {d:.2f}) m, "
+              f"{off_m:.2f} m from the item, {from_truth_m:.4f} m from the log's truth")
+        assert from_truth_m < 0.01, (seq, (n, e, d), from_truth_m)
+        assert off_m == min(offs) and -d > 8.0, (seq, (n, e, d), offs)
+
+
 def test_replay_plays_to_the_last_frame_and_jumps_to_events(
-        quadsitl_bin, launch, flown_log, browser, tmp_path):
+        quadsitl_bin, repo_root, launch, flown_log, browser, tmp_path):
     port = free_tcp_port()
     view = launch([quadsitl_bin, "view", flown_log, "--port", port], name="view")
     assert wait_view(port)["kind"] == "replay"
@@ -243,6 +483,7 @@ def test_replay_plays_to_the_last_frame_and_jumps_to_events(
     assert vehicle_of(at_event)["t_s"] <= event_t + 1e-6
     assert -vehicle_of(at_event)["ned_m"][2] > 5.0, "the mission flies at 10 m"
     save_screenshot(browser, tmp_path, "replay-rtl.png", for_readme=True)
+    jump_to_each_item_reached(browser, flown_log, repo_root / "missions/examples/square.plan")
 
     # Play from the start at 64x through the controls; it stops on the last frame.
     browser.evaluate(
@@ -265,6 +506,83 @@ def test_replay_plays_to_the_last_frame_and_jumps_to_events(
     save_screenshot(browser, tmp_path, "replay.png")
     assert not browser.console_errors(), browser.console_errors()
     assert view.alive()
+
+
+TLOG_INSTANCE = 62
+
+
+def read_tlog(tlog, system_id: int):
+    """As pymavlink reads the file: the vehicle's last LOCAL_POSITION_NED from its first
+    HOME_POSITION, and the seq of each MISSION_ITEM_REACHED."""
+    from pymavlink import mavutil
+    log = mavutil.mavlink_connection(str(tlog), dialect="common")
+    home, last, reached = None, None, []
+    kinds = ["HOME_POSITION", "LOCAL_POSITION_NED", "MISSION_ITEM_REACHED"]
+    while (m := log.recv_match(type=kinds)) is not None:
+        if m.get_srcSystem() != system_id or m.get_srcComponent() != 1:
+            continue
+        if m.get_type() == "HOME_POSITION" and home is None:
+            home = (m.x, m.y, m.z)
+        elif m.get_type() == "LOCAL_POSITION_NED":
+            last = (m.x, m.y, m.z)
+        elif m.get_type() == "MISSION_ITEM_REACHED":
+            reached.append(m.seq)
+    log.close()
+    assert home and last, (home, last)
+    return [b - a for a, b in zip(home, last)], reached
+
+
+def test_a_tlog_replays_its_vehicle_mission_and_modes_to_its_last_position(
+        quadsitl_bin, repo_root, launch, browser, tmp_path):
+    # The square flown over MAVLink; the API link's tlog has fly's upload of it.
+    logs = tmp_path / "logs"
+    out = subprocess.run(
+        [quadsitl_bin, "fly", repo_root / "missions/examples/square.plan", "--instance",
+         str(TLOG_INSTANCE), "--log", logs], capture_output=True, timeout=120)
+    assert out.returncode == 0, out.stderr.decode()
+    (tlog,) = logs.glob("*_api.tlog")
+    port = free_tcp_port()
+    launch([quadsitl_bin, "view", tlog, "--port", port], name="view")
+    assert wait_view(port)["kind"] == "replay"
+    browser.goto(f"http://127.0.0.1:{port}/")
+    start = browser.wait_for(
+        "(() => { const p = window.quadsitlView?.probe();"
+        " return p?.replay?.count > 0 && p.mission.waypoints.length > 0 && p; })()", 20,
+        "the tlog's replay loaded")
+    system_id = TLOG_INSTANCE + 1
+    assert [v["system_id"] for v in start["vehicles"]] == [system_id], start["vehicles"]
+    events = browser.evaluate(
+        "[...document.getElementById('events').options].map(o => o.textContent)")
+    waypoints = [w["ned_m"] for w in start["mission"]["waypoints"]]
+    print(f"tlog replay: {start['replay']['count']} frames over "
+          f"{start['replay']['end_s'] - start['replay']['start_s']:.1f} s, "
+          f"{len(waypoints)} waypoints, events {events[1:8]}…")
+    # The whole flight, to its landing (the square takes about 120 s).
+    assert start["replay"]["end_s"] - start["replay"]["start_s"] > 100, start["replay"]
+    # The square's corners, 10 m up, as the tlog's upload carried them.
+    assert len(waypoints) >= 4 and all(abs(w[2] + 10.0) < 0.5 for w in waypoints[1:]), \
+        waypoints
+    assert any("mode AUTO.MISSION" in e for e in events), events
+    # Modes and arming come from HEARTBEATs, sent once a second of wall clock: at --speed
+    # max only the first few of the flight's changes are recorded.
+    assert any("arming: armed" in e for e in events), events
+    logged, reached = read_tlog(tlog, system_id)
+    listed = [e.split("item_reached: ")[1] for e in events if "item_reached: " in e]
+    assert reached and listed == [f"mission item {seq} reached" for seq in reached], \
+        (listed, reached)
+
+    # Scrubbed to the end, as a user drags the slider: the last frame is the tlog's last
+    # position.
+    browser.evaluate("(() => { const r = document.getElementById('scrub'); r.value = r.max;"
+                     " r.dispatchEvent(new Event('input')); })()")
+    end = browser.wait_for(
+        "(() => { const p = window.quadsitlView.probe(); const r = p.replay;"
+        " return r.index === r.count - 1 && p; })()", 10, "the last frame")
+    drawn = vehicle_of(end)["ned_m"]
+    print(f"last frame drawn at {[round(v, 3) for v in drawn]} m, the tlog's last local "
+          f"position from home {[round(v, 3) for v in logged]} m")
+    assert max(abs(a - b) for a, b in zip(drawn, logged)) < 0.01, (drawn, logged)
+    assert not browser.console_errors(), browser.console_errors()
 
 
 def ws_connect(port: int) -> socket.socket:
@@ -434,15 +752,23 @@ def test_junk_on_the_websocket_is_ignored_and_counted(quadsitl_bin, launch, flow
     frame = s.recv(64)
     assert frame[:1] == b"\x81" and b'"pong"' in frame, frame
     assert get_json(f"http://127.0.0.1:{port}/stats.json")["junk"] == 3
-    # Text that is not UTF-8 breaks the WebSocket protocol itself: that connection is
-    # closed, and the server goes on serving.
+    # Text that is not UTF-8 is junk too; RFC 6455 has that connection failed, and the
+    # server goes on serving.
     ws_send(s, b"\xff\xfe")
+    assert s.recv(64) == b"", "the connection is closed"
     s.close()
+    assert get_json(f"http://127.0.0.1:{port}/stats.json")["junk"] == 4
     assert get_json(f"http://127.0.0.1:{port}/config.json")["kind"] == "replay"
     s = ws_connect(port)
     ws_send(s, b'{"type":"ping"}')
     assert b'"pong"' in s.recv(64)
     s.close()
+    # A connection that just goes away is no junk.
+    s = ws_connect(port)
+    s.setsockopt(socket.SOL_SOCKET, socket.SO_LINGER, struct.pack("ii", 1, 0))
+    s.close()  # a reset, not a close
+    time.sleep(0.2)
+    assert get_json(f"http://127.0.0.1:{port}/stats.json")["junk"] == 4
 
 
 def run_view(quadsitl_bin, *args, timeout_s=20):
@@ -498,3 +824,39 @@ def test_sitl_view_on_a_port_in_use_is_refused_before_anything_starts(
     # `--view PORT` without the `=` is not a port: the value is refused as an argument.
     out = run_view(quadsitl_bin, "sitl", "--instance", instance, "--view", "8123")
     assert out.returncode == 2, out
+
+
+BIND_INSTANCE = 63
+
+
+def listening(port: int) -> set[str]:
+    """The IPv4 addresses a TCP socket listens on at `port` (from /proc/net/tcp)."""
+    out = set()
+    with open("/proc/net/tcp") as f:
+        for line in f.readlines()[1:]:
+            local, state = line.split()[1], line.split()[3]
+            address, at = local.split(":")
+            if state == "0A" and int(at, 16) == port:
+                out.add(socket.inet_ntoa(struct.pack("<I", int(address, 16))))
+    return out
+
+
+def test_bind_names_the_address_the_view_listens_on(
+        quadsitl_bin, launch, flown_log, start_sitl):
+    port = free_tcp_port()
+    view = launch([quadsitl_bin, "view", flown_log, "--bind", "127.0.0.1", "--port", port],
+                  name="view")
+    assert wait_view(port)["kind"] == "replay"
+    assert listening(port) == {"127.0.0.1"}, listening(port)
+    assert f"view: http://127.0.0.1:{port}/" in view.stderr()
+
+    sitl = start_sitl("--view", "--bind", "127.0.0.1", speed="1", instance=BIND_INSTANCE)
+    live = VIEW_BASE_PORT + BIND_INSTANCE
+    assert wait_view(live)["kind"] == "live"
+    assert listening(live) == {"127.0.0.1"}, listening(live)
+    assert f"view: http://127.0.0.1:{live}/" in sitl.proc.stderr()
+
+    for command in (["view", flown_log], ["sitl"]):
+        line = one_line(run_view(quadsitl_bin, *command, "--bind", "nowhere"))
+        assert "--bind" in line and "nowhere" in line, line
+
