@@ -271,7 +271,12 @@ async function startReplay() {
   const scrub = document.getElementById('scrub');
   scrub.min = String(replay.start);
   scrub.max = String(replay.end);
-  scrub.addEventListener('input', () => seek(Number(scrub.value), true));
+  // The slider keeps its value to fewer digits than the replay's end (122.1 for
+  // 122.10000000000001): at its right end it means the end.
+  scrub.addEventListener('input', () => {
+    const t = Number(scrub.value);
+    seek(t >= replay.end - 1e-6 ? replay.end : t, true);
+  });
   document.getElementById('play').addEventListener('click', () => setPlaying(!replay.playing));
   const speed = document.getElementById('speed');
   speed.addEventListener('change', () => { replay.speed = Number(speed.value); });
