@@ -18,14 +18,17 @@ pub fn process_cpu_s(pid: u32) -> Result<f64, String> {
 /// is gone from schedstat either way.
 fn threads_run_time_s(pid: u32) -> Option<f64> {
     let (mut ns, mut read) = (0u64, 0usize);
-    for thread in std::fs::read_dir(format!("/proc/{pid}/task")).ok()?.flatten() {
+    for thread in std::fs::read_dir(format!("/proc/{pid}/task"))
+        .ok()?
+        .flatten()
+    {
         let Ok(stat) = std::fs::read_to_string(thread.path().join("schedstat")) else {
             continue;
         };
         ns += stat.split_whitespace().next()?.parse::<u64>().ok()?;
         read += 1;
     }
-    (read > 0).then(|| ns as f64 * 1e-9)
+    (read > 0).then_some(ns as f64 * 1e-9)
 }
 
 /// utime + stime (`/proc/<pid>/stat` fields 14 and 15, clock ticks of sysconf(_SC_CLK_TCK)).
