@@ -230,17 +230,35 @@ fn relay(name: &str, stderr: std::process::ChildStderr, kept: &Mutex<VecDeque<St
 /// time: on one CPU each hands over to the other without a cross-CPU wake-up, which is most of
 /// what a frame costs (measured with `quadsitl bench`). Instances spread over the CPUs.
 pub fn lockstep_cpu(instance: u16) -> Option<usize> {
+    let allowed = allowed_cpus()?;
+    (allowed.len() > 1).then(|| allowed[instance as usize % allowed.len()])
+}
+
+/// As [`lockstep_cpu`], never the first CPU this process may run on: for a pair whose view
+/// a browser on this machine shows. Pinned there at `--speed max`, the pair starved that
+/// CPU's kernel work (CPU 0's) until a browser showing the page froze, unable even to exit
+/// (a thread in uninterruptible `__flush_work`); unpinned, every hand-over is a cross-CPU
+/// wake-up, which made the bench's flight cost 3.4× (`quadsitl bench --view`).
+pub fn lockstep_cpu_beside_the_first(instance: u16) -> Option<usize> {
+    let allowed = allowed_cpus()?;
+    let others = allowed.get(1..).filter(|o| !o.is_empty())?;
+    Some(others[instance as usize % others.len()])
+}
+
+/// The CPUs this process may run on, in order.
+fn allowed_cpus() -> Option<Vec<usize>> {
     // SAFETY: sched_getaffinity writes a cpu_set_t of the size given; CPU_ISSET reads it.
-    let allowed: Vec<usize> = unsafe {
+    unsafe {
         let mut set: libc::cpu_set_t = std::mem::zeroed();
         if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
             return None;
         }
-        (0..libc::CPU_SETSIZE as usize)
-            .filter(|&c| libc::CPU_ISSET(c, &set))
-            .collect()
-    };
-    (allowed.len() > 1).then(|| allowed[instance as usize % allowed.len()])
+        Some(
+            (0..libc::CPU_SETSIZE as usize)
+                .filter(|&c| libc::CPU_ISSET(c, &set))
+                .collect(),
+        )
+    }
 }
 
 #[cfg(test)]

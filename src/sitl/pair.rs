@@ -29,13 +29,13 @@ impl Pair {
     /// Starts `exe` as the plant `args` describe; the error says which executable could not
     /// be started and why.
     pub fn start_plant(exe: &Path, args: &SitlArgs) -> Result<Pair, String> {
-        // With a view, the pair is not pinned: a pair spinning at --speed max on one CPU
-        // starved that CPU's kernel work enough that a browser showing the page froze, and
-        // could not even exit (a thread in uninterruptible __flush_work), whenever the CPU
-        // was CPU 0 — and a view exists to be watched in a browser on this machine.
+        // With a view, never on the first CPU: a view exists to be watched in a browser on
+        // this machine, and a pair spinning there starves it (see
+        // `lockstep_cpu_beside_the_first`).
         let cpu = match args.plant.speed {
             Speed::Max if args.view_link.is_none() => child::lockstep_cpu(args.plant.instance),
-            Speed::Max | Speed::Factor(_) => None,
+            Speed::Max => child::lockstep_cpu_beside_the_first(args.plant.instance),
+            Speed::Factor(_) => None,
         };
         Pair::start(exe, args, String::new(), cpu)
     }
