@@ -45,7 +45,11 @@ impl Pair {
     /// N` go in bursts (see [`crate::pacing`]), each a run of lockstep hand-overs as at
     /// `max`, and with many vehicles on few cores every CPU is busy anyway.
     pub fn start_plant_in_swarm(exe: &Path, args: &SitlArgs) -> Result<Pair, String> {
-        let cpu = child::lockstep_cpu(args.plant.instance);
+        let cpu = match args.view_link {
+            None => child::lockstep_cpu(args.plant.instance),
+            // A browser shows the swarm's page: as `start_plant` does.
+            Some(_) => child::lockstep_cpu_beside_the_first(args.plant.instance),
+        };
         Pair::start(exe, args, format!(" {}", args.plant.instance), cpu)
     }
 
