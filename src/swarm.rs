@@ -142,8 +142,7 @@ fn start_views(args: &SwarmArgs, vehicles: &mut [SitlArgs]) -> Result<Vec<LiveVi
         let view = match views.first() {
             _ if join => LiveView::join(addr, instance, &airframe, home),
             None => LiveView::start(addr, instance, &airframe, home),
-            Some(host) => LiveView::beside(host, instance, &airframe, home)
-                .expect("the first vehicle's view serves the page"),
+            Some(host) => LiveView::beside(host, instance, &airframe, home),
         }
         .map_err(|e| format!("instance {instance}: {e}"))?;
         v.view_link = Some(view.link_addr());

@@ -131,6 +131,14 @@ impl Swarm {
         assert!(up, "not every child came up");
     }
 
+    /// Ctrl-C, as a user stops it; its exit status within 5 s.
+    fn interrupt(&mut self) -> ExitStatus {
+        // SAFETY: kill(2) on our own unreaped child.
+        unsafe { libc::kill(self.process.id() as libc::pid_t, libc::SIGINT) };
+        self.wait_exit(Duration::from_secs(5))
+            .expect("the swarm stops")
+    }
+
     fn wait_exit(&mut self, within: Duration) -> Option<ExitStatus> {
         let mut status = None;
         wait_until(within, || {
@@ -183,11 +191,7 @@ fn a_dead_plant_is_reported_by_instance_and_the_others_fly_on() {
         );
     }
     assert!(s.process.try_wait().expect("try_wait").is_none());
-    // SAFETY: kill(2) on our own unreaped child.
-    unsafe { libc::kill(s.process.id() as libc::pid_t, libc::SIGINT) };
-    let status = s
-        .wait_exit(Duration::from_secs(5))
-        .expect("the swarm stops");
+    let status = s.interrupt();
     let stderr = s.stderr();
     assert_eq!(status.code(), Some(1), "a vehicle died: {stderr}");
     assert!(
@@ -225,11 +229,7 @@ fn all_or_nothing_stops_every_vehicle_when_one_dies() {
 fn ctrl_c_with_every_vehicle_alive_is_exit_0() {
     let mut s = Swarm::start(167..=168, &[]);
     s.wait_all_up();
-    // SAFETY: kill(2) on our own unreaped child.
-    unsafe { libc::kill(s.process.id() as libc::pid_t, libc::SIGINT) };
-    let status = s
-        .wait_exit(Duration::from_secs(5))
-        .expect("the swarm stops");
+    let status = s.interrupt();
     assert_eq!(status.code(), Some(0), "{}", s.stderr());
     for role in ["plant", "autopilot"] {
         assert!(s.children(role).is_empty(), "{role}s left after Ctrl-C");
@@ -245,11 +245,7 @@ fn each_vehicle_of_a_swarm_writes_its_own_flight_log() {
     // A few simulated seconds on the ground at --speed max, then Ctrl-C: the autopilot
     // closes its log on the way out.
     std::thread::sleep(Duration::from_secs(2));
-    // SAFETY: kill(2) on our own unreaped child.
-    unsafe { libc::kill(s.process.id() as libc::pid_t, libc::SIGINT) };
-    let status = s
-        .wait_exit(Duration::from_secs(5))
-        .expect("the swarm stops");
+    let status = s.interrupt();
     let stderr = s.stderr();
     assert_eq!(status.code(), Some(0), "{stderr}");
     let ulogs: Vec<_> = std::fs::read_dir(dir.path())

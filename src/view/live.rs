@@ -109,25 +109,21 @@ impl LiveView {
         LiveView::listen(Some((server, feed)), url, target, instance, airframe, home)
     }
 
-    /// Shows vehicle `instance` on the page `host` serves, from this launcher (a swarm's
-    /// vehicles on one page); `None` when `host` joined another launcher's view.
+    /// Shows vehicle `instance` on the page `host` serves from this launcher (a swarm's
+    /// vehicles on one page).
     pub fn beside(
         host: &LiveView,
         instance: u16,
         airframe: &airframe::Airframe,
         home: Geodetic,
-    ) -> Option<Result<LiveView, String>> {
-        let (_, feed) = host.server.as_ref()?;
+    ) -> Result<LiveView, String> {
+        let (_, feed) = host
+            .server
+            .as_ref()
+            .ok_or("the view beside which to show it is served elsewhere")?;
         feed.add_vehicle(super::vehicle_model(ports::system_id(instance), airframe));
         let target = Target::Local(feed.clone());
-        Some(LiveView::listen(
-            None,
-            host.url.clone(),
-            target,
-            instance,
-            airframe,
-            home,
-        ))
+        LiveView::listen(None, host.url.clone(), target, instance, airframe, home)
     }
 
     /// Shows vehicle `instance` on the live view another launcher serves at `host`.

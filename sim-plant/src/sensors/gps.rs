@@ -227,6 +227,18 @@ mod tests {
     use super::super::tests::at_rest;
     use super::*;
 
+    /// The fix due at `time_us` (if one is) of a receiver at rest at home, and where it
+    /// puts it: its error, NED, m.
+    fn fix_at_rest(gps: &mut Gps, time_us: u64) -> Option<(GpsFix, Vector3<f64>)> {
+        let fix = gps.sample(&at_rest(time_us), &Vector2::zeros())?;
+        let at = DEFAULT_HOME.ned_to(&Geodetic {
+            lat_deg: fix.lat_deg,
+            lon_deg: fix.lon_deg,
+            alt_amsl_m: fix.alt_amsl_m,
+        });
+        Some((fix, at))
+    }
+
     #[test]
     fn error_statistics_match_gauss_markov_plus_white() {
         // 40 000 s at 10 Hz (400 GM time constants), truth at home.
@@ -235,15 +247,9 @@ mod tests {
         let (mut sum2, mut diff2, mut vel2, mut n) = (Vector3::zeros(), 0.0, 0.0, 0.0);
         let mut previous: Option<Vector3<f64>> = None;
         for k in 0..400_001u64 {
-            let Some(fix) = gps.sample(&at_rest(k * 100_000), &Vector2::zeros()) else {
+            let Some((fix, e)) = fix_at_rest(&mut gps, k * 100_000) else {
                 continue;
             };
-            let at = Geodetic {
-                lat_deg: fix.lat_deg,
-                lon_deg: fix.lon_deg,
-                alt_amsl_m: fix.alt_amsl_m,
-            };
-            let e = DEFAULT_HOME.ned_to(&at);
             sum2 += e.component_mul(&e);
             if let Some(p) = previous {
                 diff2 += (e.x - p.x).powi(2) + (e.y - p.y).powi(2);
@@ -295,15 +301,9 @@ mod tests {
                 (Vector3::zeros(), None::<Vector3<f64>>, 0.0, None);
             // 600 s at 10 Hz.
             for k in 0..6001u64 {
-                let Some(fix) = gps.sample(&at_rest(k * 100_000), &Vector2::zeros()) else {
+                let Some((_, e)) = fix_at_rest(&mut gps, k * 100_000) else {
                     continue;
                 };
-                let at = Geodetic {
-                    lat_deg: fix.lat_deg,
-                    lon_deg: fix.lon_deg,
-                    alt_amsl_m: fix.alt_amsl_m,
-                };
-                let e = DEFAULT_HOME.ned_to(&at);
                 let Some(p) = previous.replace(e) else {
                     continue;
                 };
