@@ -215,14 +215,19 @@ def project(view_projection: list[float], viewport: list[float], ned_m) -> tuple
 
 
 def plan_item(seq, command, north_m=0.0, east_m=0.0, z=0.0, param1=0.0,
-              frame=mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
-    x, y = offset_e7(*HOME_E7, north_m, east_m) if (north_m, east_m) != (0.0, 0.0) else (0, 0)
+              frame=mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, home_e7=HOME_E7):
+    x, y = offset_e7(*home_e7, north_m, east_m) if (north_m, east_m) != (0.0, 0.0) else (0, 0)
     return dict(seq=seq, frame=frame, command=command, param1=param1, x=x, y=y, z=z)
 
 
 def upload_accepted(gcs, items, mission_type):
     ack = gcs.upload(items, mission_type)[0]
     assert ack.type == mavlink.MAV_MISSION_ACCEPTED, (ack, gcs.recent_texts())
+
+
+def plan_of(probe: dict, system_id: int) -> dict:
+    """The markers drawn for vehicle `system_id`'s plan (none when it has none drawn)."""
+    return probe["plans"].get(str(system_id), {"waypoints": [], "rally": [], "fence": []})
 
 
 def assert_drawn_at(probe: dict, drawn: list[dict], expected_ned: list, what: str):
@@ -252,7 +257,8 @@ def test_live_view_draws_the_plan_the_vehicle_holds_and_redraws_it_when_it_chang
     browser.wait_for("(() => { const p = window.quadsitlView?.probe();"
                      " return p && p.vehicles.length && p.vehicles[0].t_s > 0; })()",
                      20, "a drawn vehicle")
-    assert browser.probe()["mission"]["waypoints"] == [], "no plan on board yet"
+    assert plan_of(browser.probe(), sitl.system_id)["waypoints"] == [], "no plan on board yet"
+    plan_js = f"window.quadsitlView.probe().plans[{sitl.system_id}]"
 
     gcs = connect(sitl, gcs_for)
     # Ahead of the vehicle (it faces north on the ground) and low, so the chase camera, a
@@ -271,12 +277,14 @@ def test_live_view_draws_the_plan_the_vehicle_holds_and_redraws_it_when_it_chang
     expected = [[n, e, -up] for n, e, up in points]
 
     drawn = browser.wait_for(
-        "(() => { const p = window.quadsitlView.probe(); const m = p.mission;"
-        f" return m.waypoints.length === {len(expected)} && m.rally.length === 1"
+        "(() => { const p = window.quadsitlView.probe();"
+        f" const m = p.plans[{sitl.system_id}];"
+        f" return m?.waypoints.length === {len(expected)} && m.rally.length === 1"
         " && m.fence.length === 1 && p; })()", 10, "the uploaded plan drawn")
-    assert_drawn_at(drawn, drawn["mission"]["waypoints"], expected, "waypoint")
-    assert_drawn_at(drawn, drawn["mission"]["rally"], [[25.0, -8.0, -1.0]], "rally point")
-    radii = [math.hypot(n, e) for n, e, _ in drawn["mission"]["fence"][0]["ned_m"]]
+    plan = plan_of(drawn, sitl.system_id)
+    assert_drawn_at(drawn, plan["waypoints"], expected, "waypoint")
+    assert_drawn_at(drawn, plan["rally"], [[25.0, -8.0, -1.0]], "rally point")
+    radii = [math.hypot(n, e) for n, e, _ in plan["fence"][0]["ned_m"]]
     print(f"fence: {len(radii)} vertices, {min(radii):.2f}..{max(radii):.2f} m from home")
     assert len(radii) >= 24 and all(abs(r - fence_radius_m) < 0.2 for r in radii), radii
 
@@ -286,16 +294,16 @@ def test_live_view_draws_the_plan_the_vehicle_holds_and_redraws_it_when_it_chang
                           for k, (n, e, up) in enumerate(moved)],
                     mavlink.MAV_MISSION_TYPE_MISSION)
     redrawn = browser.wait_for(
-        "(() => { const p = window.quadsitlView.probe(); const w = p.mission.waypoints;"
+        "(() => { const p = window.quadsitlView.probe();"
+        f" const w = p.plans[{sitl.system_id}].waypoints;"
         " return w.length === 3 && Math.abs(w[0].ned_m[0] - 28) < 0.5 && p; })()", 10,
         "the new mission drawn")
-    assert_drawn_at(redrawn, redrawn["mission"]["waypoints"],
+    assert_drawn_at(redrawn, plan_of(redrawn, sitl.system_id)["waypoints"],
                     [[n, e, -up] for n, e, up in moved], "moved waypoint")
     # Cleared on board, cleared on the page.
     ack = gcs.clear_missions(mavlink.MAV_MISSION_TYPE_MISSION)
     assert ack.type == mavlink.MAV_MISSION_ACCEPTED, ack
-    browser.wait_for("window.quadsitlView.probe().mission.waypoints.length === 0", 10,
-                     "the cleared mission gone")
+    browser.wait_for(f"{plan_js}.waypoints.length === 0", 10, "the cleared mission gone")
     assert not browser.console_errors(), browser.console_errors()
     assert sitl.proc.alive()
 
@@ -545,15 +553,15 @@ def test_a_tlog_replays_its_vehicle_mission_and_modes_to_its_last_position(
     launch([quadsitl_bin, "view", tlog, "--port", port], name="view")
     assert wait_view(port)["kind"] == "replay"
     browser.goto(f"http://127.0.0.1:{port}/")
+    system_id = TLOG_INSTANCE + 1
     start = browser.wait_for(
         "(() => { const p = window.quadsitlView?.probe();"
-        " return p?.replay?.count > 0 && p.mission.waypoints.length > 0 && p; })()", 20,
-        "the tlog's replay loaded")
-    system_id = TLOG_INSTANCE + 1
+        f" return p?.replay?.count > 0 && p.plans[{system_id}]?.waypoints.length > 0 && p;"
+        " })()", 20, "the tlog's replay loaded")
     assert [v["system_id"] for v in start["vehicles"]] == [system_id], start["vehicles"]
     events = browser.evaluate(
         "[...document.getElementById('events').options].map(o => o.textContent)")
-    waypoints = [w["ned_m"] for w in start["mission"]["waypoints"]]
+    waypoints = [w["ned_m"] for w in plan_of(start, system_id)["waypoints"]]
     print(f"tlog replay: {start['replay']['count']} frames over "
           f"{start['replay']['end_s'] - start['replay']['start_s']:.1f} s, "
           f"{len(waypoints)} waypoints, events {events[1:8]}…")
@@ -646,8 +654,9 @@ def test_fly_view_streams_the_flight_and_its_planned_path(
         u = json.loads(payload)
         updates += 1
         vehicles = u.get("vehicles", vehicles)
-        if "mission" in u:
-            waypoints = u["mission"]["waypoints_ned_m"]
+        for m in u.get("missions", []):
+            if m["system_id"] == instance + 1:
+                waypoints = m["mission"]["waypoints_ned_m"]
         for sample in u["samples"]:
             highest_m = max(highest_m, -sample["position_ned_m"][2])
             modes.add(sample["mode"])
@@ -685,6 +694,77 @@ def test_two_instances_share_one_page_through_view_join(start_sitl, browser):
         urllib.request.urlopen(request, timeout=5)
     assert refused.value.code == 400
     assert get_json(f"http://127.0.0.1:{port}/stats.json")["junk"] == 1
+    assert guest.proc.alive() and host.proc.alive()
+
+
+# The host and the guest of the plans test (view port 8664 is the host's).
+JOIN_HOST_INSTANCE, JOIN_GUEST_INSTANCE = 64, 65
+# The guest's home, 10 m north of the default one: its vehicle and its plan are drawn
+# from there (its own frame), not from the host's home.
+GUEST_NORTH_M = 10.0
+
+
+def test_a_guests_plan_is_drawn_on_the_hosts_page_beside_the_hosts_own(
+        start_sitl, gcs_for, browser):  # noqa: F811
+    # Nothing is flown: real time, so four processes leave the browser its share.
+    host = start_sitl("--view", speed="1", instance=JOIN_HOST_INSTANCE)
+    port = VIEW_BASE_PORT + JOIN_HOST_INSTANCE
+    guest_home_e7 = offset_e7(*HOME_E7, GUEST_NORTH_M, 0.0)
+    guest = start_sitl(f"--view-join={port}",
+                       f"--home={guest_home_e7[0] * 1e-7:.7f},{guest_home_e7[1] * 1e-7:.7f},488",
+                       speed="1", instance=JOIN_GUEST_INSTANCE)
+    assert wait_view(port)["kind"] == "live"
+    browser.goto(f"http://127.0.0.1:{port}/")
+    browser.wait_for(
+        "(() => { const p = window.quadsitlView?.probe();"
+        " return p && p.vehicles.length === 2 && p.vehicles.every(v => v.t_s > 0) && p; })()",
+        20, "both vehicles drawn with their plant's truth")
+
+    # Each plan ahead of the vehicles (they face north on the ground) and low, so the chase
+    # camera behind the host's sees every point; the guest's measured from its own home.
+    host_points = [(30.0, -6.0, 2.0), (45.0, 0.0, 2.5), (35.0, 8.0, 1.5)]
+    guest_points = [(25.0, 4.0, 1.0), (40.0, 6.0, 3.0)]
+    for sitl, points, home_e7 in ((host, host_points, HOME_E7),
+                                  (guest, guest_points, guest_home_e7)):
+        gcs = connect(sitl, gcs_for)
+        upload_accepted(gcs, [plan_item(k, mavlink.MAV_CMD_NAV_WAYPOINT, n, e, up,
+                                        home_e7=home_e7)
+                              for k, (n, e, up) in enumerate(points)],
+                        mavlink.MAV_MISSION_TYPE_MISSION)
+        if sitl is guest:
+            guest_gcs = gcs
+            upload_accepted(gcs, [plan_item(0, mavlink.MAV_CMD_NAV_RALLY_POINT, 20.0, -4.0, 1.0,
+                                            home_e7=home_e7)],
+                            mavlink.MAV_MISSION_TYPE_RALLY)
+    drawn = browser.wait_for(
+        "(() => { const p = window.quadsitlView.probe();"
+        f" const h = p.plans[{host.system_id}], g = p.plans[{guest.system_id}];"
+        f" return h?.waypoints.length === {len(host_points)}"
+        f" && g?.waypoints.length === {len(guest_points)} && g.rally.length === 1 && p; }})()",
+        15, "both plans drawn")
+    assert_drawn_at(drawn, plan_of(drawn, host.system_id)["waypoints"],
+                    [[n, e, -up] for n, e, up in host_points], "host waypoint")
+    assert_drawn_at(drawn, plan_of(drawn, guest.system_id)["waypoints"],
+                    [[n, e, -up] for n, e, up in guest_points], "guest waypoint")
+    assert_drawn_at(drawn, plan_of(drawn, guest.system_id)["rally"], [[20.0, -4.0, -1.0]],
+                    "guest rally point")
+    # The guest's vehicle is drawn in the frame of its plan: at its own home, on the ground.
+    at = {v["system_id"]: v["ned_m"] for v in drawn["vehicles"]}
+    print(f"vehicles drawn at {at}")
+    assert math.hypot(*at[guest.system_id][:2]) < 0.5, at
+
+    # The guest's mission cleared: gone from the page; the host's stays, and so does the
+    # guest's rally point.
+    ack = guest_gcs.clear_missions(mavlink.MAV_MISSION_TYPE_MISSION)
+    assert ack.type == mavlink.MAV_MISSION_ACCEPTED, ack
+    cleared = browser.wait_for(
+        "(() => { const p = window.quadsitlView.probe();"
+        f" return p.plans[{guest.system_id}].waypoints.length === 0 && p; }})()", 10,
+        "the guest's cleared mission gone")
+    assert_drawn_at(cleared, plan_of(cleared, host.system_id)["waypoints"],
+                    [[n, e, -up] for n, e, up in host_points], "host waypoint, still")
+    assert len(plan_of(cleared, guest.system_id)["rally"]) == 1, plan_of(cleared, guest.system_id)
+    assert not browser.console_errors(), browser.console_errors()
     assert guest.proc.alive() and host.proc.alive()
 
 

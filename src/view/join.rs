@@ -1,13 +1,14 @@
 //! `sitl --view-join PORT`: this launcher's vehicle shown on another launcher's live page.
 //! The state goes to that view's `/publish` as HTTP POSTs on one kept-alive loopback
-//! connection, at most at the page's rate (the latest sample and the events since), so a
-//! fast simulation costs the same few posts a second.
+//! connection, at most at the page's rate (the latest sample and the events since, and the
+//! plan the vehicle holds when it changed), so a fast simulation costs the same few posts a
+//! second.
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::{SocketAddr, TcpStream};
 use std::time::{Duration, Instant};
 
-use viewer::{Event, Publish, Sample, VehicleModel};
+use viewer::{Event, Mission, Publish, Sample, VehicleMission, VehicleModel};
 
 /// The page's own rate: posting faster would only be dropped there.
 const POST_PERIOD: Duration = Duration::from_millis(33);
@@ -18,8 +19,11 @@ pub struct Poster {
     addr: SocketAddr,
     stream: Option<BufReader<TcpStream>>,
     vehicle: VehicleModel,
-    /// The vehicle goes first on every new connection (the view may have restarted).
+    /// The vehicle goes first on every new connection (the view may have restarted)…
     vehicle_sent: bool,
+    /// …and its plan with it, as last drawn.
+    mission: Option<Mission>,
+    mission_sent: bool,
     sample: Option<Sample>,
     events: Vec<Event>,
     last_post: Option<Instant>,
@@ -41,6 +45,8 @@ impl Poster {
             stream: None,
             vehicle,
             vehicle_sent: false,
+            mission: None,
+            mission_sent: false,
             sample: None,
             events: Vec::new(),
             last_post: None,
@@ -56,11 +62,20 @@ impl Poster {
         self.events.push(e);
     }
 
+    /// The plan the vehicle holds, as the page draws it.
+    pub fn mission(&mut self, m: Mission) {
+        self.mission = Some(m);
+        self.mission_sent = false;
+    }
+
     /// Posts what is new, if a page period has passed since the last post.
     pub fn flush(&mut self) {
         let now = Instant::now();
         if self.last_post.is_some_and(|t| now - t < POST_PERIOD)
-            || (self.sample.is_none() && self.events.is_empty() && self.vehicle_sent)
+            || (self.sample.is_none()
+                && self.events.is_empty()
+                && self.vehicle_sent
+                && (self.mission_sent || self.mission.is_none()))
         {
             return;
         }
@@ -69,10 +84,19 @@ impl Poster {
             vehicle: (!self.vehicle_sent).then(|| self.vehicle.clone()),
             sample: self.sample.take(),
             events: std::mem::take(&mut self.events),
+            mission: self
+                .mission
+                .as_ref()
+                .filter(|_| !self.mission_sent)
+                .map(|m| VehicleMission {
+                    system_id: self.vehicle.system_id,
+                    mission: m.clone(),
+                }),
         };
         match self.post(&body) {
             Ok(()) => {
                 self.vehicle_sent = true;
+                self.mission_sent = true;
                 self.said_error = false;
             }
             Err(e) => {
@@ -83,6 +107,7 @@ impl Poster {
                 }
                 self.stream = None;
                 self.vehicle_sent = false;
+                self.mission_sent = false;
             }
         }
     }

@@ -6,7 +6,8 @@
 //! §3); and what the vehicle believes and does (HEARTBEAT's mode and arming, SERVO_OUTPUT_RAW,
 //! STATUSTEXT, MISSION_ITEM_REACHED) from the autopilot's extra telemetry output, which the
 //! launcher points here with `autopilot --view-link`; and the plan it holds, downloaded
-//! over that link whenever MISSION_CURRENT's plan ids change ([`super::plan_fetch`]). The truth is asked at
+//! over that link whenever MISSION_CURRENT's plan ids change ([`super::plan_fetch`]) and
+//! drawn as this vehicle's, in the frame its truth is measured in. The truth is asked at
 //! [`TRUTH_INTERVAL_US`] of simulated time, and the page is sent only each vehicle's latest
 //! state at its own rate: nothing here is on the lockstep path or can slow it.
 
@@ -72,10 +73,11 @@ impl Target {
         }
     }
 
-    /// The plan the vehicle holds.
-    fn set_mission(&mut self, mission: viewer::Mission) {
-        if let Target::Local(feed) = self {
-            feed.set_mission(mission);
+    /// The plan vehicle `system_id` holds.
+    fn set_mission(&mut self, system_id: u8, mission: viewer::Mission) {
+        match self {
+            Target::Local(feed) => feed.set_mission(system_id, mission),
+            Target::Remote(poster) => poster.mission(mission),
         }
     }
 }
@@ -86,6 +88,7 @@ pub struct LiveView {
     /// another vehicle's of this swarm.
     server: Option<(ViewServer, LiveFeed)>,
     url: String,
+    system_id: u8,
     link: SocketAddr,
     stop: Arc<AtomicBool>,
     thread: Option<std::thread::JoinHandle<()>>,
@@ -162,7 +165,6 @@ impl LiveView {
             .local_addr()
             .map_err(|e| format!("the view's telemetry socket: {e}"))?;
         let stop = Arc::new(AtomicBool::new(false));
-        let draws_plan = matches!(target, Target::Local(_));
         let mut listener = Listener {
             socket,
             target,
@@ -185,9 +187,7 @@ impl LiveView {
             asked: None,
             texts: TextChunks::default(),
             autopilot: None,
-            plan: draws_plan.then(|| {
-                PlanFetch::new((system_id, crate::gcs::AUTOPILOT_COMPONENT_ID), SYSTEM_ID)
-            }),
+            plan: PlanFetch::new((system_id, crate::gcs::AUTOPILOT_COMPONENT_ID), SYSTEM_ID),
             plan_drawn: false,
             to_autopilot: Vec::new(),
         };
@@ -199,6 +199,7 @@ impl LiveView {
         Ok(LiveView {
             server,
             url,
+            system_id,
             link,
             stop,
             thread: Some(thread),
@@ -210,10 +211,11 @@ impl LiveView {
         self.link
     }
 
-    /// The mission the page draws (a joined view keeps its own).
+    /// The plan the page draws for this vehicle until it holds one (on a page served
+    /// here).
     pub fn set_mission(&self, mission: viewer::Mission) {
         if let Some((_, feed)) = &self.server {
-            feed.set_mission(mission);
+            feed.set_mission(self.system_id, mission);
         }
     }
 
@@ -253,8 +255,8 @@ struct Listener {
     texts: TextChunks,
     /// Where the autopilot's view telemetry comes from (its plan is asked for there).
     autopilot: Option<SocketAddr>,
-    /// The plan's download; none on a joined view, which draws its host's plan.
-    plan: Option<PlanFetch>,
+    /// The plan's download.
+    plan: PlanFetch,
     /// Whether a fetched plan was drawn yet: until the vehicle holds one, a plan the
     /// launcher drew itself (`fly`'s) stays.
     plan_drawn: bool,
@@ -278,9 +280,7 @@ impl Listener {
             for (from, msg) in heard.drain(..) {
                 self.on_message(from, msg);
             }
-            if let Some(plan) = &mut self.plan {
-                plan.tick(Instant::now(), &mut self.to_autopilot);
-            }
+            self.plan.tick(Instant::now(), &mut self.to_autopilot);
             self.send_to_autopilot();
             self.target.flush();
         }
@@ -313,8 +313,10 @@ impl Listener {
         if !from_plant && matches!(msg, Message::HEARTBEAT(_)) {
             self.autopilot = Some(from);
         }
-        if let Some(plan) = self.plan.as_mut().filter(|_| !from_plant)
-            && plan.on_message(&msg, Instant::now(), &mut self.to_autopilot)
+        if !from_plant
+            && self
+                .plan
+                .on_message(&msg, Instant::now(), &mut self.to_autopilot)
         {
             self.draw_plan();
         }
@@ -358,15 +360,14 @@ impl Listener {
     }
 
     fn draw_plan(&mut self) {
-        let Some(fetch) = &self.plan else { return };
-        let plan = fetch.plan();
+        let plan = self.plan.plan();
         let empty = plan.mission.items.is_empty() && plan.fence.is_empty() && plan.rally.is_empty();
         if empty && !self.plan_drawn {
             return;
         }
         self.plan_drawn = true;
         let drawn = super::plan::drawn(&plan.mission, &plan.fence, &plan.rally, &self.home);
-        self.target.set_mission(drawn);
+        self.target.set_mission(self.sample.system_id, drawn);
     }
 
     fn on_truth(&mut self, t: &HIL_STATE_QUATERNION_DATA) {

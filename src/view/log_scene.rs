@@ -56,13 +56,13 @@ fn mode_name(state: f64) -> String {
 
 /// The log's flight (positions and attitudes; the mode, arming and failsafe changes and
 /// the mission items reached as events) as vehicle `system_id` flying with rotors on
-/// `channels` (the page's rotor order), with its events and mission; None when it has no
-/// position and attitude.
+/// `channels` (the page's rotor order), with its mission, and its events; None when it has
+/// no position and attitude.
 pub fn track(
     log: &dyn Topics,
     vehicle: viewer::VehicleModel,
     channels: &[usize],
-) -> Option<(Track, Vec<Event>, Mission)> {
+) -> Option<(Track, Vec<Event>)> {
     let system_id = vehicle.system_id;
     let [pn, pe, pd] = first_of(
         log,
@@ -196,7 +196,14 @@ pub fn track(
         waypoints_ned_m: waypoints(log, &home),
         ..Mission::default()
     };
-    Some((Track { vehicle, samples }, events, mission))
+    Some((
+        Track {
+            vehicle,
+            samples,
+            mission,
+        },
+        events,
+    ))
 }
 
 /// The mission's items as the navigator logged them (`navigator_mission_item`, PX4's topic

@@ -54,7 +54,7 @@ pub fn run(args: &ViewArgs) -> i32 {
     0
 }
 
-/// Every log's track, events and mission; system ids made distinct (a second log of the
+/// Every log's track (with its mission) and events; system ids made distinct (a second log of the
 /// same vehicle gets the next free id, said on stderr).
 fn scene_of(args: &ViewArgs) -> Result<Scene, String> {
     let mut scene = Scene::default();
@@ -84,8 +84,8 @@ fn scene_of(args: &ViewArgs) -> Result<Scene, String> {
         taken.push(system_id);
         let model = super::vehicle_model(system_id, &airframe);
         let channels = super::rotor_channels(&airframe);
-        let (track, events, mission) =
-            super::log_scene::track(log.topics.as_ref(), model, &channels).ok_or_else(|| {
+        let (track, events) = super::log_scene::track(log.topics.as_ref(), model, &channels)
+            .ok_or_else(|| {
                 format!(
                     "{}: no vehicle position and attitude in it, nothing to replay",
                     path.display()
@@ -97,9 +97,6 @@ fn scene_of(args: &ViewArgs) -> Result<Scene, String> {
             e.system_id = system_id;
             e
         }));
-        if scene.mission.waypoints_ned_m.is_empty() {
-            scene.mission = mission;
-        }
     }
     scene.events.sort_by(|a, b| a.t_s.total_cmp(&b.t_s));
     Ok(scene)

@@ -17,6 +17,6 @@ pub mod server;
 pub use live::LiveFeed;
 pub use scene::{
     Event, EventKind, FenceOutline, Mission, Publish, RotorModel, Sample, Scene, Track,
-    VehicleModel,
+    VehicleMission, VehicleModel,
 };
 pub use server::{Content, ViewError, ViewServer};

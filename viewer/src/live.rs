@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 use std::sync::{Arc, Mutex, MutexGuard};
 
-use crate::scene::{Event, Mission, Sample, VehicleModel};
+use crate::scene::{Event, Mission, Sample, VehicleMission, VehicleModel};
 
 /// The events kept for a page that connects late.
 const EVENTS_KEPT: usize = 500;
@@ -20,9 +20,8 @@ pub(crate) struct LiveState {
     /// The last [`EVENTS_KEPT`], and how many came before them.
     pub events: Vec<Event>,
     pub events_dropped: u64,
-    pub mission: Mission,
-    /// Bumped on every new mission.
-    pub mission_version: u64,
+    /// Each vehicle's plan, and the [`LiveState::version`] it was set at.
+    pub missions: BTreeMap<u8, (u64, Mission)>,
 }
 
 /// A handle on the live state; clones share it.
@@ -77,14 +76,18 @@ impl LiveFeed {
         for e in p.events {
             self.event(e);
         }
+        if let Some(m) = p.mission {
+            self.set_mission(m.system_id, m.mission);
+        }
     }
 
-    /// The mission drawn.
-    pub fn set_mission(&self, mission: Mission) {
+    /// The plan drawn for vehicle `system_id` (an empty one clears it); the other
+    /// vehicles' stay.
+    pub fn set_mission(&self, system_id: u8, mission: Mission) {
         let mut s = self.lock();
-        s.mission = mission;
-        s.mission_version += 1;
         s.version += 1;
+        let version = s.version;
+        s.missions.insert(system_id, (version, mission));
     }
 
     pub(crate) fn lock(&self) -> MutexGuard<'_, LiveState> {
@@ -98,14 +101,16 @@ impl LiveFeed {
 pub(crate) struct Cursor {
     version: u64,
     vehicles: usize,
-    mission_version: Option<u64>,
+    /// The version of each vehicle's plan as sent.
+    missions: BTreeMap<u8, u64>,
     /// Events sent, counting the dropped ones.
     events: u64,
 }
 
 impl Cursor {
     /// The update to send this page (JSON), or None when nothing changed: the latest sample
-    /// of each vehicle, the vehicles and mission when new, the events not sent yet.
+    /// of each vehicle, the vehicles and each vehicle's plan when new, the events not sent
+    /// yet.
     pub(crate) fn update(&mut self, feed: &LiveFeed) -> Option<String> {
         let s = feed.lock();
         if s.version == self.version {
@@ -120,9 +125,21 @@ impl Cursor {
             self.vehicles = s.vehicles.len();
             update["vehicles"] = serde_json::json!(s.vehicles.values().collect::<Vec<_>>());
         }
-        if self.mission_version != Some(s.mission_version) {
-            self.mission_version = Some(s.mission_version);
-            update["mission"] = serde_json::json!(s.mission);
+        let missions: Vec<VehicleMission> = s
+            .missions
+            .iter()
+            .filter(|(id, (version, _))| self.missions.get(id) != Some(version))
+            .map(|(&system_id, (_, mission))| VehicleMission {
+                system_id,
+                mission: mission.clone(),
+            })
+            .collect();
+        if !missions.is_empty() {
+            for m in &missions {
+                self.missions
+                    .insert(m.system_id, s.missions[&m.system_id].0);
+            }
+            update["missions"] = serde_json::json!(missions);
         }
         let total = s.events_dropped + s.events.len() as u64;
         if total > self.events {

@@ -85,12 +85,22 @@ pub struct Mission {
     pub rally_ned_m: Vec<[f64; 3]>,
 }
 
+/// One vehicle's plan, drawn in the frame its samples are in (a live page may show
+/// vehicles whose homes differ).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct VehicleMission {
+    pub system_id: u8,
+    pub mission: Mission,
+}
+
 /// One vehicle's recorded flight.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Track {
     pub vehicle: VehicleModel,
     /// Increasing in time.
     pub samples: Vec<Sample>,
+    /// The plan it flew, from its home.
+    pub mission: Mission,
 }
 
 /// Everything a replay page is given at start.
@@ -99,11 +109,11 @@ pub struct Scene {
     pub tracks: Vec<Track>,
     /// Sorted by time.
     pub events: Vec<Event>,
-    pub mission: Mission,
 }
 
 /// What a launcher joining another's live view (`sitl --view-join`) posts to it, at most at
-/// the page's rate: its vehicle once, then the latest state and the events since.
+/// the page's rate: its vehicle once, then the latest state and the events since, and its
+/// plan whenever it changes (and again on every new connection).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Publish {
     #[serde(default)]
@@ -112,4 +122,6 @@ pub struct Publish {
     pub sample: Option<Sample>,
     #[serde(default)]
     pub events: Vec<Event>,
+    #[serde(default)]
+    pub mission: Option<VehicleMission>,
 }

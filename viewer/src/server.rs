@@ -409,23 +409,57 @@ mod tests {
         feed.publish(sample(3.0));
         let next: serde_json::Value =
             serde_json::from_str(&cursor.update(&feed).expect("new")).expect("json");
-        assert!(next.get("vehicles").is_none() && next.get("mission").is_none());
+        assert!(next.get("vehicles").is_none() && next.get("missions").is_none());
         assert_eq!(next["samples"][0]["t_s"], 3.0);
-        // A new mission is sent once, even one of as many points as the last.
+        // Each vehicle's plan is its own: a new one is sent once, even one of as many
+        // points as the last, and another vehicle's plan neither replaces it nor sends it
+        // again.
         let mission = |north_m| crate::scene::Mission {
             waypoints_ned_m: vec![[north_m, 0.0, -5.0]],
             ..Default::default()
         };
-        let sent_mission = |cursor: &mut crate::live::Cursor| {
+        let sent_missions = |cursor: &mut crate::live::Cursor| -> Vec<(u64, f64)> {
             let update: serde_json::Value =
                 serde_json::from_str(&cursor.update(&feed).expect("new")).expect("json");
-            update["mission"]["waypoints_ned_m"][0][0].as_f64()
+            update["missions"]
+                .as_array()
+                .map(|all| {
+                    all.iter()
+                        .map(|m| {
+                            let id = m["system_id"].as_u64().expect("an id");
+                            let points = m["mission"]["waypoints_ned_m"].as_array();
+                            let north = points
+                                .and_then(|p| p.first())
+                                .map_or(f64::NAN, |p| p[0].as_f64().expect("a number"));
+                            (id, north)
+                        })
+                        .collect()
+                })
+                .unwrap_or_default()
         };
-        feed.set_mission(mission(10.0));
-        assert_eq!(sent_mission(&mut cursor), Some(10.0));
-        feed.set_mission(mission(20.0));
-        assert_eq!(sent_mission(&mut cursor), Some(20.0));
+        feed.set_mission(3, mission(10.0));
+        assert_eq!(sent_missions(&mut cursor), [(3, 10.0)]);
+        feed.set_mission(3, mission(20.0));
+        assert_eq!(sent_missions(&mut cursor), [(3, 20.0)]);
+        // A joining launcher's plan comes with its post.
+        feed.apply(crate::scene::Publish {
+            mission: Some(crate::scene::VehicleMission {
+                system_id: 4,
+                mission: mission(30.0),
+            }),
+            ..Default::default()
+        });
+        assert_eq!(sent_missions(&mut cursor), [(4, 30.0)]);
         feed.publish(sample(4.0));
-        assert_eq!(sent_mission(&mut cursor), None, "unchanged: not sent again");
+        assert_eq!(sent_missions(&mut cursor), [], "unchanged: not sent again");
+        // A page that connects now is sent both; a cleared plan is sent empty.
+        let mut late = crate::live::Cursor::default();
+        assert_eq!(sent_missions(&mut late), [(3, 20.0), (4, 30.0)]);
+        feed.set_mission(4, crate::scene::Mission::default());
+        let cleared = sent_missions(&mut late);
+        assert!(
+            cleared.len() == 1 && cleared[0].0 == 4 && cleared[0].1.is_nan(),
+            "{cleared:?}"
+        );
     }
 }

@@ -61,14 +61,13 @@ function drawGround() {
   return home;
 }
 
-const missionObjects = [];
-// The drawn markers by kind, for the test hook.
-const missionMarkers = { waypoints: [], rally: [] };
-let fenceLoops = [];
-function drawMission(mission) {
-  for (const o of missionObjects) scene.remove(o);
-  missionObjects.length = 0;
-  const add = o => { missionObjects.push(o); scene.add(o); return o; };
+// Each vehicle's drawn plan (system id -> its objects and, for the test hook, its markers
+// by kind), so one vehicle's new plan neither replaces nor clears another's.
+const plans = new Map();
+function drawMission(systemId, mission) {
+  for (const o of plans.get(systemId)?.objects ?? []) scene.remove(o);
+  const objects = [];
+  const add = o => { objects.push(o); scene.add(o); return o; };
   const points = (list, colour, radius) => list.map(p => {
     const m = new Mesh(new SphereGeometry(radius, 12, 8), new MeshBasicMaterial({ color: colour }));
     m.position.copy(toWorld(p));
@@ -78,30 +77,36 @@ function drawMission(mission) {
     add(new Line(new BufferGeometry().setFromPoints(mission.waypoints_ned_m.map(toWorld)),
                  new LineBasicMaterial({ color: 0x40c4ff })));
   }
-  missionMarkers.waypoints = points(mission.waypoints_ned_m, 0x40c4ff, 0.25);
+  const waypoints = points(mission.waypoints_ned_m, 0x40c4ff, 0.25);
   // Inclusion regions orange, exclusions red, a little above the grid so they show.
-  fenceLoops = mission.fence.filter(f => f.ned_m.length > 2).map(f => add(new LineLoop(
+  const fence = mission.fence.filter(f => f.ned_m.length > 2).map(f => add(new LineLoop(
     new BufferGeometry().setFromPoints(f.ned_m.map(([n, e, d]) => toWorld([n, e, d - 0.05]))),
     new LineBasicMaterial({ color: f.inclusion ? 0xff9100 : 0xff1744 }))));
-  missionMarkers.rally = points(mission.rally_ned_m, 0xea80fc, 0.3);
+  const rally = points(mission.rally_ned_m, 0xea80fc, 0.3);
+  plans.set(systemId, { objects, waypoints, fence, rally });
 }
 
-/** Each drawn marker's place, read back from the object: NED from home and screen pixel. */
-function probeMission(w, h) {
+/** Each vehicle's drawn markers, by system id: each one's place read back from the object,
+ *  NED from home and screen pixel. */
+function probePlans(w, h) {
   const at = m => {
     const world = new Vector3();
     m.getWorldPosition(world);
     return { ned_m: toNed(world), screen: Vehicle.pixel(world, camera, w, h) };
   };
-  return {
-    waypoints: missionMarkers.waypoints.map(at),
-    rally: missionMarkers.rally.map(at),
-    fence: fenceLoops.map(l => ({
-      vertices: l.geometry.attributes.position.count,
-      ned_m: [...Array(l.geometry.attributes.position.count).keys()].map(
-        i => toNed(new Vector3().fromBufferAttribute(l.geometry.attributes.position, i))),
-    })),
-  };
+  const probed = {};
+  for (const [id, p] of plans) {
+    probed[id] = {
+      waypoints: p.waypoints.map(at),
+      rally: p.rally.map(at),
+      fence: p.fence.map(l => ({
+        vertices: l.geometry.attributes.position.count,
+        ned_m: [...Array(l.geometry.attributes.position.count).keys()].map(
+          i => toNed(new Vector3().fromBufferAttribute(l.geometry.attributes.position, i))),
+      })),
+    };
+  }
+  return probed;
 }
 
 const vehicles = new Map(); // system id -> Vehicle
@@ -193,7 +198,7 @@ function render() {
     viewport: [w, h],
     home_screen: Vehicle.pixel(homeMarker.position, camera, w, h),
     vehicles: [...vehicles.values()].map(v => v.probe(camera, w, h)),
-    mission: probeMission(w, h),
+    plans: probePlans(w, h),
     banner: banner.style.display === 'none' ? null : banner.textContent,
     plots: plots.probe(),
     // World to clip space (column-major), so a check can project a point of its own.
@@ -267,7 +272,7 @@ async function startReplay() {
   }
   replay.start = isFinite(start) ? start : 0;
   replay.end = isFinite(end) ? end : 0;
-  drawMission(s.mission);
+  for (const track of s.tracks) drawMission(track.vehicle.system_id, track.mission);
   const scrub = document.getElementById('scrub');
   scrub.min = String(replay.start);
   scrub.max = String(replay.end);
@@ -317,7 +322,7 @@ function startLive() {
     const u = JSON.parse(m.data);
     if (u.type !== 'state') return;
     for (const model of u.vehicles ?? []) vehicleFor(model);
-    if (u.mission) drawMission(u.mission);
+    for (const m of u.missions ?? []) drawMission(m.system_id, m.mission);
     if (u.events) addTexts(u.events);
     for (const s of u.samples) {
       const v = vehicles.get(s.system_id);
@@ -351,7 +356,8 @@ let rendered = null;
 window.quadsitlView = {
   kind: null,
   /** The last rendered frame: each vehicle's drawn position (NED, m) and the screen pixels
-   *  of its body and rotors, of home's marker and of the mission's markers; the camera's
+   *  of its body and rotors, of home's marker and of each vehicle's plan's markers (by
+   *  system id); the camera's
    *  projection; the failsafe banner's text (null when hidden); what each plot drew; the
    *  replay's place. */
   probe() {
