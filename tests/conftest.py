@@ -80,6 +80,18 @@ def port_free(port: int) -> bool:
     return True
 
 
+def tcp_port_free(port: int) -> bool:
+    """No one listens on `port` (connections of an earlier test in TIME_WAIT do not count:
+    gRPC and the 3-D view bind with SO_REUSEADDR too)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+    return True
+
+
 _worker = os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw")
 _instances = itertools.count(
     FIRST_TEST_INSTANCE + INSTANCES_PER_WORKER * (int(_worker) if _worker.isdigit() else 0))

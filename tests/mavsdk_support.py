@@ -10,7 +10,6 @@ with simulated time (SPEC §4).
 import asyncio
 import math
 import os
-import socket
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,6 +24,8 @@ os.environ.setdefault("GRPC_ENABLE_FORK_SUPPORT", "false")
 import mavsdk  # noqa: E402
 from mavsdk import System  # noqa: E402
 
+from conftest import tcp_port_free  # noqa: E402
+
 MAVSDK_SERVER = Path(os.path.dirname(mavsdk.__file__)) / "bin" / "mavsdk_server"
 # gRPC ports for the tests' mavsdk_servers: this base + instance (+ 400 for a second server
 # on the same instance), clear of mavsdk_server's default 50051 and of test_examples.py's
@@ -32,18 +33,6 @@ MAVSDK_SERVER = Path(os.path.dirname(mavsdk.__file__)) / "bin" / "mavsdk_server"
 GRPC_BASE_PORT = 50200
 # Earth radius for small offsets (metres per degree of latitude = R·π/180).
 EARTH_RADIUS_M = 6_371_000.0
-
-
-def tcp_port_free(port: int) -> bool:
-    """No one listens on `port` (connections of an earlier test in TIME_WAIT do not count:
-    gRPC binds with SO_REUSEADDR too)."""
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        try:
-            s.bind(("127.0.0.1", port))
-        except OSError:
-            return False
-    return True
 
 
 def offset_deg(lat_deg: float, north_m: float, east_m: float) -> tuple[float, float]:
