@@ -1,9 +1,10 @@
 """The README's 3-D view lines (section "The 3-D view") run as written, in a scratch
 directory: `sitl --view` and `sitl --instance 1 --view-join=8600` put both vehicles on the
-page at the URL the first line's comment names, and `quadsitl view logs/FLIGHT.ulg …
---port 8600` replays real logs (made first by `fly --log`, under the line's own names). Each
-page is read in headless Chromium through the page's test hook; every process is stopped by
-PID as a user stops it (SIGINT), then by SIGTERM/SIGKILL.
+page at the URL the first line's comment names, `fly … --view=8602` draws its flight and
+its planned path there while it flies, and `quadsitl view logs/FLIGHT.ulg … --port 8600`
+replays real logs (made first by `fly --log`, under the line's own names). Each page is
+read in headless Chromium through the page's test hook; every process is stopped by PID as
+a user stops it (SIGINT), then by SIGTERM/SIGKILL.
 
 These lines use the README's instances 0 and 1 and view ports 8600 and 8602, which the rest
 of the suite leaves alone (its instances start at 20): marked `default_ports`, they run one
@@ -147,6 +148,40 @@ def test_readme_sitl_view_lines_show_both_vehicles_on_the_page_they_name(
     assert interrupt(guest) == 0, guest.stderr()
     assert interrupt(host) == 0, host.stderr()
     wait_ports_free([port] + [HIL_BASE_PORT + i for i in README_INSTANCES])
+
+
+def test_readme_fly_view_line_draws_the_flight_and_its_planned_path(
+        quadsitl_bin, repo_root, launch, scratch, browser):  # noqa: F811
+    line = line_with(readme_view_lines(repo_root), "quadsitl fly")
+    port = int(re.search(r"--view=(\d+)", line).group(1))
+    fly = run_line(launch, quadsitl_bin, line, scratch, "fly")
+    wait_view(port, timeout_s=20)
+    browser.goto(f"http://127.0.0.1:{port}/")
+    try:
+        seen = browser.wait_for(
+            "(() => { const p = window.quadsitlView?.probe();"
+            " return p && p.vehicles.length === 1 && p.vehicles[0].t_s > 0"
+            " && p.plans[1]?.waypoints.length >= 4 && p; })()", 20,
+            "the flight's vehicle and its planned path drawn")
+    except AssertionError:
+        assert fly.alive(), ("the flight ended before its page drew it (at --speed max "
+                             f"the square takes about a second): {line}")
+        raise
+    path = [w["ned_m"] for w in plan_of(seen, 1)["waypoints"]]
+    print(f"fly --view: path {[[round(v, 1) for v in w] for w in path]}")
+    assert seen["vehicles"][0]["system_id"] == 1
+    assert f"view: http://127.0.0.1:{port}/" in fly.stderr(), fly.stderr()
+    # The square's corners, 10 m up.
+    assert sum(1 for w in path if abs(w[2] + 10.0) < 0.5) >= 4, path
+    # The flight under way, drawn as it climbs.
+    up = browser.wait_for(
+        "(() => { const p = window.quadsitlView.probe();"
+        " return p.vehicles[0].ned_m[2] < -1.0 && p; })()", 30, "the vehicle drawn climbing")
+    print(f"drawn {-up['vehicles'][0]['ned_m'][2]:.1f} m up at t {up['vehicles'][0]['t_s']:.1f} s")
+    assert not browser.console_errors(), browser.console_errors()
+    # Ctrl-C ends the flight: the launcher goes, and its children with it.
+    interrupt(fly)
+    wait_ports_free([port, HIL_BASE_PORT])
 
 
 def test_readme_view_line_replays_real_logs_on_the_port_it_names(
