@@ -9,7 +9,8 @@ use std::time::{Duration, Instant};
 
 use autopilot::params::ParamStore;
 use autopilot::vehicle::Vehicle;
-use mavlink_io::mavlink::MavHeader;
+use mavlink_io::mavlink::dialects::common::{MISSION_CURRENT_DATA, SERVO_OUTPUT_RAW_DATA};
+use mavlink_io::mavlink::{MavHeader, MessageData};
 use mavlink_io::{Link, LockstepClient, Message, SensorVerdict, Sequencer, TcpClientLink, UdpLink};
 
 use crate::autopilot_edge::{self, FrameAssembler};
@@ -32,6 +33,9 @@ const HIL_WAIT: Duration = Duration::from_millis(2);
 /// [`crate::pacing`]) and while the simulation holds. Short enough that ground stations stay
 /// served; long enough that an idle autopilot does not wake every [`HIL_WAIT`] for nothing.
 const IDLE_HIL_WAIT: Duration = Duration::from_millis(20);
+
+/// The telemetry streams of the view link (`--view-link`): what the page draws of them.
+const VIEW_STREAMS: [u32; 2] = [SERVO_OUTPUT_RAW_DATA::ID, MISSION_CURRENT_DATA::ID];
 
 /// The running autopilot process.
 pub struct Server {
@@ -171,7 +175,7 @@ impl Server {
         if let Some(view) = args.view_link {
             // Last, so the logs' per-link tlogs stay the GCS's and the API's.
             let local = SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), 0);
-            links.push(GcsLink::open(
+            let mut link = GcsLink::open(
                 "VIEW",
                 local,
                 view,
@@ -179,7 +183,11 @@ impl Server {
                 signing,
                 2,
                 args.links.stream_budget,
-            )?);
+            )?;
+            // The view draws the motor commands and the plan (its ids); the truth comes from
+            // the plant, and the rest would be built and sent for nothing.
+            link.streams = crate::gcs::telemetry::Streams::only(&VIEW_STREAMS);
+            links.push(link);
         }
         let log = match &args.links.log {
             Some(dir) => Some(open_logs(dir, args, &store, &airframe, &mut links)?),

@@ -93,6 +93,18 @@ impl Streams {
         }
     }
 
+    /// Only the streams `ids` at their default rates, the rest disabled (a client may still
+    /// enable them by SET_MESSAGE_INTERVAL).
+    pub fn only(ids: &[u32]) -> Self {
+        let mut streams = Self::new();
+        for s in &mut streams.streams {
+            if !ids.contains(&s.id) {
+                s.interval_us = None;
+            }
+        }
+        streams
+    }
+
     fn stream_mut(&mut self, msg_id: u32) -> Option<&mut Stream> {
         self.streams.iter_mut().find(|s| s.id == msg_id)
     }
@@ -262,6 +274,21 @@ mod tests {
                 "id {id}: {got} at 1 kHz, {n} at 250 Hz"
             );
         }
+    }
+
+    #[test]
+    fn only_the_streams_named_go_and_a_client_may_enable_the_rest() {
+        let mut s = Streams::only(&[SERVO_OUTPUT_RAW_DATA::ID, MISSION_CURRENT_DATA::ID]);
+        let counts = run(&mut s, 1_000_000, 10);
+        let mut ids: Vec<u32> = counts.keys().copied().collect();
+        ids.sort();
+        assert_eq!(
+            ids,
+            vec![SERVO_OUTPUT_RAW_DATA::ID, MISSION_CURRENT_DATA::ID]
+        );
+        assert_eq!(counts[&SERVO_OUTPUT_RAW_DATA::ID], 100);
+        s.set_interval(ATTITUDE_DATA::ID, 0).unwrap();
+        assert_eq!(s.interval_us(ATTITUDE_DATA::ID), Some(20_000));
     }
 
     #[test]
