@@ -8,6 +8,7 @@ pub mod log_scene;
 pub mod plan;
 pub mod plan_fetch;
 pub mod replay;
+pub mod truth_pace;
 
 use viewer::{RotorModel, VehicleModel};
 

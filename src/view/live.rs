@@ -7,8 +7,9 @@
 //! STATUSTEXT, MISSION_ITEM_REACHED) from the autopilot's extra telemetry output, which the
 //! launcher points here with `autopilot --view-link`; and the plan it holds, downloaded
 //! over that link whenever MISSION_CURRENT's plan ids change ([`super::plan_fetch`]). The truth is asked at
-//! [`TRUTH_INTERVAL_US`] of simulated time, and the page is sent only each vehicle's latest
-//! state at its own rate: nothing here is on the lockstep path or can slow it.
+//! 25 Hz of simulated time, or less often when the simulation runs fast enough that the page,
+//! sent only each vehicle's latest state at its own rate, would drop most of it
+//! ([`super::truth_pace`]): nothing here is on the lockstep path or can slow it.
 
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 use std::sync::Arc;
@@ -26,11 +27,10 @@ use viewer::{Content, Event, EventKind, LiveFeed, Sample, ViewServer};
 
 use super::join::Poster;
 use super::plan_fetch::PlanFetch;
+use super::truth_pace::TruthPace;
 use crate::mavlink_client::TextChunks;
 use crate::ports;
 
-/// The truth's period, simulated µs: 25 Hz of simulated time, the replay's rate too.
-pub const TRUTH_INTERVAL_US: u64 = 40_000;
 /// The truth counts as missing after this much wall-clock silence (a plant starting, or
 /// restarted, knows no stream yet)…
 const TRUTH_SILENCE: Duration = Duration::from_secs(1);
@@ -183,6 +183,7 @@ impl LiveView {
             },
             truth_heard: None,
             asked: None,
+            truth_pace: TruthPace::default(),
             texts: TextChunks::default(),
             autopilot: None,
             plan: draws_plan.then(|| {
@@ -250,6 +251,8 @@ struct Listener {
     sample: Sample,
     truth_heard: Option<Instant>,
     asked: Option<Instant>,
+    /// The truth's interval, as fast as the page can use it.
+    truth_pace: TruthPace,
     texts: TextChunks,
     /// Where the autopilot's view telemetry comes from (its plan is asked for there).
     autopilot: Option<SocketAddr>,
@@ -286,14 +289,23 @@ impl Listener {
         }
     }
 
-    /// SET_MESSAGE_INTERVAL for the truth and the ESCs, while the truth does not come.
+    /// SET_MESSAGE_INTERVAL for the truth and the ESCs, while the truth does not come (or
+    /// comes, stretched, no more).
     fn ask_for_truth(&mut self) {
         let now = Instant::now();
+        if let Some(interval_us) = self.truth_pace.on_quiet(now) {
+            return self.ask_truth_every(interval_us);
+        }
         let quiet = self.truth_heard.is_none_or(|t| now - t > TRUTH_SILENCE);
         if !quiet || self.asked.is_some_and(|t| now - t < ASK_AGAIN) {
             return;
         }
         self.asked = Some(now);
+        self.ask_truth_every(self.truth_pace.interval_us());
+    }
+
+    /// SET_MESSAGE_INTERVAL for the truth and the ESCs at `interval_us` of simulated time.
+    fn ask_truth_every(&mut self, interval_us: u64) {
         let target = (
             self.sample.system_id,
             crate::plant_server::PLANT_COMPONENT_ID,
@@ -302,7 +314,7 @@ impl Listener {
             let ask = command_long(
                 target,
                 MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
-                [id as f32, TRUTH_INTERVAL_US as f32, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [id as f32, interval_us as f32, 0.0, 0.0, 0.0, 0.0, 0.0],
             );
             let _ = self.socket.send_to(self.plant, &ask);
         }
@@ -370,7 +382,11 @@ impl Listener {
     }
 
     fn on_truth(&mut self, t: &HIL_STATE_QUATERNION_DATA) {
-        self.truth_heard = Some(Instant::now());
+        let now = Instant::now();
+        self.truth_heard = Some(now);
+        if let Some(interval_us) = self.truth_pace.on_truth(now, t.time_usec) {
+            self.ask_truth_every(interval_us);
+        }
         let at = Geodetic {
             lat_deg: deg_from_e7(t.lat),
             lon_deg: deg_from_e7(t.lon),
