@@ -171,7 +171,9 @@ fn view_with_page(
     let addr = view
         .addr()
         .ok_or("internal: the bench's view serves no page")?;
-    let page = super::page::Page::connect(addr)?;
+    // The page's reader keeps to the first CPU, as a browser's page would sit beside the
+    // view's threads (see `spawning_on_the_first_cpu`).
+    let page = crate::sitl::child::spawning_on_the_first_cpu(|| super::page::Page::connect(addr))?;
     Ok((view, page))
 }
 

@@ -245,6 +245,34 @@ pub fn lockstep_cpu_beside_the_first(instance: u16) -> Option<usize> {
     Some(others[instance as usize % others.len()])
 }
 
+/// Runs `start` with this thread kept to the first CPU this process may run on, then gives
+/// the thread its CPUs back: the threads `start` spawns stay on the first CPU (a new thread
+/// inherits its creator's affinity). A view's threads go there, beside the browser and off
+/// the CPUs [`lockstep_cpu_beside_the_first`] gives the lockstep pairs, which they would
+/// otherwise preempt (`quadsitl bench --view`: the plant's CPU +10 % with a view).
+pub fn spawning_on_the_first_cpu<T>(start: impl FnOnce() -> T) -> T {
+    let Some(first) = allowed_cpus().filter(|a| a.len() > 1).map(|a| a[0]) else {
+        return start();
+    };
+    let size = std::mem::size_of::<libc::cpu_set_t>();
+    // SAFETY: sched_getaffinity/sched_setaffinity read and write a cpu_set_t of the size
+    // given, for the calling thread (0); CPU_SET writes within the set.
+    unsafe {
+        let mut before: libc::cpu_set_t = std::mem::zeroed();
+        if libc::sched_getaffinity(0, size, &mut before) != 0 {
+            return start();
+        }
+        let mut only: libc::cpu_set_t = std::mem::zeroed();
+        libc::CPU_SET(first, &mut only);
+        let pinned = libc::sched_setaffinity(0, size, &only) == 0;
+        let out = start();
+        if pinned {
+            libc::sched_setaffinity(0, size, &before);
+        }
+        out
+    }
+}
+
 /// The CPUs this process may run on, in order.
 fn allowed_cpus() -> Option<Vec<usize>> {
     // SAFETY: sched_getaffinity writes a cpu_set_t of the size given; CPU_ISSET reads it.

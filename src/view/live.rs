@@ -31,6 +31,7 @@ use super::plan_fetch::PlanFetch;
 use super::truth_pace::TruthPace;
 use crate::mavlink_client::TextChunks;
 use crate::ports;
+use crate::sitl::child;
 
 /// The truth counts as missing after this much wall-clock silence (a plant starting, or
 /// restarted, knows no stream yet)…
@@ -105,8 +106,9 @@ impl LiveView {
     ) -> Result<LiveView, String> {
         let feed = LiveFeed::new();
         feed.add_vehicle(super::vehicle_model(ports::system_id(instance), airframe));
-        let server =
-            ViewServer::start(addr, Content::Live(feed.clone())).map_err(|e| e.to_string())?;
+        let server = child::spawning_on_the_first_cpu(|| {
+            ViewServer::start(addr, Content::Live(feed.clone())).map_err(|e| e.to_string())
+        })?;
         let url = server.url();
         let target = Target::Local(feed.clone());
         LiveView::listen(Some((server, feed)), url, target, instance, airframe, home)
@@ -193,10 +195,13 @@ impl LiveView {
             to_autopilot: Vec::new(),
         };
         let stopping = stop.clone();
-        let thread = std::thread::Builder::new()
-            .name("view-telemetry".into())
-            .spawn(move || listener.run(&stopping))
-            .map_err(|e| format!("the view cannot start its thread: {e}"))?;
+        // On the first CPU, as the server's (see `spawning_on_the_first_cpu`).
+        let thread = child::spawning_on_the_first_cpu(|| {
+            std::thread::Builder::new()
+                .name("view-telemetry".into())
+                .spawn(move || listener.run(&stopping))
+        })
+        .map_err(|e| format!("the view cannot start its thread: {e}"))?;
         Ok(LiveView {
             server,
             url,
