@@ -37,6 +37,10 @@ const IDLE_HIL_WAIT: Duration = Duration::from_millis(20);
 /// The telemetry streams of the view link (`--view-link`): what the page draws of them.
 const VIEW_STREAMS: [u32; 2] = [SERVO_OUTPUT_RAW_DATA::ID, MISSION_CURRENT_DATA::ID];
 
+/// The view link's stream budget, messages per wall second: the page draws the motor
+/// commands 30 times a second, and at real time its streams' own 110 a second go unthinned.
+const VIEW_STREAM_BUDGET: f64 = 150.0;
+
 /// The running autopilot process.
 pub struct Server {
     vehicle: Vehicle,
@@ -175,15 +179,8 @@ impl Server {
         if let Some(view) = args.view_link {
             // Last, so the logs' per-link tlogs stay the GCS's and the API's.
             let local = SocketAddr::new(IpAddr::V4(Ipv4Addr::LOCALHOST), 0);
-            let mut link = GcsLink::open(
-                "VIEW",
-                local,
-                view,
-                seq(),
-                signing,
-                2,
-                args.links.stream_budget,
-            )?;
+            let mut link =
+                GcsLink::open("VIEW", local, view, seq(), signing, 2, VIEW_STREAM_BUDGET)?;
             // The view draws the motor commands and the plan (its ids); the truth comes from
             // the plant, and the rest would be built and sent for nothing.
             link.streams = crate::gcs::telemetry::Streams::only(&VIEW_STREAMS);

@@ -15,7 +15,7 @@ pub const BASE_INTERVAL_US: u64 = 40_000;
 /// updates has a new sample.
 pub const WALL_PERIOD_US: u64 = 20_000;
 /// The speed is measured over this much wall clock.
-const PROBE: Duration = Duration::from_millis(250);
+const PROBE: Duration = Duration::from_millis(50);
 /// No truth for this long while the interval is stretched: the simulation slowed (or the
 /// plant restarted), and the interval goes back to the base.
 const SILENCE: Duration = Duration::from_millis(250);
