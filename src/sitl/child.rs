@@ -249,7 +249,7 @@ pub fn lockstep_cpu_beside_the_first(instance: u16) -> Option<usize> {
 /// the thread its CPUs back: the threads `start` spawns stay on the first CPU (a new thread
 /// inherits its creator's affinity). A view's threads go there, beside the browser and off
 /// the CPUs [`lockstep_cpu_beside_the_first`] gives the lockstep pairs, which they would
-/// otherwise preempt (`quadsitl bench --view`: the plant's CPU +10 % with a view).
+/// otherwise preempt now and then.
 pub fn spawning_on_the_first_cpu<T>(start: impl FnOnce() -> T) -> T {
     let Some(first) = allowed_cpus().filter(|a| a.len() > 1).map(|a| a[0]) else {
         return start();
