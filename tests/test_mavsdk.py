@@ -390,6 +390,11 @@ def test_offboard_velocity_position_and_setpoint_loss(start_sitl, launch):
                             "flight mode OFFBOARD")
             await bounded(drone.offboard.set_velocity_ned(VelocityNedYaw(2.0, 0.0, 0.0, 0.0)),
                           REQUEST_S, "set_velocity_ned north 2 m/s")
+            # mavsdk_server sends the new setpoint on its own wall-clock period, which at
+            # --speed max may be seconds of simulated time after the call returns: the
+            # window counts from the vehicle's first move north, not from the call.
+            await rec.until(lambda: rec.latest(rec.pos_vel).velocity.north_m_s > 0.3, 10,
+                            "a move north after set_velocity_ned")
             t_vel = rec.t_us
             await rec.sim_sleep(5.0)
             late = [s.value.velocity for s in rec.since(rec.pos_vel, t_vel + 3_000_000)]
