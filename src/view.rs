@@ -10,6 +10,7 @@ pub mod plan_fetch;
 pub mod replay;
 pub mod truth_pace;
 
+use airframe::frames::Geodetic;
 use viewer::{RotorModel, VehicleModel};
 
 /// The port a view serves on when none is given: 8600 + instance.
@@ -30,6 +31,15 @@ pub fn vehicle_model(system_id: u8, airframe: &airframe::Airframe) -> VehicleMod
                 diameter_m: airframe.rotor.diameter_m,
             })
             .collect(),
+    }
+}
+
+/// A live page's home, as the page tells it to the launchers that join it.
+pub fn page_home(home: &Geodetic) -> viewer::Home {
+    viewer::Home {
+        lat_deg: home.lat_deg,
+        lon_deg: home.lon_deg,
+        alt_amsl_m: home.alt_amsl_m,
     }
 }
 

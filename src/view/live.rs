@@ -97,7 +97,8 @@ pub struct LiveView {
 
 impl LiveView {
     /// Serves the view on `addr` and listens for vehicle `instance`'s telemetry; `home` is
-    /// where the plant's ground truth is measured from.
+    /// where the plant's ground truth is measured from, and the page tells it to launchers
+    /// that join.
     pub fn start(
         addr: SocketAddr,
         instance: u16,
@@ -107,7 +108,11 @@ impl LiveView {
         let feed = LiveFeed::new();
         feed.add_vehicle(super::vehicle_model(ports::system_id(instance), airframe));
         let server = child::spawning_on_the_first_cpu(|| {
-            ViewServer::start(addr, Content::Live(feed.clone())).map_err(|e| e.to_string())
+            let content = Content::Live {
+                feed: feed.clone(),
+                home: super::page_home(&home),
+            };
+            ViewServer::start(addr, content).map_err(|e| e.to_string())
         })?;
         let url = server.url();
         let target = Target::Local(feed.clone());

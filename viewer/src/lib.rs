@@ -16,7 +16,7 @@ pub mod server;
 
 pub use live::LiveFeed;
 pub use scene::{
-    Event, EventKind, FenceOutline, Mission, Publish, RotorModel, Sample, Scene, Track,
-    VehicleMission, VehicleModel,
+    Event, EventKind, FenceOutline, Home, Mission, PageConfig, PageKind, Publish, RotorModel,
+    Sample, Scene, Track, VehicleMission, VehicleModel,
 };
 pub use server::{Content, ViewError, ViewServer};

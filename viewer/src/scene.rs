@@ -93,6 +93,32 @@ pub struct VehicleMission {
     pub mission: Mission,
 }
 
+/// Where a live page's frame is: the geodetic point every NED position it draws is measured
+/// from (WGS-84 degrees, metres above mean sea level). A launcher joining the page measures
+/// its vehicle and plan from it, so vehicles whose homes differ are drawn where they are.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Home {
+    pub lat_deg: f64,
+    pub lon_deg: f64,
+    pub alt_amsl_m: f64,
+}
+
+/// What a page is, as `/config.json` says.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PageKind {
+    Replay,
+    Live,
+}
+
+/// `/config.json`: the page's kind and, for a live page, its home.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PageConfig {
+    pub kind: PageKind,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub home: Option<Home>,
+}
+
 /// One vehicle's recorded flight.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Track {

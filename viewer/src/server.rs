@@ -17,7 +17,7 @@ use serde::Deserialize;
 
 use crate::live::LiveFeed;
 use crate::page;
-use crate::scene::Scene;
+use crate::scene::{Home, PageConfig, PageKind, Scene};
 
 /// How often a page is sent the live state, wall clock: what a browser draws, not what the
 /// simulation makes.
@@ -36,7 +36,7 @@ pub enum ViewError {
     },
     #[error("the view cannot start its thread: {0}")]
     Thread(std::io::Error),
-    #[error("the replay cannot be encoded: {0}")]
+    #[error("the page's content cannot be encoded: {0}")]
     Encode(serde_json::Error),
 }
 
@@ -44,8 +44,9 @@ pub enum ViewError {
 pub enum Content {
     /// A recorded flight, handed whole to the page.
     Replay(Scene),
-    /// The state publishers keep putting into the feed.
-    Live(LiveFeed),
+    /// The state publishers keep putting into the feed, every position measured from
+    /// `home` (told to launchers that join the page).
+    Live { feed: LiveFeed, home: Home },
 }
 
 /// Counters a test or a user can read at `/stats.json`.
@@ -61,7 +62,7 @@ struct Stats {
 }
 
 struct Shared {
-    /// The page's kind and, for a replay, its scene, encoded once.
+    /// The page's kind (and a live page's home) and a replay's scene, encoded once.
     config: String,
     scene: Option<String>,
     live: Option<LiveFeed>,
@@ -86,16 +87,26 @@ impl ViewServer {
         listener
             .set_nonblocking(true)
             .map_err(|source| ViewError::Bind { addr, source })?;
-        let (kind, scene, live) = match content {
+        let (config, scene, live) = match content {
             Content::Replay(scene) => (
-                "replay",
+                PageConfig {
+                    kind: PageKind::Replay,
+                    home: None,
+                },
                 Some(serde_json::to_string(&scene).map_err(ViewError::Encode)?),
                 None,
             ),
-            Content::Live(feed) => ("live", None, Some(feed)),
+            Content::Live { feed, home } => (
+                PageConfig {
+                    kind: PageKind::Live,
+                    home: Some(home),
+                },
+                None,
+                Some(feed),
+            ),
         };
         let shared = Arc::new(Shared {
-            config: serde_json::json!({ "kind": kind }).to_string(),
+            config: serde_json::to_string(&config).map_err(ViewError::Encode)?,
             scene,
             live,
             stats: Stats::default(),
@@ -363,10 +374,35 @@ mod tests {
         assert!(get(server.addr(), "/nothing").starts_with("HTTP/1.1 404"));
     }
 
+    fn live() -> Content {
+        Content::Live {
+            feed: LiveFeed::new(),
+            home: Home {
+                lat_deg: 47.397742,
+                lon_deg: 8.545594,
+                alt_amsl_m: 488.0,
+            },
+        }
+    }
+
+    #[test]
+    fn a_live_page_says_its_home() {
+        let server = ViewServer::start(local(), live()).expect("start");
+        let response = get(server.addr(), "/config.json");
+        let body = response.split_once("\r\n\r\n").expect("a body").1;
+        let config: PageConfig = serde_json::from_str(body).expect("json");
+        assert_eq!(config.kind, PageKind::Live);
+        let home = config.home.expect("a home");
+        assert_eq!(
+            [home.lat_deg, home.lon_deg, home.alt_amsl_m],
+            [47.397742, 8.545594, 488.0]
+        );
+    }
+
     #[test]
     fn a_port_in_use_is_an_error_naming_it() {
-        let first = ViewServer::start(local(), Content::Live(LiveFeed::new())).expect("start");
-        let e = ViewServer::start(first.addr(), Content::Live(LiveFeed::new()))
+        let first = ViewServer::start(local(), live()).expect("start");
+        let e = ViewServer::start(first.addr(), live())
             .err()
             .expect("the port is taken")
             .to_string();
