@@ -796,6 +796,13 @@ impl FromStr for Home {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         let Triple([lat, lon, alt]) = s.parse()?;
+        Home::checked(lat, lon, alt)
+    }
+}
+
+impl Home {
+    /// Latitude and longitude in degrees and altitude in metres AMSL, each in its range.
+    pub fn checked(lat: f64, lon: f64, alt: f64) -> Result<Home, String> {
         if !(-90.0..=90.0).contains(&lat) {
             return Err(format!("latitude {lat} is outside −90..90"));
         }

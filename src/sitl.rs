@@ -128,7 +128,7 @@ fn start_view(args: &SitlArgs) -> Result<Option<LiveView>, String> {
     let airframe = airframe::resolve(&p.airframe).map_err(|e| e.to_string())?;
     let addr = std::net::SocketAddr::new(args.links.bind, port);
     let view = if join {
-        LiveView::join(addr, p.instance, &airframe.airframe, p.home.0)
+        LiveView::join(addr, p.instance, &airframe.airframe)
     } else {
         LiveView::start(addr, p.instance, &airframe.airframe, p.home.0)
     };

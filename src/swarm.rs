@@ -131,8 +131,8 @@ fn start_views(args: &SwarmArgs, vehicles: &mut [SitlArgs]) -> Result<Vec<LiveVi
         .map_err(|e| e.to_string())?
         .airframe;
     let addr = std::net::SocketAddr::new(base.links.bind, port);
-    // One frame for the page: every vehicle's truth measured from the first one's home, so
-    // the layout's spacing shows.
+    // One frame for the page: every vehicle's truth measured from the first one's home (or,
+    // joined, from the host page's), so the layout's spacing shows.
     let Some(home) = vehicles.first().map(|v| v.plant.home.0) else {
         return Ok(Vec::new());
     };
@@ -140,7 +140,7 @@ fn start_views(args: &SwarmArgs, vehicles: &mut [SitlArgs]) -> Result<Vec<LiveVi
     for v in vehicles.iter_mut() {
         let instance = v.plant.instance;
         let view = match views.first() {
-            _ if join => LiveView::join(addr, instance, &airframe, home),
+            _ if join => LiveView::join(addr, instance, &airframe),
             None => LiveView::start(addr, instance, &airframe, home),
             Some(host) => LiveView::beside(host, instance, &airframe, home),
         }

@@ -7,7 +7,8 @@
 //! STATUSTEXT, MISSION_ITEM_REACHED) from the autopilot's extra telemetry output, which the
 //! launcher points here with `autopilot --view-link`; and the plan it holds, downloaded
 //! over that link whenever MISSION_CURRENT's plan ids change ([`super::plan_fetch`]) and
-//! drawn as this vehicle's, in the frame its truth is measured in. The truth is asked at 25 Hz
+//! drawn as this vehicle's, in the frame its truth is measured in: the page's home (a
+//! joining launcher's is the host page's, [`super::join`]). The truth is asked at 25 Hz
 //! of simulated time, or less often when the simulation runs fast enough that the page, sent
 //! only each vehicle's latest state at its own rate, would drop most of it
 //! ([`super::truth_pace`]): nothing here is on the lockstep path or can slow it.
@@ -68,9 +69,12 @@ impl Target {
         }
     }
 
-    fn flush(&mut self) {
-        if let Target::Remote(poster) = self {
-            poster.flush();
+    /// Sends what waits; the page's home when it moved (a joined view restarted with
+    /// another).
+    fn flush(&mut self) -> Option<Geodetic> {
+        match self {
+            Target::Local(_) => None,
+            Target::Remote(poster) => poster.flush(),
         }
     }
 
@@ -136,15 +140,17 @@ impl LiveView {
         LiveView::listen(None, host.url.clone(), target, instance, airframe, home)
     }
 
-    /// Shows vehicle `instance` on the live view another launcher serves at `host`.
+    /// Shows vehicle `instance` on the live view another launcher serves at `host`, its
+    /// truth and plan measured from that page's home, so it is drawn where it is beside the
+    /// host's vehicle.
     pub fn join(
         host: SocketAddr,
         instance: u16,
         airframe: &airframe::Airframe,
-        home: Geodetic,
     ) -> Result<LiveView, String> {
         let model = super::vehicle_model(ports::system_id(instance), airframe);
         let poster = Poster::connect(host, model)?;
+        let home = poster.home();
         let url = format!("http://{host}/");
         LiveView::listen(
             None,
@@ -254,6 +260,7 @@ struct Listener {
     socket: UdpLink,
     target: Target,
     plant: SocketAddr,
+    /// The page's home: the truth and the plan are measured from it.
     home: Geodetic,
     /// Each rotor's HIL channel, in the page's rotor order.
     channels: Vec<usize>,
@@ -295,7 +302,10 @@ impl Listener {
             }
             self.plan.tick(Instant::now(), &mut self.to_autopilot);
             self.send_to_autopilot();
-            self.target.flush();
+            if let Some(home) = self.target.flush() {
+                self.home = home;
+                self.draw_plan();
+            }
         }
     }
 
