@@ -699,8 +699,9 @@ def test_two_instances_share_one_page_through_view_join(start_sitl, browser):
 
 # The host and the guest of the plans test (view port 8664 is the host's).
 JOIN_HOST_INSTANCE, JOIN_GUEST_INSTANCE = 64, 65
-# The guest's home, 10 m north of the default one: its vehicle and its plan are drawn
-# from there (its own frame), not from the host's home.
+# The guest's home, 10 m north of the default one: the page's frame is the host's home, so
+# the guest's vehicle is drawn 10 m north of the host's, and its plan 10 m north of where it
+# would be from the host's home.
 GUEST_NORTH_M = 10.0
 
 
@@ -720,10 +721,33 @@ def test_a_guests_plan_is_drawn_on_the_hosts_page_beside_the_hosts_own(
         " return p && p.vehicles.length === 2 && p.vehicles.every(v => v.t_s > 0) && p; })()",
         20, "both vehicles drawn with their plant's truth")
 
+    # The guest's vehicle drawn where it is: 10 m north of the host's, both on the ground
+    # (the chase camera, behind the host's, sees it ahead), on screen where the camera puts
+    # that place.
+    first = browser.probe()
+    at = {v["system_id"]: v for v in first["vehicles"]}
+    host_at, guest_at = at[host.system_id]["ned_m"], at[guest.system_id]["ned_m"]
+    apart = [g - h for g, h in zip(guest_at, host_at)]
+    x, y, w = project(first["view_projection"], first["viewport"], guest_at)
+    screen = at[guest.system_id]["screen"]
+    off_px = max(abs(x - screen[0]), abs(y - screen[1]))
+    print(f"host drawn at {[round(v, 3) for v in host_at]} m, guest at "
+          f"{[round(v, 3) for v in guest_at]} m: {[round(v, 3) for v in apart]} m from the host "
+          f"(its home {GUEST_NORTH_M} m north); on screen {[round(v) for v in screen]} px, "
+          f"{off_px:.2f} px from the projection, the host at "
+          f"{[round(v) for v in at[host.system_id]['screen']]} px")
+    assert math.hypot(apart[0] - GUEST_NORTH_M, apart[1]) < 0.5, (host_at, guest_at)
+    assert abs(apart[2]) < 0.5, (host_at, guest_at)
+    width, height = first["viewport"]
+    assert w > 0 and 0 <= x <= width and 0 <= y <= height, (x, y, w)
+    assert off_px < 1.0, (screen, (x, y))
+
     # Each plan ahead of the vehicles (they face north on the ground) and low, so the chase
-    # camera behind the host's sees every point; the guest's measured from its own home.
+    # camera behind the host's sees every point; the guest's uploaded from its own home and
+    # drawn from the host's, GUEST_NORTH_M further north.
     host_points = [(30.0, -6.0, 2.0), (45.0, 0.0, 2.5), (35.0, 8.0, 1.5)]
-    guest_points = [(25.0, 4.0, 1.0), (40.0, 6.0, 3.0)]
+    guest_points = [(15.0, 4.0, 1.0), (30.0, 6.0, 3.0)]
+    guest_rally = (10.0, -4.0, 1.0)
     for sitl, points, home_e7 in ((host, host_points, HOME_E7),
                                   (guest, guest_points, guest_home_e7)):
         gcs = connect(sitl, gcs_for)
@@ -733,7 +757,7 @@ def test_a_guests_plan_is_drawn_on_the_hosts_page_beside_the_hosts_own(
                         mavlink.MAV_MISSION_TYPE_MISSION)
         if sitl is guest:
             guest_gcs = gcs
-            upload_accepted(gcs, [plan_item(0, mavlink.MAV_CMD_NAV_RALLY_POINT, 20.0, -4.0, 1.0,
+            upload_accepted(gcs, [plan_item(0, mavlink.MAV_CMD_NAV_RALLY_POINT, *guest_rally,
                                             home_e7=home_e7)],
                             mavlink.MAV_MISSION_TYPE_RALLY)
     drawn = browser.wait_for(
@@ -745,13 +769,18 @@ def test_a_guests_plan_is_drawn_on_the_hosts_page_beside_the_hosts_own(
     assert_drawn_at(drawn, plan_of(drawn, host.system_id)["waypoints"],
                     [[n, e, -up] for n, e, up in host_points], "host waypoint")
     assert_drawn_at(drawn, plan_of(drawn, guest.system_id)["waypoints"],
-                    [[n, e, -up] for n, e, up in guest_points], "guest waypoint")
-    assert_drawn_at(drawn, plan_of(drawn, guest.system_id)["rally"], [[20.0, -4.0, -1.0]],
-                    "guest rally point")
-    # The guest's vehicle is drawn in the frame of its plan: at its own home, on the ground.
-    at = {v["system_id"]: v["ned_m"] for v in drawn["vehicles"]}
-    print(f"vehicles drawn at {at}")
-    assert math.hypot(*at[guest.system_id][:2]) < 0.5, at
+                    [[GUEST_NORTH_M + n, e, -up] for n, e, up in guest_points], "guest waypoint")
+    n, e, up = guest_rally
+    assert_drawn_at(drawn, plan_of(drawn, guest.system_id)["rally"],
+                    [[GUEST_NORTH_M + n, e, -up]], "guest rally point")
+    # And relative to the guest's vehicle as drawn: where it was uploaded from its home.
+    guest_now = next(v["ned_m"] for v in drawn["vehicles"] if v["system_id"] == guest.system_id)
+    plan = plan_of(drawn, guest.system_id)
+    for marker, (n, e, up) in zip(plan["waypoints"] + plan["rally"], guest_points + [guest_rally]):
+        rel = [m - g for m, g in zip(marker["ned_m"], guest_now)]
+        print(f"guest marker {[round(v, 2) for v in rel]} m from its vehicle "
+              f"(uploaded {n}, {e} m from its home, {up} m up)")
+        assert math.hypot(rel[0] - n, rel[1] - e) < 0.5, (rel, (n, e))
 
     # The guest's mission cleared: gone from the page; the host's stays, and so does the
     # guest's rally point.
