@@ -65,7 +65,13 @@ function drawGround() {
 // by kind), so one vehicle's new plan neither replaces nor clears another's.
 const plans = new Map();
 function drawMission(systemId, mission) {
-  for (const o of plans.get(systemId)?.objects ?? []) scene.remove(o);
+  // Each marker owns its geometry and material: freed with it, so redrawn plans do not pile
+  // up on the GPU.
+  for (const o of plans.get(systemId)?.objects ?? []) {
+    scene.remove(o);
+    o.geometry.dispose();
+    o.material.dispose();
+  }
   const objects = [];
   const add = o => { objects.push(o); scene.add(o); return o; };
   const points = (list, colour, radius) => list.map(p => {
