@@ -34,12 +34,6 @@ use crate::mavlink_client::TextChunks;
 use crate::ports;
 use crate::sitl::child;
 
-/// The truth counts as missing after this much wall-clock silence (a plant starting, or
-/// restarted, knows no stream yet)…
-const TRUTH_SILENCE: Duration = Duration::from_secs(1);
-/// …and is asked for this often while it is: at `--speed max` a whole flight may take a
-/// second or two.
-const ASK_AGAIN: Duration = Duration::from_millis(100);
 /// How long one wait on the socket blocks, so a stop is seen soon.
 const POLL: Duration = Duration::from_millis(50);
 /// This listener's MAVLink identity: a ground-station-like peer (MAV_COMP_ID_MISSIONPLANNER).
@@ -196,8 +190,6 @@ impl LiveView {
                 armed: false,
                 failsafe: false,
             },
-            truth_heard: None,
-            asked: None,
             truth_pace: TruthPace::default(),
             texts: TextChunks::default(),
             autopilot: None,
@@ -268,9 +260,7 @@ struct Listener {
     rpm: Vec<i32>,
     /// The vehicle's state as last heard, published on each truth sample.
     sample: Sample,
-    truth_heard: Option<Instant>,
-    asked: Option<Instant>,
-    /// The truth's interval, as fast as the page can use it.
+    /// When to ask for the truth, and at what interval: as fast as the page can use it.
     truth_pace: TruthPace,
     texts: TextChunks,
     /// Where the autopilot's view telemetry comes from (its plan is asked for there).
@@ -312,16 +302,9 @@ impl Listener {
     /// SET_MESSAGE_INTERVAL for the truth and the ESCs, while the truth does not come (or
     /// comes, stretched, no more).
     fn ask_for_truth(&mut self) {
-        let now = Instant::now();
-        if let Some(interval_us) = self.truth_pace.on_quiet(now) {
-            return self.ask_truth_every(interval_us);
+        if let Some(interval_us) = self.truth_pace.ask_now(Instant::now()) {
+            self.ask_truth_every(interval_us);
         }
-        let quiet = self.truth_heard.is_none_or(|t| now - t > TRUTH_SILENCE);
-        if !quiet || self.asked.is_some_and(|t| now - t < ASK_AGAIN) {
-            return;
-        }
-        self.asked = Some(now);
-        self.ask_truth_every(self.truth_pace.interval_us());
     }
 
     /// SET_MESSAGE_INTERVAL for the truth and the ESCs at `interval_us` of simulated time.
@@ -403,9 +386,7 @@ impl Listener {
     }
 
     fn on_truth(&mut self, t: &HIL_STATE_QUATERNION_DATA) {
-        let now = Instant::now();
-        self.truth_heard = Some(now);
-        if let Some(interval_us) = self.truth_pace.on_truth(now, t.time_usec) {
+        if let Some(interval_us) = self.truth_pace.on_truth(Instant::now(), t.time_usec) {
             self.ask_truth_every(interval_us);
         }
         let at = Geodetic {

@@ -1,6 +1,7 @@
-//! The interval a live view asks the plant's truth at: 25 Hz of simulated time at real time,
-//! longer when the simulation runs faster, so the truth reaches the launcher at about
-//! [`WALL_PERIOD_US`] of wall clock whatever the speed.
+//! When a live view asks the plant for its truth, and at what interval: 25 Hz of simulated
+//! time at real time, longer when the simulation runs faster, so the truth reaches the
+//! launcher at about [`WALL_PERIOD_US`] of wall clock whatever the speed; asked again while
+//! it does not come.
 //!
 //! The page is sent the latest state every 33 ms of wall clock and nothing between, so at
 //! `--speed max` (some 130 × real time) a truth at 25 Hz of simulated time was 3,000
@@ -19,14 +20,22 @@ const PROBE: Duration = Duration::from_millis(50);
 /// No truth for this long while the interval is stretched: the simulation slowed (or the
 /// plant restarted), and the interval goes back to the base.
 const SILENCE: Duration = Duration::from_millis(250);
+/// The truth counts as missing after this much wall-clock silence (a plant starting, or
+/// restarted, knows no stream yet)…
+const MISSING: Duration = Duration::from_secs(1);
+/// …and is asked for this often while it is: at `--speed max` a whole flight may take a
+/// second or two.
+const ASK_AGAIN: Duration = Duration::from_millis(100);
 
-/// The interval asked, and the measurement of the simulation's speed.
+/// The interval asked, the measurement of the simulation's speed, and when the truth was
+/// last heard and asked for.
 #[derive(Debug, Clone)]
 pub struct TruthPace {
     interval_us: u64,
     /// The wall instant and simulated time the current measurement started at.
     probe: Option<(Instant, u64)>,
     last_heard: Option<Instant>,
+    last_asked: Option<Instant>,
 }
 
 impl Default for TruthPace {
@@ -35,6 +44,7 @@ impl Default for TruthPace {
             interval_us: BASE_INTERVAL_US,
             probe: None,
             last_heard: None,
+            last_asked: None,
         }
     }
 }
@@ -43,6 +53,28 @@ impl TruthPace {
     /// The interval to ask for, simulated µs.
     pub fn interval_us(&self) -> u64 {
         self.interval_us
+    }
+
+    /// At `now`, between truths: `Some(interval)` when the truth should be asked for now.
+    /// A stretched interval that went silent goes back to the base at once; a truth missing
+    /// (never heard, or silent for [`MISSING`]) is asked for every [`ASK_AGAIN`].
+    pub fn ask_now(&mut self, now: Instant) -> Option<u64> {
+        let silent_for = |d| {
+            self.last_heard
+                .is_none_or(|t| now.saturating_duration_since(t) > d)
+        };
+        if self.last_heard.is_some() && silent_for(SILENCE) && self.interval_us > BASE_INTERVAL_US {
+            self.interval_us = BASE_INTERVAL_US;
+            self.probe = None;
+        } else if !silent_for(MISSING)
+            || self
+                .last_asked
+                .is_some_and(|t| now.saturating_duration_since(t) < ASK_AGAIN)
+        {
+            return None;
+        }
+        self.last_asked = Some(now);
+        Some(self.interval_us)
     }
 
     /// A truth stamped `sim_us` arrived at `wall`. `Some(interval)` when the truth should be
@@ -68,19 +100,6 @@ impl TruthPace {
         ask.then(|| {
             self.interval_us = wanted;
             wanted
-        })
-    }
-
-    /// At `now`, with no truth heard lately: `Some(BASE_INTERVAL_US)` when a stretched
-    /// interval should go back to the base.
-    pub fn on_quiet(&mut self, now: Instant) -> Option<u64> {
-        let silent = self
-            .last_heard
-            .is_some_and(|t| now.saturating_duration_since(t) > SILENCE);
-        (silent && self.interval_us > BASE_INTERVAL_US).then(|| {
-            self.interval_us = BASE_INTERVAL_US;
-            self.probe = None;
-            BASE_INTERVAL_US
         })
     }
 }
@@ -150,11 +169,29 @@ mod tests {
         let t0 = Instant::now();
         fly(&mut pace, t0, 130.0, 2.0);
         let last = t0 + Duration::from_secs(2);
-        assert_eq!(pace.on_quiet(last + Duration::from_millis(100)), None);
+        assert_eq!(pace.ask_now(last + Duration::from_millis(100)), None);
         assert_eq!(
-            pace.on_quiet(last + Duration::from_millis(400)),
+            pace.ask_now(last + Duration::from_millis(400)),
             Some(BASE_INTERVAL_US)
         );
-        assert_eq!(pace.on_quiet(last + Duration::from_secs(1)), None);
+        assert_eq!(pace.interval_us(), BASE_INTERVAL_US);
+        assert_eq!(pace.ask_now(last + Duration::from_millis(450)), None);
+    }
+
+    #[test]
+    fn a_missing_truth_is_asked_for_every_100_ms_and_not_while_it_comes() {
+        let mut pace = TruthPace::default();
+        let t0 = Instant::now();
+        let ms = |n| t0 + Duration::from_millis(n);
+        assert_eq!(pace.ask_now(t0), Some(BASE_INTERVAL_US), "never heard");
+        assert_eq!(pace.ask_now(ms(50)), None);
+        assert_eq!(pace.ask_now(ms(150)), Some(BASE_INTERVAL_US));
+        pace.on_truth(ms(200), 1_000_000);
+        assert_eq!(pace.ask_now(ms(900)), None, "heard 0.7 s ago");
+        assert_eq!(
+            pace.ask_now(ms(1_300)),
+            Some(BASE_INTERVAL_US),
+            "silent 1.1 s"
+        );
     }
 }
