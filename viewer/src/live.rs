@@ -125,20 +125,16 @@ impl Cursor {
             self.vehicles = s.vehicles.len();
             update["vehicles"] = serde_json::json!(s.vehicles.values().collect::<Vec<_>>());
         }
-        let missions: Vec<VehicleMission> = s
-            .missions
-            .iter()
-            .filter(|(id, (version, _))| self.missions.get(id) != Some(version))
-            .map(|(&system_id, (_, mission))| VehicleMission {
-                system_id,
-                mission: mission.clone(),
-            })
-            .collect();
-        if !missions.is_empty() {
-            for m in &missions {
-                self.missions
-                    .insert(m.system_id, s.missions[&m.system_id].0);
+        let mut missions = Vec::new();
+        for (&system_id, (version, mission)) in &s.missions {
+            if self.missions.insert(system_id, *version) != Some(*version) {
+                missions.push(VehicleMission {
+                    system_id,
+                    mission: mission.clone(),
+                });
             }
+        }
+        if !missions.is_empty() {
             update["missions"] = serde_json::json!(missions);
         }
         let total = s.events_dropped + s.events.len() as u64;
