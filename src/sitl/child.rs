@@ -251,17 +251,18 @@ pub fn lockstep_cpu_beside_the_first(instance: u16) -> Option<usize> {
 /// the CPUs [`lockstep_cpu_beside_the_first`] gives the lockstep pairs, which they would
 /// otherwise preempt now and then.
 pub fn spawning_on_the_first_cpu<T>(start: impl FnOnce() -> T) -> T {
-    let Some(first) = allowed_cpus().filter(|a| a.len() > 1).map(|a| a[0]) else {
+    let Some(before) = this_threads_cpus() else {
         return start();
     };
+    let cpus = cpus_in(&before);
+    if cpus.len() < 2 {
+        return start();
+    }
+    let first = cpus[0];
     let size = std::mem::size_of::<libc::cpu_set_t>();
-    // SAFETY: sched_getaffinity/sched_setaffinity read and write a cpu_set_t of the size
-    // given, for the calling thread (0); CPU_SET writes within the set.
+    // SAFETY: sched_setaffinity reads a cpu_set_t of the size given, for the calling thread
+    // (0); CPU_SET writes within the set.
     unsafe {
-        let mut before: libc::cpu_set_t = std::mem::zeroed();
-        if libc::sched_getaffinity(0, size, &mut before) != 0 {
-            return start();
-        }
         let mut only: libc::cpu_set_t = std::mem::zeroed();
         libc::CPU_SET(first, &mut only);
         let pinned = libc::sched_setaffinity(0, size, &only) == 0;
@@ -275,18 +276,25 @@ pub fn spawning_on_the_first_cpu<T>(start: impl FnOnce() -> T) -> T {
 
 /// The CPUs this process may run on, in order.
 fn allowed_cpus() -> Option<Vec<usize>> {
-    // SAFETY: sched_getaffinity writes a cpu_set_t of the size given; CPU_ISSET reads it.
+    this_threads_cpus().map(|set| cpus_in(&set))
+}
+
+/// The calling thread's CPU mask.
+fn this_threads_cpus() -> Option<libc::cpu_set_t> {
+    // SAFETY: sched_getaffinity writes a cpu_set_t of the size given.
     unsafe {
         let mut set: libc::cpu_set_t = std::mem::zeroed();
-        if libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) != 0 {
-            return None;
-        }
-        Some(
-            (0..libc::CPU_SETSIZE as usize)
-                .filter(|&c| libc::CPU_ISSET(c, &set))
-                .collect(),
-        )
+        (libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) == 0)
+            .then_some(set)
     }
+}
+
+/// The CPUs in `set`, in order.
+fn cpus_in(set: &libc::cpu_set_t) -> Vec<usize> {
+    // SAFETY: CPU_ISSET reads within the set.
+    (0..libc::CPU_SETSIZE as usize)
+        .filter(|&c| unsafe { libc::CPU_ISSET(c, set) })
+        .collect()
 }
 
 #[cfg(test)]
