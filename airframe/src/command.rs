@@ -5,6 +5,7 @@
 //! the top speed the battery allows now. Disarmed, the command is zero speed.
 
 /// Rotor speed (rad/s) asked for by a normalized command. Non-finite commands count as 0.
+#[inline]
 pub fn omega_from_command(u: f64, armed: bool, omega_min_radps: f64, omega_max_radps: f64) -> f64 {
     if !armed {
         return 0.0;

@@ -69,6 +69,42 @@ pub enum RotorCommand {
     Speed([f64; MAX_ROTORS]),
 }
 
+/// A command arranged by physical rotor, as each physics step maps it.
+#[derive(Debug, Clone, Copy)]
+enum RotorTargets {
+    /// Each rotor's normalized command (from its channel) and the armed flag.
+    Normalized {
+        armed: bool,
+        controls: [f64; MAX_ROTORS],
+    },
+    /// Speeds, non-finite and negative ones made 0.
+    Speed([f64; MAX_ROTORS]),
+}
+
+impl RotorTargets {
+    fn from_command(command: &RotorCommand, airframe: &Airframe) -> RotorTargets {
+        match command {
+            RotorCommand::Normalized { armed, controls } => {
+                let mut by_rotor = [0.0; MAX_ROTORS];
+                for (u, rotor) in by_rotor.iter_mut().zip(&airframe.rotors) {
+                    *u = controls[rotor.channel];
+                }
+                RotorTargets::Normalized {
+                    armed: *armed,
+                    controls: by_rotor,
+                }
+            }
+            RotorCommand::Speed(w) => {
+                let mut speeds = [0.0; MAX_ROTORS];
+                for (s, &w) in speeds.iter_mut().zip(&w[..airframe.rotor_count()]) {
+                    *s = if w.is_finite() { w.max(0.0) } else { 0.0 };
+                }
+                RotorTargets::Speed(speeds)
+            }
+        }
+    }
+}
+
 /// One rotor as its ESC measures it.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct EscReading {
@@ -118,7 +154,8 @@ pub struct Plant {
     battery_min_soc: f64,
     time_us: u64,
     state: State,
-    command: RotorCommand,
+    /// The motors' commands, per physical rotor (mapped once per frame, not per step).
+    targets: RotorTargets,
     /// Commands on their way to the motors.
     esc_link: EscLink,
     battery: BatteryState,
@@ -146,6 +183,11 @@ impl Plant {
     pub fn new(config: PlantConfig, initial: State) -> Plant {
         let model = Model::new(&config.airframe, config.effects);
         let battery = BatteryState::full(&config.airframe.battery);
+        // Until something commands them, the rotors keep the speeds the initial state gives
+        // them: stopped at rest on the ground, at hover for a start in the air (a plant runs
+        // free until its autopilot first answers, SPEC §3, and must not drop meanwhile).
+        let targets =
+            RotorTargets::from_command(&RotorCommand::Speed(initial.rotor_radps), &config.airframe);
         let mut plant = Plant {
             sensors: SensorSuite::new(
                 config.sensors,
@@ -163,11 +205,7 @@ impl Plant {
             battery_min_soc: config.battery_min_soc.clamp(0.0, 1.0),
             time_us: 0,
             state: initial,
-            // Until something commands them, the rotors keep the speeds the initial state
-            // gives them: stopped at rest on the ground, at hover for a start in the air (a
-            // plant runs free until its autopilot first answers, SPEC §3, and must not drop
-            // meanwhile).
-            command: RotorCommand::Speed(initial.rotor_radps),
+            targets,
             esc_link: EscLink::new(config.esc_link),
             battery,
             density_ratio: 1.0,
@@ -262,7 +300,7 @@ impl Plant {
     /// d frames, they get the commands of d calls before, and hold the last ones until then).
     pub fn command(&mut self, command: RotorCommand) {
         if let Some(arrived) = self.esc_link.pass(command) {
-            self.command = arrived;
+            self.targets = RotorTargets::from_command(&arrived, &self.airframe);
         }
     }
 
@@ -329,31 +367,22 @@ impl Plant {
     }
 
     fn inputs(&self) -> Inputs {
-        let n = self.airframe.rotor_count();
-        let mut cmd = [0.0; MAX_ROTORS];
-        match self.command {
-            RotorCommand::Normalized { armed, controls } => {
-                let (lo, hi) = (
-                    self.airframe.rotor.omega_min_radps,
-                    self.omega_max_available_radps(),
-                );
-                for (i, rotor) in self.airframe.rotors.iter().enumerate() {
-                    cmd[i] = omega_from_command(controls[rotor.channel], armed, lo, hi);
-                }
-            }
-            RotorCommand::Speed(w) => {
-                for i in 0..n {
-                    cmd[i] = if w[i].is_finite() { w[i].max(0.0) } else { 0.0 };
-                }
-            }
-        }
-        let mut inputs = Inputs::new(cmd);
-        for i in 0..n {
+        let mut inputs = Inputs::new([0.0; MAX_ROTORS]);
+        let (lo, hi) = (
+            self.airframe.rotor.omega_min_radps,
+            self.omega_max_available_radps(),
+        );
+        for i in 0..self.airframe.rotor_count() {
             let (driven, efficiency) = self.faults.rotor_effect(i);
-            if !driven {
-                inputs.rotor_cmd_radps[i] = 0.0;
-            }
             inputs.rotor_efficiency[i] = efficiency;
+            if driven {
+                inputs.rotor_cmd_radps[i] = match &self.targets {
+                    RotorTargets::Normalized { armed, controls } => {
+                        omega_from_command(controls[i], *armed, lo, hi)
+                    }
+                    RotorTargets::Speed(w) => w[i],
+                };
+            }
         }
         inputs.wind_ned_mps = self.wind_ned_mps + self.faults.gust_ned_mps;
         inputs.density_ratio = self.density_ratio;

@@ -166,6 +166,25 @@ pub fn evaluate(m: &Model, x: &State, u: &Inputs) -> Evaluation {
 /// returns the non-gravitational force in body axes. The integrators' hot path.
 #[inline]
 pub fn derivative(m: &Model, x: &State, u: &Inputs, deriv: &mut State) -> Vector3<f64> {
+    // The common rotor counts get their own copies, whose rotor loops have a fixed length
+    // the compiler unrolls; the sums keep their order, so every count gives the same bits.
+    match m.rotor_count {
+        4 => derivative_for::<4>(m, x, u, deriv),
+        6 => derivative_for::<6>(m, x, u, deriv),
+        8 => derivative_for::<8>(m, x, u, deriv),
+        _ => derivative_for::<0>(m, x, u, deriv),
+    }
+}
+
+/// [`derivative`] for `R` rotors (`R` = 0: the model's own count).
+#[inline(always)]
+fn derivative_for<const R: usize>(
+    m: &Model,
+    x: &State,
+    u: &Inputs,
+    deriv: &mut State,
+) -> Vector3<f64> {
+    let rotor_count = if R == 0 { m.rotor_count } else { R };
     let q = UnitQuaternion::new_unchecked(x.att);
     let r: Rotation3<f64> = q.to_rotation_matrix();
     let r_bi = r.transpose();
@@ -185,18 +204,18 @@ pub fn derivative(m: &Model, x: &State, u: &Inputs, deriv: &mut State) -> Vector
     let row_z = r.matrix().row(2);
     // No hub can be within one diameter of the ground while the CG is this high.
     let near_ground = fx.ground_effect && x.pos_ned_m.z > -(2.0 * m.rotor_radius_m + m.hub_reach_m);
-    for unused in deriv.rotor_radps.iter_mut().skip(m.rotor_count) {
+    for unused in deriv.rotor_radps.iter_mut().skip(rotor_count) {
         *unused = 0.0;
     }
     // Ground-effect factors first, in their own pass, so the divisions overlap instead of
     // stalling the thrust sums one rotor at a time.
     let mut ground = [1.0; MAX_ROTORS];
     if near_ground {
-        for (g, hub) in ground.iter_mut().zip(&m.hub_m[..m.rotor_count]) {
+        for (g, hub) in ground.iter_mut().zip(&m.hub_m[..rotor_count]) {
             *g = ground_effect(m, -(x.pos_ned_m.z + row_z.dot(&hub.transpose())));
         }
     }
-    for (i, &ground_factor) in ground[..m.rotor_count].iter().enumerate() {
+    for (i, &ground_factor) in ground[..rotor_count].iter().enumerate() {
         let omega = x.rotor_radps[i];
         let omega_dot = (u.rotor_cmd_radps[i] - omega) * m.inv_tau_motor;
         deriv.rotor_radps[i] = omega_dot;
@@ -221,10 +240,10 @@ pub fn derivative(m: &Model, x: &State, u: &Inputs, deriv: &mut State) -> Vector
         // so the thrust loop above stays as tight as it was.
         let mut omega_hub = Vector3::zeros();
         let mut moments = [0.0; 4];
-        for ((hub, m4), &omega) in m.hub_m[..m.rotor_count]
+        for ((hub, m4), &omega) in m.hub_m[..rotor_count]
             .iter()
             .zip(&m.hub_moments)
-            .zip(&x.rotor_radps[..m.rotor_count])
+            .zip(&x.rotor_radps[..rotor_count])
         {
             omega_hub += hub * omega;
             for (acc, k) in moments.iter_mut().zip(m4) {
