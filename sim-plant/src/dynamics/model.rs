@@ -16,7 +16,7 @@
 //! body's own rotational drag −C·ω once a quad spins on three rotors.
 
 use airframe::{Airframe, Effects, MAX_ROTORS};
-use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Quaternion, Rotation3, RowVector3, Vector3};
 
 use super::contact::{ContactLaw, contact_wrench};
 use super::state::State;
@@ -65,14 +65,16 @@ impl Model {
             momentum_sign[i] = r.spin.momentum_sign();
             hub_moments[i] = [p.x * p.x + p.y * p.y, p.z * p.x, p.z * p.y, p.z * p.z];
         }
+        let inertia_inv = a
+            .inertia_kgm2
+            .try_inverse()
+            .unwrap_or_else(Matrix3::identity);
         Model {
             mass_kg: a.mass_kg,
             inv_mass: 1.0 / a.mass_kg,
             inertia: a.inertia_kgm2,
-            inertia_inv: a
-                .inertia_kgm2
-                .try_inverse()
-                .unwrap_or_else(Matrix3::identity),
+            inertia_inv,
+
             linear_drag_n_per_mps: a.linear_drag_n_per_mps,
             rotor_count: a.rotor_count(),
             hub_m,
@@ -152,6 +154,48 @@ fn ground_effect_ratio(radius_m: f64, z_m: f64) -> f64 {
     a / (a - radius_m * radius_m)
 }
 
+/// The rows of the body → NED rotation of the unit quaternion `q`, term for term as
+/// nalgebra's `to_rotation_matrix` builds them, without its matrix types on the hot path.
+#[inline(always)]
+fn rotation_rows(q: &Quaternion<f64>) -> [[f64; 3]; 3] {
+    let (ww, ii, jj, kk) = (q.w * q.w, q.i * q.i, q.j * q.j, q.k * q.k);
+    let ij = q.i * q.j * 2.0;
+    let wk = q.w * q.k * 2.0;
+    let wj = q.w * q.j * 2.0;
+    let ik = q.i * q.k * 2.0;
+    let jk = q.j * q.k * 2.0;
+    let wi = q.w * q.i * 2.0;
+    [
+        [ww + ii - jj - kk, ij - wk, wj + ik],
+        [wk + ij, ww - ii + jj - kk, jk - wi],
+        [ik - wj, wi + jk, ww - ii - jj + kk],
+    ]
+}
+
+/// R·v, each row summed left to right as nalgebra's matrix-vector product sums it.
+#[inline(always)]
+fn mul(r: &[[f64; 3]; 3], v: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::from_fn(|i, _| r[i][0] * v.x + r[i][1] * v.y + r[i][2] * v.z)
+}
+
+/// Rᵀ·v, summed as [`mul`] sums.
+#[inline(always)]
+fn mul_transposed(r: &[[f64; 3]; 3], v: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::from_fn(|i, _| r[0][i] * v.x + r[1][i] * v.y + r[2][i] * v.z)
+}
+
+/// q ⊗ (0, h): the quaternion product with a pure quaternion, nalgebra's terms without
+/// the ones that multiply its zero scalar part.
+#[inline(always)]
+fn times_pure(q: &Quaternion<f64>, h: &Vector3<f64>) -> Quaternion<f64> {
+    Quaternion::new(
+        -(q.i * h.x) - q.j * h.y - q.k * h.z,
+        q.w * h.x + q.j * h.z - q.k * h.y,
+        q.w * h.y - q.i * h.z + q.k * h.x,
+        q.w * h.z + q.i * h.y - q.j * h.x,
+    )
+}
+
 /// Evaluate the equations of motion at state `x` under `u`.
 pub fn evaluate(m: &Model, x: &State, u: &Inputs) -> Evaluation {
     let mut deriv = State::zero();
@@ -185,9 +229,7 @@ fn derivative_for<const R: usize>(
     deriv: &mut State,
 ) -> Vector3<f64> {
     let rotor_count = if R == 0 { m.rotor_count } else { R };
-    let q = UnitQuaternion::new_unchecked(x.att);
-    let r: Rotation3<f64> = q.to_rotation_matrix();
-    let r_bi = r.transpose();
+    let r = rotation_rows(&x.att);
     let v = x.vel_body_mps;
     let w = x.rate_body_radps;
     let fx = &m.effects;
@@ -201,7 +243,7 @@ fn derivative_for<const R: usize>(
     let kt = m.kt * u.density_ratio;
     let kq = m.kq * u.density_ratio;
     // z of the body z axis in NED, to find each hub's height above the ground plane (pd = 0).
-    let row_z = r.matrix().row(2);
+    let row_z = RowVector3::from(r[2]);
     // No hub can be within one diameter of the ground while the CG is this high.
     let near_ground = fx.ground_effect && x.pos_ned_m.z > -(2.0 * m.rotor_radius_m + m.hub_reach_m);
     for unused in deriv.rotor_radps.iter_mut().skip(rotor_count) {
@@ -233,7 +275,7 @@ fn derivative_for<const R: usize>(
         omega_sum += omega;
     }
 
-    let v_air = v - r_bi * u.wind_ned_mps;
+    let v_air = v - mul_transposed(&r, &u.wind_ned_mps);
     force -= v_air * m.linear_drag_n_per_mps;
     if fx.rotor_drag {
         // Σ Ω_i·r_i and the hub moments (x²+y², zx, zy, z²) weighted by Ω_i, in their own pass
@@ -268,7 +310,9 @@ fn derivative_for<const R: usize>(
     }
     torque -= m.rotational_drag.component_mul(&w);
 
-    if fx.ground_contact {
+    // Only a gear point within reach of the ground can touch it.
+    if fx.ground_contact && x.pos_ned_m.z + m.contact.reach_m >= 0.0 {
+        let r = Rotation3::from_matrix_unchecked(Matrix3::from_fn(|i, j| r[i][j]));
         let c = contact_wrench(&m.contact, &x.pos_ned_m, &r, &v, &w);
         force += c.force_body_n;
         torque += c.torque_body_nm;
@@ -276,13 +320,13 @@ fn derivative_for<const R: usize>(
 
     // R^T·(0, 0, m·g) is m·g times the third row of R.
     let gravity_body = row_z.transpose() * (m.mass_kg * GRAVITY_MPS2);
-    deriv.pos_ned_m = r * v;
+    deriv.pos_ned_m = mul(&r, &v);
     deriv.vel_body_mps = (force + gravity_body) * m.inv_mass - w.cross(&v);
 
     let h_rotor = Vector3::new(0.0, 0.0, h_rotor_z);
     let net = torque - w.cross(&(m.inertia * w + h_rotor)) - Vector3::new(0.0, 0.0, h_rotor_dot_z);
     deriv.rate_body_radps = m.inertia_inv * net;
-    deriv.att = x.att * Quaternion::new(0.0, 0.5 * w.x, 0.5 * w.y, 0.5 * w.z);
+    deriv.att = times_pure(&x.att, &(w * 0.5));
 
     force
 }
