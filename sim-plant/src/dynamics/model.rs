@@ -35,6 +35,8 @@ pub struct Model {
     pub hub_m: [Vector3<f64>; MAX_ROTORS],
     /// s_i: sign of rotor i's angular momentum along z_B.
     pub momentum_sign: [f64; MAX_ROTORS],
+    /// s_i·Jr: rotor i's angular momentum along z_B per rad/s.
+    momentum_per_radps: [f64; MAX_ROTORS],
     /// Each hub's x² + y², z·x, z·y and z², for the rotor drag of a rotating body.
     pub hub_moments: [[f64; 4]; MAX_ROTORS],
     pub kt: f64,
@@ -79,6 +81,7 @@ impl Model {
             rotor_count: a.rotor_count(),
             hub_m,
             momentum_sign,
+            momentum_per_radps: momentum_sign.map(|s| s * a.rotor.jr_kgm2),
             hub_moments,
             kt: a.rotor.kt,
             kq: a.rotor.kq,
@@ -270,8 +273,8 @@ fn derivative_for<const R: usize>(
         let s = m.momentum_sign[i];
         // The drag torque on a rotor opposes its spin: −s·kQ·Ω² about z_B.
         torque.z -= s * u.rotor_efficiency[i] * kq * omega * omega;
-        h_rotor_z += s * m.jr_kgm2 * omega;
-        h_rotor_dot_z += s * m.jr_kgm2 * omega_dot;
+        h_rotor_z += m.momentum_per_radps[i] * omega;
+        h_rotor_dot_z += m.momentum_per_radps[i] * omega_dot;
         omega_sum += omega;
     }
 
