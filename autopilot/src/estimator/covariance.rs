@@ -77,29 +77,54 @@ pub struct ProcessNoise {
 /// P ← F·P·Fᵀ + Q with F = I + F′ and F′ nonzero only in four 3×3 blocks (first order in
 /// dt, as PX4's EKF2): δθ̇ = −R̂·δb_g, δv̇ = −[R̂f]×·δθ − R̂·δb_a, δṗ = δv. Applying F′ as
 /// block row then block column operations costs about a sixth of the dense product.
+///
+/// Only the attitude, velocity and position rows and columns change. P is exactly symmetric
+/// on entry (every update keeps it so), and a changed row's entry in an unchanged column is
+/// computed from the same products in the same order as its mirror would be, so the column
+/// operations are done on the changed rows alone and mirrored; only the changed block, where
+/// F acts on both sides in a different order, needs symmetrizing.
 pub fn predict(p: &mut Cov, step: &PredictStep, q: &ProcessNoise) {
-    let a1 = -step.rot * step.dt;
-    let dv = step.dv_ned;
-    // Rows: F·P. The position row uses the old velocity row and the velocity row the old
-    // attitude row, so they go in that order.
-    let vel_rows = p.fixed_rows::<3>(VEL).into_owned();
-    let th_rows = p.fixed_rows::<3>(TH).into_owned();
-    let mut pos_rows = p.fixed_rows_mut::<3>(POS);
-    pos_rows += vel_rows * step.dt;
-    let new_vel = vel_rows - skew_mul(&dv, &th_rows) + a1 * p.fixed_rows::<3>(BA);
-    p.fixed_rows_mut::<3>(VEL).copy_from(&new_vel);
-    let new_th = th_rows + a1 * p.fixed_rows::<3>(BG);
-    p.fixed_rows_mut::<3>(TH).copy_from(&new_th);
-    // Columns: (F·P)·Fᵀ, the same operations transposed.
-    let vel_cols = p.fixed_columns::<3>(VEL).into_owned();
-    let th_cols = p.fixed_columns::<3>(TH).into_owned();
-    let mut pos_cols = p.fixed_columns_mut::<3>(POS);
-    pos_cols += vel_cols * step.dt;
-    let new_vel = vel_cols + th_cols * skew(&dv) + p.fixed_columns::<3>(BA) * a1.transpose();
-    p.fixed_columns_mut::<3>(VEL).copy_from(&new_vel);
-    let new_th = th_cols + p.fixed_columns::<3>(BG) * a1.transpose();
-    p.fixed_columns_mut::<3>(TH).copy_from(&new_th);
     let dt = step.dt;
+    let a1 = -step.rot * dt;
+    let dv = step.dv_ned;
+    let block = |p: &Cov, i: usize, j: usize| Vector3::new(p[(i, j)], p[(i + 1, j)], p[(i + 2, j)]);
+    let set = |p: &mut Cov, i: usize, j: usize, v: Vector3<f64>| {
+        for r in 0..3 {
+            p[(i + r, j)] = v[r];
+        }
+    };
+    // Rows: F·P, a column at a time. Each new row reads the column's old rows only.
+    for j in 0..N {
+        let (th, vel) = (block(p, TH, j), block(p, VEL, j));
+        let new_pos = block(p, POS, j) + vel * dt;
+        let new_vel = vel - dv.cross(&th) + a1 * block(p, BA, j);
+        let new_th = th + a1 * block(p, BG, j);
+        set(p, POS, j, new_pos);
+        set(p, VEL, j, new_vel);
+        set(p, TH, j, new_th);
+    }
+    // Columns: (F·P)·Fᵀ, the same operations transposed, on the changed rows.
+    let row = |p: &Cov, i: usize, j: usize| Vector3::new(p[(i, j)], p[(i, j + 1)], p[(i, j + 2)]);
+    let set_row = |p: &mut Cov, i: usize, j: usize, v: Vector3<f64>| {
+        for c in 0..3 {
+            p[(i, j + c)] = v[c];
+        }
+    };
+    for i in TH..BG {
+        let (th, vel) = (row(p, i, TH), row(p, i, VEL));
+        let new_pos = row(p, i, POS) + vel * dt;
+        let new_vel = vel + th.cross(&dv) + a1 * row(p, i, BA);
+        let new_th = th + a1 * row(p, i, BG);
+        set_row(p, i, POS, new_pos);
+        set_row(p, i, VEL, new_vel);
+        set_row(p, i, TH, new_th);
+    }
+    for i in BG..N {
+        for j in TH..BG {
+            p[(i, j)] = p[(j, i)];
+        }
+    }
+    symmetrize(p, BG);
     for (first, var) in [
         (TH, q.angle * dt),
         (VEL, q.vel * dt),
@@ -113,37 +138,24 @@ pub fn predict(p: &mut Cov, step: &PredictStep, q: &ProcessNoise) {
     p[(BB, BB)] += q.baro_bias * dt;
     p[(WIND, WIND)] += q.wind * dt;
     p[(WIND + 1, WIND + 1)] += q.wind * dt;
-    condition(p);
+    bound_variances(p);
 }
 
-/// The skew matrix [v]× (so [v]×·w = v × w).
-fn skew(v: &Vector3<f64>) -> Matrix3<f64> {
-    v.cross_matrix()
-}
-
-/// [v]×·M for a 3-row M, as cross products column by column (6 products a column, not 9).
-fn skew_mul(v: &Vector3<f64>, m: &SMatrix<f64, 3, N>) -> SMatrix<f64, 3, N> {
-    let mut out = SMatrix::<f64, 3, N>::zeros();
-    for j in 0..N {
-        let (x, y, z) = (m[(0, j)], m[(1, j)], m[(2, j)]);
-        out[(0, j)] = v.y * z - v.z * y;
-        out[(1, j)] = v.z * x - v.x * z;
-        out[(2, j)] = v.x * y - v.y * x;
-    }
-    out
-}
-
-/// Symmetrize and keep each variance in its group's bounds. A variance above its ceiling
-/// is brought down by scaling its row and column (a congruence D·P·D with D diagonal and
-/// positive), which keeps P positive definite where clipping the diagonal alone would not.
-pub fn condition(p: &mut Cov) {
-    for i in 0..N {
-        for j in i + 1..N {
+/// Make the leading `n` × `n` block of P symmetric, each pair its mean.
+fn symmetrize(p: &mut Cov, n: usize) {
+    for i in 0..n {
+        for j in i + 1..n {
             let m = 0.5 * (p[(i, j)] + p[(j, i)]);
             p[(i, j)] = m;
             p[(j, i)] = m;
         }
     }
+}
+
+/// Keep each variance in its group's bounds. A variance above its ceiling is brought down
+/// by scaling its row and column (a congruence D·P·D with D diagonal and positive), which
+/// keeps P positive definite where clipping the diagonal alone would not.
+fn bound_variances(p: &mut Cov) {
     for i in 0..N {
         let group = group(i);
         let v = p[(i, i)];
@@ -232,4 +244,54 @@ pub fn fuse_scalar(p: &mut Cov, dx: &mut ErrState, row: &Row, innov: f64, r: f64
     let u = pht / s.sqrt();
     p.ger(-1.0, &u, &u, 1.0);
     true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Rotation3;
+
+    /// A full, well-conditioned P within every group's bounds.
+    fn dense_p() -> Cov {
+        let a = Cov::from_fn(|i, j| 0.1 * ((3 * i + 7 * j) as f64).sin());
+        a * a.transpose() + Cov::identity() * 0.01
+    }
+
+    #[test]
+    fn predict_is_the_dense_product_and_exactly_symmetric() {
+        let mut p = dense_p();
+        let step = PredictStep {
+            dt: 0.008,
+            rot: *Rotation3::from_euler_angles(0.2, -0.1, 1.3).matrix(),
+            dv_ned: Vector3::new(0.03, -0.02, -0.078),
+        };
+        let q = ProcessNoise {
+            angle: 1e-4,
+            vel: 1e-2,
+            gyro_bias: 1e-8,
+            accel_bias: 1e-6,
+            baro_bias: 1e-3,
+            wind: 1e-2,
+        };
+        let mut f = Cov::identity();
+        let a1 = -step.rot * step.dt;
+        f.fixed_view_mut::<3, 3>(TH, BG).copy_from(&a1);
+        f.fixed_view_mut::<3, 3>(VEL, TH)
+            .copy_from(&-step.dv_ned.cross_matrix());
+        f.fixed_view_mut::<3, 3>(VEL, BA).copy_from(&a1);
+        f.fixed_view_mut::<3, 3>(POS, VEL)
+            .copy_from(&(Matrix3::identity() * step.dt));
+        let mut expected = f * p * f.transpose();
+        let rates = [q.angle, q.vel, 0.0, q.gyro_bias, q.accel_bias];
+        for i in 0..BB {
+            expected[(i, i)] += rates[i / 3] * step.dt;
+        }
+        expected[(BB, BB)] += q.baro_bias * step.dt;
+        for i in WIND..N {
+            expected[(i, i)] += q.wind * step.dt;
+        }
+        predict(&mut p, &step, &q);
+        assert!((p - expected).amax() < 1e-15, "{}", (p - expected).amax());
+        assert_eq!(p, p.transpose());
+    }
 }
