@@ -78,49 +78,54 @@ pub struct ProcessNoise {
 /// dt, as PX4's EKF2): δθ̇ = −R̂·δb_g, δv̇ = −[R̂f]×·δθ − R̂·δb_a, δṗ = δv. Applying F′ as
 /// block row then block column operations costs about a sixth of the dense product.
 ///
-/// Only the attitude, velocity and position rows and columns change. P is exactly symmetric
-/// on entry (every update keeps it so), and a changed row's entry in an unchanged column is
-/// computed from the same products in the same order as its mirror would be, so the column
-/// operations are done on the changed rows alone and mirrored; only the changed block, where
-/// F acts on both sides in a different order, needs symmetrizing.
+/// Only the attitude, velocity and position rows and columns change, and P is exactly
+/// symmetric on entry (every update keeps it so). F·P's rows are therefore computed as the
+/// columns of P·Fᵀ = (F·P)ᵀ, the same products in the same order along P's contiguous
+/// columns, and F then acts on those changed columns only. The changed rows' entries outside
+/// the changed block are their mirror; inside it, where the two sides of F·P·Fᵀ round
+/// differently, each pair is averaged.
 pub fn predict(p: &mut Cov, step: &PredictStep, q: &ProcessNoise) {
     let dt = step.dt;
     let a1 = -step.rot * dt;
     let dv = step.dv_ned;
-    let block = |p: &Cov, i: usize, j: usize| Vector3::new(p[(i, j)], p[(i + 1, j)], p[(i + 2, j)]);
-    let set = |p: &mut Cov, i: usize, j: usize, v: Vector3<f64>| {
+    // P·Fᵀ, whole columns at a time. Position reads the old velocity and velocity the old
+    // attitude, so they go in that order.
+    let bias = |p: &Cov, first: usize, r: usize, j: usize| {
+        a1[(r, 0)] * p[(j, first)] + a1[(r, 1)] * p[(j, first + 1)] + a1[(r, 2)] * p[(j, first + 2)]
+    };
+    for r in 0..3 {
+        for j in 0..N {
+            p[(j, POS + r)] += p[(j, VEL + r)] * dt;
+        }
+    }
+    for r in 0..3 {
+        // Row r of [Δv]×: Δv[r+1]·x[r+2] − Δv[r+2]·x[r+1].
+        let (r1, r2) = ((r + 1) % 3, (r + 2) % 3);
+        for j in 0..N {
+            let cross = dv[r1] * p[(j, TH + r2)] - dv[r2] * p[(j, TH + r1)];
+            p[(j, VEL + r)] = p[(j, VEL + r)] - cross + bias(p, BA, r, j);
+        }
+    }
+    for r in 0..3 {
+        for j in 0..N {
+            p[(j, TH + r)] += bias(p, BG, r, j);
+        }
+    }
+    // F·(P·Fᵀ) on the changed columns, a column at a time.
+    for j in TH..BG {
+        let old = |k: usize| Vector3::new(p[(k, j)], p[(k + 1, j)], p[(k + 2, j)]);
+        let (th, vel) = (old(TH), old(VEL));
+        let new_pos = old(POS) + vel * dt;
+        let new_vel = vel - dv.cross(&th) + a1 * old(BA);
+        let new_th = th + a1 * old(BG);
         for r in 0..3 {
-            p[(i + r, j)] = v[r];
+            p[(POS + r, j)] = new_pos[r];
+            p[(VEL + r, j)] = new_vel[r];
+            p[(TH + r, j)] = new_th[r];
         }
-    };
-    // Rows: F·P, a column at a time. Each new row reads the column's old rows only.
-    for j in 0..N {
-        let (th, vel) = (block(p, TH, j), block(p, VEL, j));
-        let new_pos = block(p, POS, j) + vel * dt;
-        let new_vel = vel - dv.cross(&th) + a1 * block(p, BA, j);
-        let new_th = th + a1 * block(p, BG, j);
-        set(p, POS, j, new_pos);
-        set(p, VEL, j, new_vel);
-        set(p, TH, j, new_th);
     }
-    // Columns: (F·P)·Fᵀ, the same operations transposed, on the changed rows.
-    let row = |p: &Cov, i: usize, j: usize| Vector3::new(p[(i, j)], p[(i, j + 1)], p[(i, j + 2)]);
-    let set_row = |p: &mut Cov, i: usize, j: usize, v: Vector3<f64>| {
-        for c in 0..3 {
-            p[(i, j + c)] = v[c];
-        }
-    };
     for i in TH..BG {
-        let (th, vel) = (row(p, i, TH), row(p, i, VEL));
-        let new_pos = row(p, i, POS) + vel * dt;
-        let new_vel = vel + th.cross(&dv) + a1 * row(p, i, BA);
-        let new_th = th + a1 * row(p, i, BG);
-        set_row(p, i, POS, new_pos);
-        set_row(p, i, VEL, new_vel);
-        set_row(p, i, TH, new_th);
-    }
-    for i in BG..N {
-        for j in TH..BG {
+        for j in BG..N {
             p[(i, j)] = p[(j, i)];
         }
     }
