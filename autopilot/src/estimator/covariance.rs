@@ -220,21 +220,39 @@ impl Row {
         }
         out
     }
+
+    /// The measurement seen through `p`, with noise variance `r`.
+    pub fn project(&self, p: &Cov, r: f64) -> Projection {
+        let pht = self.p_ht(p);
+        Projection {
+            var: self.dot(&pht) + r,
+            pht,
+        }
+    }
 }
 
-/// The innovation variance H·P·Hᵀ + R of a measurement, for gating before fusing.
-pub fn innovation_var(p: &Cov, row: &Row, r: f64) -> f64 {
-    row.dot(&row.p_ht(p)) + r
+/// A scalar measurement seen through P: what gating and fusing it both need.
+#[derive(Debug, Clone, Copy)]
+pub struct Projection {
+    /// P·Hᵀ.
+    pht: ErrState,
+    /// The innovation variance H·P·Hᵀ + R.
+    pub var: f64,
 }
 
 /// Fuse one scalar measurement whose innovation against the nominal state is `innov`,
 /// into the accumulated correction `dx` (the innovation is taken net of `dx`, so several
-/// scalars fuse in sequence before one injection). Returns false, leaving P and dx as they
-/// were, when the update would make a variance negative (a sign of a broken P, as PX4
-/// checks).
-pub fn fuse_scalar(p: &mut Cov, dx: &mut ErrState, row: &Row, innov: f64, r: f64) -> bool {
-    let pht = row.p_ht(p);
-    let s = row.dot(&pht) + r;
+/// scalars fuse in sequence before one injection). `proj` is its projection through this
+/// same `p`. Returns false, leaving P and dx as they were, when the update would make a
+/// variance negative (a sign of a broken P, as PX4 checks).
+pub fn fuse_scalar(
+    p: &mut Cov,
+    dx: &mut ErrState,
+    row: &Row,
+    proj: &Projection,
+    innov: f64,
+) -> bool {
+    let (pht, s) = (&proj.pht, proj.var);
     if !s.is_finite() || s <= 0.0 {
         return false;
     }

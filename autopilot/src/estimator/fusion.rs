@@ -86,15 +86,28 @@ impl Ekf {
     /// Gate a group of scalars together (the group is rejected if any one fails, so a
     /// fix is used whole or not at all) and fuse them in sequence if it passes.
     pub(super) fn fuse_group(&mut self, dx: &mut ErrState, obs: &[Obs], gate: f64) -> bool {
-        for o in obs {
+        let Some((head, tail)) = obs.split_first() else {
+            return true;
+        };
+        let passes = |o: &Obs, var: f64| {
             let y = o.innov - o.row.dot(dx);
-            let ratio = y * y / covariance::innovation_var(&self.p, &o.row, o.r);
-            if ratio.is_nan() || ratio > gate * gate {
-                return false;
-            }
+            let ratio = y * y / var;
+            !(ratio.is_nan() || ratio > gate * gate)
+        };
+        // All are gated against this P; the first is fused through it too, so its
+        // projection serves both.
+        let head_proj = head.row.project(&self.p, head.r);
+        if !passes(head, head_proj.var)
+            || !tail
+                .iter()
+                .all(|o| passes(o, o.row.project(&self.p, o.r).var))
+        {
+            return false;
         }
-        for o in obs {
-            covariance::fuse_scalar(&mut self.p, dx, &o.row, o.innov, o.r);
+        covariance::fuse_scalar(&mut self.p, dx, &head.row, &head_proj, head.innov);
+        for o in tail {
+            let proj = o.row.project(&self.p, o.r);
+            covariance::fuse_scalar(&mut self.p, dx, &o.row, &proj, o.innov);
         }
         true
     }
@@ -219,7 +232,7 @@ impl Ekf {
         // the covariances between axes neglected), for the attitude monitor.
         let sigmas = vel_obs
             .iter()
-            .map(|o| o.innov * o.innov / covariance::innovation_var(&self.p, &o.row, o.r))
+            .map(|o| o.innov * o.innov / o.row.project(&self.p, o.r).var)
             .sum::<f64>()
             .sqrt();
         let vel_ok = self.fuse_group(&mut dx, &vel_obs, scale * pr.gps_v_gate);
