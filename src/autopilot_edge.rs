@@ -99,7 +99,13 @@ impl FrameAssembler {
     /// Take a frame's messages in order; the frame they complete (the last one, should they
     /// complete several). Messages that are not part of a frame are passed over.
     pub fn assemble(&mut self, messages: &[Message]) -> Option<HilFrame> {
-        messages.iter().fold(None, |done, m| self.push(m).or(done))
+        let mut frame = None;
+        for m in messages {
+            if let Some(done) = self.push(m) {
+                frame = Some(done);
+            }
+        }
+        frame
     }
 }
 
