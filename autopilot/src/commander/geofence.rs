@@ -116,12 +116,13 @@ impl GeofenceMonitor {
         self.breach
     }
 
-    /// One frame at `time_us`: `position` is the estimated position (`None` while there is
-    /// no valid one: nothing is judged, the verdict stands). GF_ACTION 0 watches nothing.
+    /// One frame at `time_us`: `position` gives the estimated position (`None` while there
+    /// is no valid one: nothing is judged, the verdict stands), asked for only when a check
+    /// is due (every [`CHECK_PERIOD_US`]). GF_ACTION 0 watches nothing.
     pub fn update(
         &mut self,
         time_us: u64,
-        position: Option<&Geodetic>,
+        position: impl FnOnce() -> Option<Geodetic>,
         home: Option<&Geodetic>,
         fence: &Fence,
         p: &CommanderParams,
@@ -134,8 +135,8 @@ impl GeofenceMonitor {
             return None;
         }
         self.next_check_us = time_us + CHECK_PERIOD_US;
-        let position = position?;
-        match breach_at(position, home, fence, FenceLimits::of(p)) {
+        let position = position()?;
+        match breach_at(&position, home, fence, FenceLimits::of(p)) {
             Some(b) => {
                 self.inside_since_us = None;
                 if self.breach.is_none() {
@@ -236,7 +237,7 @@ mod tests {
             let mut changes = Vec::new();
             for t in (from_us..to_us).step_by(4000) {
                 let pos = at(0.0, east_m, 5.0);
-                if let Some(c) = m.update(t, Some(&pos), Some(&home), &fence, &p) {
+                if let Some(c) = m.update(t, || Some(pos), Some(&home), &fence, &p) {
                     changes.push((t, c));
                 }
             }
@@ -258,17 +259,17 @@ mod tests {
         assert!(run(&mut m, 4_800_000, 6_000_000, 25.0).is_empty());
         assert!(m.breach().is_some());
         // No position: the verdict stands.
-        assert_eq!(m.update(7_000_000, None, Some(&home), &fence, &p), None);
+        assert_eq!(m.update(7_000_000, || None, Some(&home), &fence, &p), None);
         assert!(m.breach().is_some());
         // GF_ACTION 0 watches nothing and clears what stood.
         let off = CommanderParams { gf_action: 0, ..p };
         let pos = at(0.0, 25.0, 5.0);
         assert_eq!(
-            m.update(7_200_000, Some(&pos), Some(&home), &fence, &off),
+            m.update(7_200_000, || Some(pos), Some(&home), &fence, &off),
             Some(GeofenceChange::Cleared)
         );
         assert_eq!(
-            m.update(7_400_000, Some(&pos), Some(&home), &fence, &off),
+            m.update(7_400_000, || Some(pos), Some(&home), &fence, &off),
             None
         );
     }

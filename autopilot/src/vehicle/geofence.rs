@@ -7,6 +7,7 @@ use missions::{Fence, FenceError, GlobalPosition, LatLon, Mission};
 
 use super::Vehicle;
 use crate::commander::{Breach, FailsafeAction, FenceLimits, GeofenceChange, Mode, Severity};
+use crate::estimator::Estimate;
 use crate::navigator::{FenceContext, Infeasible, check_mission};
 
 /// Why a fence is refused.
@@ -148,25 +149,14 @@ impl Vehicle {
             .flatten()
     }
 
-    /// The estimated position as the geofence watch judges it: none without a valid
-    /// horizontal position; the altitude NaN (not judged) without a valid one.
-    fn fence_position(&self) -> Option<Geodetic> {
-        let est = self.core.estimate();
-        let mut p = self.position().filter(|_| est.flags.horiz_pos_valid)?;
-        if !est.flags.alt_valid {
-            p.alt_amsl_m = f64::NAN;
-        }
-        Some(p)
-    }
-
     /// One frame of the geofence watch, with its notices; the failsafe policy reads the
     /// verdict.
     pub(super) fn watch_geofence(&mut self) {
-        let position = self.fence_position();
         let home = self.home.map(|h| h.position);
+        let core = &self.core;
         let change = self.geofence.update(
             self.time_us,
-            position.as_ref(),
+            || fence_position(&core.estimate()),
             home.as_ref(),
             &self.fence,
             &self.params.commander,
@@ -181,4 +171,15 @@ impl Vehicle {
             None => {}
         }
     }
+}
+
+/// The estimated position as the geofence watch judges it: none without a valid horizontal
+/// position; the altitude NaN (not judged) without a valid one.
+fn fence_position(est: &Estimate) -> Option<Geodetic> {
+    let origin = est.origin.filter(|_| est.flags.horiz_pos_valid)?;
+    let mut p = origin.offset_ned(&est.pos_ned_m);
+    if !est.flags.alt_valid {
+        p.alt_amsl_m = f64::NAN;
+    }
+    Some(p)
 }
