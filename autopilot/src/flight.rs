@@ -363,6 +363,7 @@ impl FlightCore {
         let delivered = self
             .trace
             .allocation
+            .as_ref()
             .map_or(Default::default(), |a| a.made_norm);
         let commanded = Commanded {
             torque_norm: delivered.xyz(),

@@ -35,7 +35,7 @@ impl Ekf {
         let rt = rot.transpose();
         let rt_vx = rt * v_rel.cross_matrix();
         let r = pr.drag_noise * pr.drag_noise;
-        let obs = [0, 1].map(|axis| {
+        let axis_obs = |axis: usize| {
             let predicted = -k * rt.row(axis).dot(&v_rel.transpose());
             let mut entries = [(0, 0.0); 9];
             for j in 0..3 {
@@ -50,7 +50,9 @@ impl Ekf {
                 innov: f_body[axis] - predicted,
                 r,
             }
-        });
+        };
+        // Built in place: `array::map` moves each observation through a temporary.
+        let obs = [axis_obs(0), axis_obs(1)];
         let mut dx = ErrState::zeros();
         if self.fuse_group(&mut dx, &obs, DRAG_GATE) {
             self.apply(&dx);

@@ -126,7 +126,10 @@ impl GroupVoter {
     pub fn observe(&mut self, now_us: u64, samples: &[Option<Option<Vector3<f64>>>; MAX_IMUS]) {
         for (i, s) in samples.iter().enumerate() {
             self.seen[i] |= s.is_some();
-            self.watch[i].sample(now_us, s.flatten(), &self.limits);
+            // An instance never heard from has nothing to judge: its watch stays empty.
+            if self.seen[i] {
+                self.watch[i].sample(now_us, s.flatten(), &self.limits);
+            }
         }
     }
 
@@ -163,15 +166,18 @@ impl GroupVoter {
     /// The vote on the frame at `now_us` (after [`GroupVoter::observe`]): the sample to fly
     /// on, `None` when no instance has one it can trust.
     pub fn vote(&mut self, now_us: u64, ctx: VoteContext) -> Option<Vector3<f64>> {
-        self.fail_silent(now_us);
+        // Instances past the last one heard from have no sample, cannot be excluded or
+        // failed, and are skipped (a vehicle with one IMU votes on one).
+        let n = self.count();
+        self.fail_silent(now_us, n);
         let mut value = [None; MAX_IMUS];
-        for (i, v) in value.iter_mut().enumerate() {
+        for (i, v) in value.iter_mut().enumerate().take(n) {
             if self.healthy(i) {
                 *v = self.watch[i].value_at(now_us);
             }
         }
         let excluded = self.exclusions(&value, ctx);
-        for (i, excluded) in excluded.iter().enumerate() {
+        for (i, excluded) in excluded.iter().enumerate().take(n) {
             match *excluded {
                 Some(why) => {
                     self.excluded_run[i] += 1;
@@ -184,13 +190,13 @@ impl GroupVoter {
             }
         }
         let flown = self.flown(&value, &excluded);
-        self.take_back(now_us, &flown);
+        self.take_back(now_us, &flown, n);
         flown
     }
 
-    /// Fail every instance silent for too long.
-    fn fail_silent(&mut self, now_us: u64) {
-        for i in 0..MAX_IMUS {
+    /// Fail every instance of the first `n` silent for too long.
+    fn fail_silent(&mut self, now_us: u64, n: usize) {
+        for i in 0..n {
             let silent = self.watch[i]
                 .silent_us(now_us)
                 .is_some_and(|us| us >= SILENT_US);
@@ -309,10 +315,11 @@ impl GroupVoter {
             .and_then(|i| value[i])
     }
 
-    /// Take back a failed instance once it has agreed with what is flown (or, with nothing
-    /// else flown, been plausible) without repeating itself for [`BACK_AFTER_US`].
-    fn take_back(&mut self, now_us: u64, flown: &Option<Vector3<f64>>) {
-        for i in 0..MAX_IMUS {
+    /// Take back a failed instance of the first `n` once it has agreed with what is flown
+    /// (or, with nothing else flown, been plausible) without repeating itself for
+    /// [`BACK_AFTER_US`].
+    fn take_back(&mut self, now_us: u64, flown: &Option<Vector3<f64>>, n: usize) {
+        for i in 0..n {
             if self.failed[i].is_none() {
                 continue;
             }
