@@ -377,8 +377,8 @@ impl FlightCore {
         self.stand_in_for_lost_imus(&mut voted.imu, airborne);
         self.ekf.update(&voted);
         // Once per frame: the commander, the navigator and telemetry all read this one.
-        self.estimate = self.ekf.estimate();
-        let est = self.estimate;
+        let est = self.ekf.estimate();
+        self.estimate = est;
 
         let mut trace = FlightTrace::idle(now);
         let inner_sp = match setpoint {

@@ -104,7 +104,8 @@ impl ImuVoter {
         let now = input.imu.time_us;
         let mut gyros = [None; MAX_IMUS];
         let mut accels = [None; MAX_IMUS];
-        let all = std::iter::once(Some(input.imu)).chain(input.more_imus);
+        let all =
+            std::iter::once(Some(&input.imu)).chain(input.more_imus.iter().map(Option::as_ref));
         for ((g, a), imu) in gyros.iter_mut().zip(&mut accels).zip(all) {
             *g = imu.map(|s| s.gyro_radps);
             *a = imu.map(|s| s.accel_mps2);
