@@ -304,7 +304,7 @@ impl Sim {
 
     /// The autopilot's estimate.
     pub fn estimate(&self) -> Estimate {
-        self.pilot.core().estimate()
+        *self.pilot.core().estimate()
     }
 
     /// Where the autopilot's local origin lies in the plant's NED frame (home on the ground),

@@ -231,8 +231,8 @@ impl FlightCore {
     }
 
     /// The estimator's current output.
-    pub fn estimate(&self) -> Estimate {
-        self.estimate
+    pub fn estimate(&self) -> &Estimate {
+        &self.estimate
     }
 
     /// The estimator itself, for benches and logs.

@@ -436,7 +436,7 @@ impl FrameSink for FlightLog {
             ))
         });
         self.write_if_due(Topic::VehicleAngularVelocity, time_us, || {
-            Some(topics::angular_velocity(&estimate))
+            Some(topics::angular_velocity(estimate))
         });
         self.write_if_due(Topic::VehicleRatesSetpoint, time_us, || {
             Some(topics::rates_setpoint(trace))
@@ -459,13 +459,13 @@ impl FrameSink for FlightLog {
             Some(topics::actuator_motors(time_us, &controls, motors))
         });
         self.write_if_due(Topic::VehicleLocalPosition, time_us, || {
-            Some(topics::local_position(&estimate))
+            Some(topics::local_position(estimate))
         });
         self.write_if_due(Topic::VehicleGlobalPosition, time_us, || {
-            topics::global_position(&estimate)
+            topics::global_position(estimate)
         });
         self.write_if_due(Topic::EstimatorStatus, time_us, || {
-            Some(topics::estimator_status(&estimate))
+            Some(topics::estimator_status(estimate))
         });
         if let Some(g) = &input.gps {
             self.write_if_due(Topic::VehicleGpsPosition, time_us, || {

@@ -212,11 +212,14 @@ impl Row {
         (0..self.len).map(|k| self.coef[k] * x[self.idx[k]]).sum()
     }
 
-    /// P·Hᵀ.
+    /// P·Hᵀ, a column of P at a time (as `axpy` would, without its general strides).
     fn p_ht(&self, p: &Cov) -> ErrState {
         let mut out = ErrState::zeros();
         for k in 0..self.len {
-            out.axpy(self.coef[k], &p.column(self.idx[k]), 1.0);
+            let (c, col) = (self.coef[k], p.column(self.idx[k]));
+            for i in 0..N {
+                out[i] += c * col[i];
+            }
         }
         out
     }
@@ -256,16 +259,25 @@ pub fn fuse_scalar(
     if !s.is_finite() || s <= 0.0 {
         return false;
     }
-    let k = pht / s;
+    let k = ErrState::from_fn(|i, _| pht[i] / s);
     if (0..N).any(|i| k[i] * pht[i] > p[(i, i)]) {
         return false;
     }
     let y = innov - row.dot(dx);
-    dx.axpy(y, &k, 1.0);
+    for i in 0..N {
+        dx[i] += y * k[i];
+    }
     // P ← P − (P·Hᵀ)(P·Hᵀ)ᵀ/s written as u·uᵀ with u = P·Hᵀ/√s: IEEE products commute
-    // exactly, so P stays exactly symmetric between predictions.
-    let u = pht / s.sqrt();
-    p.ger(-1.0, &u, &u, 1.0);
+    // exactly, so P stays exactly symmetric between predictions. Plain loops: nalgebra's
+    // `ger` and `axpy` copy and scale by their unit coefficients for the same result.
+    let sqrt_s = s.sqrt();
+    let u = ErrState::from_fn(|i, _| pht[i] / sqrt_s);
+    for j in 0..N {
+        let uj = u[j];
+        for i in 0..N {
+            p[(i, j)] -= u[i] * uj;
+        }
+    }
     true
 }
 

@@ -72,8 +72,8 @@ fn arm(v: &mut Vehicle, force: bool) -> CommandResult {
     }
     if !force {
         let est = v.core.estimate();
-        let h = v.health(&est);
-        let Some(facts) = prearm_facts(v, &est, &h) else {
+        let h = v.health(est);
+        let Some(facts) = prearm_facts(v, est, &h) else {
             return CommandResult::TemporarilyRejected("Preflight Fail: no sensor data yet".into());
         };
         if let Err(e) = prearm_check(&facts, &v.params.commander) {

@@ -156,7 +156,7 @@ impl Vehicle {
         let core = &self.core;
         let change = self.geofence.update(
             self.time_us,
-            || fence_position(&core.estimate()),
+            || fence_position(core.estimate()),
             home.as_ref(),
             &self.fence,
             &self.params.commander,

@@ -164,7 +164,7 @@ impl Vehicle {
         self.health.on_sensors(input);
         self.core.set_in_air(!self.land.landed());
         self.core
-            .set_clear_of_ground(self.clear_of_ground(&self.core.estimate()));
+            .set_clear_of_ground(self.clear_of_ground(self.core.estimate()));
         let setpoint = self.setpoint();
         self.output = self.core.step(input, &setpoint);
         self.supervise();
@@ -285,7 +285,7 @@ impl Vehicle {
 
     /// The estimator's output.
     pub fn estimate(&self) -> Estimate {
-        self.core.estimate()
+        *self.core.estimate()
     }
 
     /// Fly position and velocity setpoints with a state-feedback law on `gain`
@@ -332,7 +332,7 @@ impl Vehicle {
 
     /// Everything telemetry reports.
     pub fn status(&self) -> VehicleStatus {
-        let est = self.core.estimate();
+        let est = *self.core.estimate();
         let health = self.health(&est);
         VehicleStatus {
             time_us: self.time_us,

@@ -42,7 +42,7 @@ pub(super) fn flags(v: &Vehicle) -> FailsafeFlags {
 impl Vehicle {
     /// After the flight core stepped: update what the commander watches and act on it.
     pub(super) fn supervise(&mut self) {
-        let est = self.core.estimate();
+        let est = *self.core.estimate();
         let landed = self.land.update(&LandInput {
             time_us: self.time_us,
             armed: self.armed,
