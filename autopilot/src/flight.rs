@@ -370,12 +370,9 @@ impl FlightCore {
             thrust_norm: delivered.w,
         };
         let airborne = self.in_air && self.clear_of_ground;
-        let mut voted = SensorInput {
-            imu: self.imus.vote(input, airborne, &commanded),
-            ..*input
-        };
-        self.stand_in_for_lost_imus(&mut voted.imu, airborne);
-        self.ekf.update(&voted);
+        let mut voted = self.imus.vote(input, airborne, &commanded);
+        self.stand_in_for_lost_imus(&mut voted, airborne);
+        self.ekf.update_on(&voted, input);
         // Once per frame: the commander, the navigator and telemetry all read this one.
         let est = self.ekf.estimate();
         self.estimate = est;

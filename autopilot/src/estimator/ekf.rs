@@ -18,7 +18,7 @@ use super::params::{EkfParams, PX4_PREDICT_S};
 use super::state::Nominal;
 use super::turbulence::Turbulence;
 use crate::hysteresis::Sustained;
-use crate::sensors::SensorInput;
+use crate::sensors::{ImuSample, SensorInput};
 
 /// Covariance prediction period, µs: every 2nd frame at 250 Hz, 4th at 500 Hz, 8th at
 /// 1 kHz, so at least 100 Hz at every HIL rate (PX4 predicts at 100 Hz).
@@ -154,14 +154,23 @@ impl Ekf {
     /// Advance by one HIL_SENSOR frame: propagate with its IMU sample, then fuse what else
     /// it carries.
     pub fn update(&mut self, input: &SensorInput) {
-        let now = input.imu.time_us;
+        self.update_on(&input.imu, input);
+    }
+
+    /// [`Ekf::update`] flying on `imu` (the voted sample) in place of the frame's own, the
+    /// rest of `input` as it came: the caller need not copy the frame to swap its IMU.
+    pub fn update_on(&mut self, imu: &ImuSample, input: &SensorInput) {
+        let now = imu.time_us;
         // A non-finite sample is dropped (the previous one held), never integrated.
         let finite = |v: &Vector3<f64>| v.iter().all(|x| x.is_finite());
-        self.gyro = input.imu.gyro_radps.filter(finite).or(self.gyro);
-        self.accel = input.imu.accel_mps2.filter(finite).or(self.accel);
+        self.gyro = imu.gyro_radps.filter(finite).or(self.gyro);
+        self.accel = imu.accel_mps2.filter(finite).or(self.accel);
         if !self.aligned {
             let decl = self.params.mag_decl_deg.to_radians();
-            let mut input = *input;
+            let mut input = SensorInput {
+                imu: *imu,
+                ..*input
+            };
             if !self.params.has_mag {
                 input.mag = None;
             }
