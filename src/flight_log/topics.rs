@@ -407,7 +407,7 @@ pub fn local_position(e: &Estimate) -> Row {
 
 /// `vehicle_global_position` from the estimate (nothing before an origin).
 pub fn global_position(e: &Estimate) -> Option<Row> {
-    let p = e.origin?.offset_ned(&e.pos_ned_m);
+    let p = e.global_position()?;
     let mut row = Row::new(e.time_us);
     let (eph, epv) = horiz_vert(&e.pos_sigma_m);
     row.push_u64(e.time_us)

@@ -49,8 +49,7 @@ fn euler(s: &VehicleStatus) -> Euler {
 
 /// The estimated position on the globe, once the estimator has an origin.
 fn global_position(s: &VehicleStatus) -> Option<Geodetic> {
-    let e = &s.estimate;
-    e.origin.map(|o| o.offset_ned(&e.pos_ned_m))
+    s.estimate.global_position()
 }
 
 /// Estimated altitude AMSL: from the origin when there is one, else the baro's.

@@ -121,6 +121,13 @@ pub struct Estimate {
     pub gps_aided: bool,
 }
 
+impl Estimate {
+    /// The estimated position on the globe, once there is an origin.
+    pub fn global_position(&self) -> Option<Geodetic> {
+        self.origin.map(|o| o.offset_ned(&self.pos_ned_m))
+    }
+}
+
 impl Default for Estimate {
     /// Before alignment: level, at rest at the origin, nothing valid.
     fn default() -> Self {

@@ -176,8 +176,9 @@ impl Vehicle {
 /// The estimated position as the geofence watch judges it: none without a valid horizontal
 /// position; the altitude NaN (not judged) without a valid one.
 fn fence_position(est: &Estimate) -> Option<Geodetic> {
-    let origin = est.origin.filter(|_| est.flags.horiz_pos_valid)?;
-    let mut p = origin.offset_ned(&est.pos_ned_m);
+    let mut p = est
+        .global_position()
+        .filter(|_| est.flags.horiz_pos_valid)?;
     if !est.flags.alt_valid {
         p.alt_amsl_m = f64::NAN;
     }

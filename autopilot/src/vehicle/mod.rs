@@ -426,8 +426,7 @@ impl Vehicle {
 
     /// The present position, geodetic, once there is an origin.
     fn position(&self) -> Option<Geodetic> {
-        let est = self.core.estimate();
-        est.origin.map(|o| o.offset_ned(&est.pos_ned_m))
+        self.core.estimate().global_position()
     }
 
     /// Disarms (with a notice saying why) and returns the vehicle to a mode it can arm in.

@@ -67,16 +67,14 @@ impl Model {
             momentum_sign[i] = r.spin.momentum_sign();
             hub_moments[i] = [p.x * p.x + p.y * p.y, p.z * p.x, p.z * p.y, p.z * p.z];
         }
-        let inertia_inv = a
-            .inertia_kgm2
-            .try_inverse()
-            .unwrap_or_else(Matrix3::identity);
         Model {
             mass_kg: a.mass_kg,
             inv_mass: 1.0 / a.mass_kg,
             inertia: a.inertia_kgm2,
-            inertia_inv,
-
+            inertia_inv: a
+                .inertia_kgm2
+                .try_inverse()
+                .unwrap_or_else(Matrix3::identity),
             linear_drag_n_per_mps: a.linear_drag_n_per_mps,
             rotor_count: a.rotor_count(),
             hub_m,
