@@ -150,8 +150,11 @@ impl Recorder {
         }
     }
 
-    /// The path's figures over the part of the track that flew it: from the start to the
-    /// closest approach of the last visit to the last planned point.
+    /// The path's figures over the part of the track that flew it: from lift-off (the last
+    /// sample on the ground before the first one above it) to the closest approach of the
+    /// last visit to the last planned point. The wait on the ground before is no part of
+    /// it: it lasts as long as the client takes to start the mission, which differs between
+    /// an in-process flight and one over MAVLink.
     fn path_figures(&self) -> Option<PathFigures> {
         let last = self.polyline.last()?;
         if self.polyline.len() < 2 {
@@ -168,7 +171,13 @@ impl Recorder {
             .map_or(0, |i| i + 1);
         let arrived = (start_of_visit..=end_of_visit)
             .min_by(|&a, &b| off_last(&self.track[a]).total_cmp(&off_last(&self.track[b])))?;
-        let d: Vec<f64> = self.track[..=arrived]
+        let lift_off = self
+            .track
+            .iter()
+            .position(|p| -p.z > ON_GROUND_M)
+            .map_or(0, |i| i.saturating_sub(1))
+            .min(arrived);
+        let d: Vec<f64> = self.track[lift_off..=arrived]
             .iter()
             .map(|p| distance_to_polyline(p, &self.polyline))
             .collect();
@@ -377,5 +386,44 @@ impl Report {
             s += &format!("\n  why: {f}");
         }
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A flight 1 m east of a straight 10 m climb, after `wait` samples on the ground at home.
+    fn climb_beside_the_path(wait: usize) -> Option<PathFigures> {
+        let planned = vec![PlannedPoint {
+            seq: 1,
+            ned_m: Vector3::new(0.0, 0.0, -10.0),
+        }];
+        let mut rec = Recorder::new(planned, 0.5);
+        let sample = |k: usize, pos_ned_m| TruthSample {
+            t_s: k as f64 * 0.02,
+            pos_ned_m,
+            vel_ned_mps: Vector3::zeros(),
+            tilt_deg: 0.0,
+        };
+        for k in 0..wait {
+            rec.truth(sample(k, Vector3::zeros()));
+        }
+        for k in 0..=100 {
+            let up = k as f64 * 0.1;
+            // Off the path sideways by 1 m once above the ground, then onto its end.
+            let east = if k == 100 { 0.0 } else { 1.0 };
+            rec.truth(sample(wait + k, Vector3::new(0.0, east, -up)));
+        }
+        rec.path_figures()
+    }
+
+    #[test]
+    fn the_wait_on_the_ground_before_lift_off_is_not_judged() {
+        let prompt = climb_beside_the_path(1).expect("judged");
+        let late = climb_beside_the_path(500).expect("judged");
+        assert_eq!(prompt.samples, late.samples);
+        assert_eq!(prompt.rms_m, late.rms_m);
+        assert!(prompt.rms_m > 0.95, "{prompt:?}");
     }
 }
