@@ -27,12 +27,26 @@ use crate::{params_file, ports};
 const HEARTBEAT_PERIOD: Duration = Duration::from_secs(1);
 /// While frames stream, the GCS and API sockets are read this often (wall clock).
 const GCS_POLL_PERIOD: Duration = Duration::from_millis(2);
-/// How long a wait on the HIL link may block while frames come: the next one is near.
+/// How long a wait on the HIL link alone may block while frames stream back to back: the
+/// next one is near.
 const HIL_WAIT: Duration = Duration::from_millis(2);
-/// How long it may block once a wait brought nothing: between bursts at `--speed N` (see
-/// [`crate::pacing`]) and while the simulation holds. Short enough that ground stations stay
-/// served; long enough that an idle autopilot does not wake every [`HIL_WAIT`] for nothing.
+/// How long a wait on the HIL link alone may block once a wait brought nothing (over TCP,
+/// where there is no waiting on every socket at once).
 const IDLE_HIL_WAIT: Duration = Duration::from_millis(20);
+/// How long a wait on every socket may block at most: the links' retries and time-outs
+/// (a mission item's is 250 ms) run at least this often. Longer than the gap between
+/// bursts at `--speed N` (see [`crate::pacing`]), so an autopilot in a paced run wakes
+/// only for frames and for what its ground stations send.
+const IDLE_WAIT: Duration = Duration::from_millis(50);
+/// Frames closer together than this stream back to back (`--speed max`, and inside a
+/// burst).
+const BACK_TO_BACK: Duration = Duration::from_millis(1);
+/// Gaps between frames that come again within this long mark a paced run (`--speed N`,
+/// a gap every burst): waits are then on every socket for this long after the latest, since
+/// a wait on the HIL socket alone, whose time-out counts scheduler ticks (8 ms at least at
+/// 250 Hz), would wake between bursts for nothing. A lone gap at `--speed max` (the host
+/// busy elsewhere) changes nothing.
+const PACED_GAPS: Duration = Duration::from_millis(250);
 
 /// The telemetry streams of the view link (`--view-link`): what the page draws of them.
 const VIEW_STREAMS: [u32; 2] = [SERVO_OUTPUT_RAW_DATA::ID, MISSION_CURRENT_DATA::ID];
@@ -66,6 +80,11 @@ pub struct Server {
         autopilot::status::SystemState,
     )>,
     next_gcs_poll: Instant,
+    /// When the latest frame was stepped, when the latest gap before a frame ended, and until
+    /// when waits are on every socket (see [`PACED_GAPS`]).
+    last_frame_at: Option<Instant>,
+    last_gap_at: Option<Instant>,
+    paced_until: Option<Instant>,
     hil_frames: Vec<(MavHeader, Message)>,
     /// With `--log`: the ULog, and when the plant's truth last came for it.
     log: Option<FlightLog>,
@@ -209,6 +228,9 @@ impl Server {
             next_heartbeat: now,
             last_heartbeat_state: None,
             next_gcs_poll: now,
+            last_frame_at: None,
+            last_gap_at: None,
+            paced_until: None,
             hil_frames: Vec::with_capacity(16),
             log,
             truth_heard: None,
@@ -231,18 +253,17 @@ impl Server {
 
     fn serve(&mut self) -> Result<std::convert::Infallible, String> {
         let mut said_hil_error = false;
-        let mut wait = HIL_WAIT;
+        let mut idle = false;
+        // The previous pass's clock read: what the next wait is measured from.
+        let mut now = Instant::now();
         loop {
             if let Some(signal) = crate::signals::requested() {
                 self.close_logs();
                 // The conventional status of a process ended by a signal.
                 std::process::exit(128 + signal);
             }
-            let mut frames = std::mem::take(&mut self.hil_frames);
-            let polled = self
-                .hil
-                .poll_one(wait, &mut |_from, header, msg| frames.push((header, msg)));
-            let idle = frames.is_empty();
+            let (polled, gcs_spoke) = self.wait_and_read(idle, now);
+            let idle_pass = self.hil_frames.is_empty();
             if let Err(e) = polled {
                 // Nothing on the wire may stop the autopilot: report once, keep serving.
                 if !said_hil_error {
@@ -252,7 +273,8 @@ impl Server {
                 std::thread::sleep(Duration::from_millis(1));
             }
             // One clock read per pass: the frames it brought are stepped at this wall time.
-            let now = Instant::now();
+            now = Instant::now();
+            let mut frames = std::mem::take(&mut self.hil_frames);
             for (header, msg) in frames.drain(..) {
                 self.on_hil(header, msg, now);
             }
@@ -262,21 +284,49 @@ impl Server {
                 self.send_heartbeats();
                 self.next_heartbeat = now + HEARTBEAT_PERIOD;
             }
-            if now >= self.next_gcs_poll {
+            if gcs_spoke || idle_pass || now >= self.next_gcs_poll {
                 self.poll_gcs(now);
                 self.next_gcs_poll = now + GCS_POLL_PERIOD;
             }
-            // After a pass that brought nothing (and so served the ground stations, sent
-            // what telemetry was pending), wait long, but never past the next heartbeat.
-            wait = if idle {
-                IDLE_HIL_WAIT.min(self.next_heartbeat.saturating_duration_since(now))
-            } else {
-                HIL_WAIT
-            };
-            if wait.is_zero() {
-                wait = HIL_WAIT;
-            }
+            idle = idle_pass;
         }
+    }
+
+    /// Waits for the next frame, or for anything, and reads the HIL link into `hil_frames`;
+    /// says whether a ground station's socket has something to read. While frames stream
+    /// back to back, the wait is on the HIL socket alone (one system call a frame); after a
+    /// pass that brought nothing, or in a paced run (see [`PACED_GAPS`]), it is on every
+    /// socket at once, until one speaks, the next heartbeat or [`IDLE_WAIT`].
+    fn wait_and_read(
+        &mut self,
+        idle: bool,
+        now: Instant,
+    ) -> (Result<usize, mavlink_io::LinkError>, bool) {
+        let mut frames = std::mem::take(&mut self.hil_frames);
+        let mut take = |_from, header, msg| frames.push((header, msg));
+        let paced = idle || self.paced_until.is_some_and(|t| now < t);
+        let until_heartbeat = self.next_heartbeat.saturating_duration_since(now);
+        let mut gcs_spoke = false;
+        let result = match self.hil.as_udp() {
+            Some(hil) if paced => {
+                let sockets = std::iter::once(hil).chain(self.gcs.sockets());
+                mavlink_io::UdpLink::wait_any(sockets, IDLE_WAIT.min(until_heartbeat)).and_then(
+                    |ready| {
+                        gcs_spoke = ready > 1;
+                        match ready & 1 {
+                            0 => Ok(0),
+                            _ => self.hil.poll_one(Duration::ZERO, &mut take),
+                        }
+                    },
+                )
+            }
+            _ => {
+                let wait = if idle { IDLE_HIL_WAIT } else { HIL_WAIT };
+                self.hil.poll_one(wait.min(until_heartbeat), &mut take)
+            }
+        };
+        self.hil_frames = frames;
+        (result, gcs_spoke)
     }
 
     fn on_hil(&mut self, header: MavHeader, msg: Message, now: Instant) {
@@ -303,6 +353,13 @@ impl Server {
                 if let Some(e) = frame.esc {
                     self.vehicle.on_esc(&e);
                 }
+                if self.last_frame_at.is_some_and(|t| now - t >= BACK_TO_BACK) {
+                    if self.last_gap_at.is_some_and(|t| now - t < PACED_GAPS) {
+                        self.paced_until = Some(now + PACED_GAPS);
+                    }
+                    self.last_gap_at = Some(now);
+                }
+                self.last_frame_at = Some(now);
                 let wall_us = self.wall_us_at(now);
                 crate::diagnostics::set_sim_time_us(time_us);
                 let out = self.vehicle.step(&frame.input, wall_us);

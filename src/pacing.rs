@@ -3,19 +3,20 @@
 //! Paced one by one, every frame at real time wakes the plant and then the autopilot on its
 //! own 4 ms boundary, each with cold caches for one small datagram: `perf` puts most of a
 //! vehicle's real-time CPU in those wake-ups, not in the physics or the control. So frames go
-//! in bursts: the plant waits for the due time of a burst's first frame, then runs every
-//! frame due within [`BURST`] of it in lockstep at once, as at `--speed max`, and the
-//! autopilot's telemetry of the burst shares its wake-ups. No frame is late for it (its
-//! wall-clock lag is only what the scheduler adds); a frame is at most `BURST` less one
-//! frame period early. What each frame computes is unchanged: only when it is computed moves.
+//! in bursts: a burst holds the frames due within [`BURST`] of its first, and goes when the
+//! middle of that span is due, every frame in lockstep at once as at `--speed max`; the
+//! autopilot's telemetry of the burst shares its wake-ups. A frame is thus at most half a
+//! burst late (its first) or early (its last, less one frame period), plus what the
+//! scheduler adds. What each frame computes is unchanged: only when it is computed moves.
 //!
 //! The lag of every paced frame — when it went out less when it was due, never below zero —
 //! is kept in a histogram for the plant to report.
 
 use std::time::{Duration, Instant};
 
-/// Frames due within this much wall time of a burst's first go out with it.
-pub const BURST: Duration = Duration::from_millis(16);
+/// Frames due within this much wall time of a burst's first go out with it: frames stay
+/// within 16 ms of the wall clock, inside the 20 ms a frame may lag.
+pub const BURST: Duration = Duration::from_millis(32);
 /// The lag histogram's bin width, µs, and its range (longer lags count in the last bin).
 const LAG_BIN_US: u64 = 100;
 const LAG_BINS: usize = 2000;
@@ -59,14 +60,17 @@ impl Pace {
         Some(wall + Duration::from_secs_f64(ahead_us as f64 * 1e-6 / factor))
     }
 
-    /// How long the frame stamped `time_us` must wait: zero inside the current burst (with
-    /// `bursts`), else until it is due.
+    /// How long the frame stamped `time_us` must wait: with `bursts`, zero inside the
+    /// current burst, else until half a burst after it is due (it starts the next); without,
+    /// until it is due.
     pub fn wait(&self, time_us: u64, factor: f64, bursts: bool, now: Instant) -> Duration {
         if bursts && time_us <= self.burst_end_us {
             return Duration::ZERO;
         }
-        self.due(time_us, factor)
-            .map_or(Duration::ZERO, |due| due.saturating_duration_since(now))
+        let hold = if bursts { BURST / 2 } else { Duration::ZERO };
+        self.due(time_us, factor).map_or(Duration::ZERO, |due| {
+            (due + hold).saturating_duration_since(now)
+        })
     }
 
     /// The frame stamped `time_us` goes out at `now`: its lag is counted, and outside the
@@ -163,22 +167,29 @@ mod tests {
     }
 
     #[test]
-    fn frames_go_four_at_a_time_at_real_time_and_none_late() {
+    fn frames_go_eight_at_a_time_at_real_time_within_16_ms_of_the_wall_clock() {
         let t0 = Instant::now();
         let mut pace = Pace::default();
         pace.restart(t0, 0);
         let sent = run(&mut pace, 40, t0);
-        // Bursts of 16 ms at 250 Hz: frames 1..4 at 4 ms, 5..8 at 20 ms, ...
+        // Bursts of 32 ms at 250 Hz, each when its middle is due: frames 1..8 (due 4..32 ms)
+        // at 20 ms, 9..16 at 52 ms, ...
         for (k, at) in sent.iter().enumerate() {
-            let burst = k as u64 / 4;
-            let expected = t0 + Duration::from_micros(4000 + burst * 16_000);
+            let burst = k as u64 / 8;
+            let expected = t0 + Duration::from_micros(20_000 + burst * 32_000);
             assert_eq!(*at, expected, "frame {}", k + 1);
         }
         assert_eq!(pace.lags().count(), 40);
-        assert_eq!(pace.lags().max(), Duration::ZERO);
-        // Simulated time keeps the wall's pace over the run: the 40th frame is 12 ms early.
+        // A burst's first frame is the latest, half a burst; its last the earliest.
+        assert_eq!(pace.lags().max(), Duration::from_millis(16));
         let last_due = t0 + Duration::from_micros(40 * PERIOD_US);
         assert_eq!(last_due - sent[39], Duration::from_millis(12));
+        // Over the run, simulated time keeps the wall's pace.
+        for (k, at) in sent.iter().enumerate() {
+            let due = t0 + Duration::from_micros((k as u64 + 1) * PERIOD_US);
+            let off = if *at > due { *at - due } else { due - *at };
+            assert!(off <= Duration::from_millis(16), "frame {}: {off:?}", k + 1);
+        }
     }
 
     #[test]
@@ -231,14 +242,14 @@ mod tests {
         pace.restart(t0, 0);
         let mut now = t0;
         let mut first_wait = Vec::new();
-        for k in 1..=16 {
+        for k in 1..=32 {
             let wait = pace.wait(k * PERIOD_US, 2.0, true, now);
             first_wait.push(!wait.is_zero());
             now += wait;
             pace.on_publish(k * PERIOD_US, PERIOD_US, 2.0, now);
         }
-        // 16 ms of wall at 2 × is 32 ms simulated: eight frames a burst.
-        let starts: Vec<usize> = (0..16).filter(|&k| first_wait[k]).collect();
-        assert_eq!(starts, vec![0, 8]);
+        // 32 ms of wall at 2 × is 64 ms simulated: sixteen frames a burst.
+        let starts: Vec<usize> = (0..32).filter(|&k| first_wait[k]).collect();
+        assert_eq!(starts, vec![0, 16]);
     }
 }

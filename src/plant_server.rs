@@ -127,18 +127,23 @@ impl Server {
             if crate::signals::window_started() {
                 self.pace.clear_lags();
             }
-            let timeout = match (self.partner, self.lockstep.latest()) {
-                (Some(_), None) => Duration::ZERO,
+            // A pacing wait is on the wall clock and ends on time; a wait for the answer
+            // ends when it comes (one system call a frame).
+            let (timeout, paced) = match (self.partner, self.lockstep.latest()) {
+                (Some(_), None) => (Duration::ZERO, false),
                 (Some(_), Some(_)) if self.lockstep.can_advance() || self.free_running => {
-                    self.pace_wait()
+                    (self.pace_wait(), true)
                 }
-                (Some(_), Some(_)) => RESEND_AFTER,
-                (None, _) => Duration::from_millis(100),
+                (Some(_), Some(_)) => (RESEND_AFTER, false),
+                (None, _) => (Duration::from_millis(100), false),
             };
             let mut pending = std::mem::take(&mut self.pending);
-            let polled = self.link.poll_one(timeout, &mut |from, header, msg| {
-                pending.push((from, header, msg))
-            });
+            let mut take = |from, header, msg| pending.push((from, header, msg));
+            let polled = if paced {
+                self.link.poll_one_on_time(timeout, &mut take)
+            } else {
+                self.link.poll_one(timeout, &mut take)
+            };
             if let Err(e) = polled {
                 // Nothing on the wire may stop the plant: report once and keep serving.
                 if !self.said_link_error {

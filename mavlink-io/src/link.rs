@@ -58,6 +58,28 @@ impl Link {
         }
     }
 
+    /// Like [`poll_one`](Self::poll_one), but UDP ends the wait on time (see
+    /// [`UdpLink::poll_one_on_time`]); TCP waits as `poll` does.
+    pub fn poll_one_on_time(
+        &mut self,
+        timeout: Duration,
+        out: &mut impl FnMut(SocketAddr, MavHeader, Message),
+    ) -> Result<usize, LinkError> {
+        match self {
+            Link::Udp(l) => l.poll_one_on_time(timeout, out),
+            Link::TcpServer(l) => l.poll(timeout, out),
+            Link::TcpClient(l) => l.poll(timeout, out),
+        }
+    }
+
+    /// The UDP link this is, if it is one.
+    pub fn as_udp(&self) -> Option<&UdpLink> {
+        match self {
+            Link::Udp(l) => Some(l),
+            _ => None,
+        }
+    }
+
     /// One frame with its source, waiting up to `timeout`.
     pub fn recv(&mut self, timeout: Duration) -> Result<Option<Received>, LinkError> {
         each!(self, l => l.recv(timeout))

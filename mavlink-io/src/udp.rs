@@ -11,6 +11,7 @@ mod raw;
 
 use std::io;
 use std::net::{SocketAddr, UdpSocket};
+use std::os::fd::AsRawFd;
 use std::time::Duration;
 
 use mavlink::MavHeader;
@@ -160,13 +161,70 @@ impl UdpLink {
         timeout: Duration,
         out: &mut impl FnMut(SocketAddr, MavHeader, Message),
     ) -> Result<usize, LinkError> {
+        self.read_one(timeout, false, out)
+    }
+
+    /// Like [`poll_one`](Self::poll_one), but a wait ends when `timeout` is over, to the
+    /// clock's precision rather than the socket timeout's ticks (see [`raw::wait_readable`]):
+    /// for a wait on the wall clock (pacing frames), not for the next datagram of a lockstep,
+    /// where the extra system call a wait would be paid on every frame.
+    pub fn poll_one_on_time(
+        &mut self,
+        timeout: Duration,
+        out: &mut impl FnMut(SocketAddr, MavHeader, Message),
+    ) -> Result<usize, LinkError> {
+        self.read_one(timeout, true, out)
+    }
+
+    /// What is queued, else one datagram within `timeout`: waiting in `ppoll` when
+    /// `on_time`, else in the read under the socket's time-out.
+    fn read_one(
+        &mut self,
+        timeout: Duration,
+        on_time: bool,
+        out: &mut impl FnMut(SocketAddr, MavHeader, Message),
+    ) -> Result<usize, LinkError> {
         let queued = self.wire.flush_queue(out);
         if queued > 0 {
             return Ok(queued);
         }
-        let frames = self.recv_datagram(timeout, out)?.unwrap_or(0);
+        let mut wait = timeout;
+        if on_time && !wait.is_zero() {
+            if raw::wait_readable(&[self.socket.as_raw_fd()], wait)? == 0 {
+                return Ok(0);
+            }
+            wait = Duration::ZERO;
+        }
+        let frames = self.recv_datagram(wait, out)?.unwrap_or(0);
         self.send_refusals();
         Ok(frames)
+    }
+
+    /// Waits up to `timeout` until any of `links` has something to read, to the clock's
+    /// precision (see [`raw::wait_readable`]), in one system call however many there are (at
+    /// most 8): how a process serving several ports sleeps until one of them speaks. Returns
+    /// which, bit `i` for `links[i]`; 0 when none did in time. A link with frames already
+    /// queued counts at once.
+    pub fn wait_any<'a>(
+        links: impl IntoIterator<Item = &'a UdpLink>,
+        timeout: Duration,
+    ) -> Result<u64, LinkError> {
+        let mut fds = [-1; raw::MAX_WAIT_SOCKETS + 1];
+        let mut n = 0;
+        let mut queued = 0;
+        for (i, l) in links.into_iter().enumerate() {
+            if i > raw::MAX_WAIT_SOCKETS {
+                break;
+            }
+            fds[i] = l.socket.as_raw_fd();
+            queued |= u64::from(!l.wire.queue.is_empty()) << i;
+            n = i + 1;
+        }
+        if queued != 0 {
+            return Ok(queued);
+        }
+        // One more than a wait takes, when there are: refused there, not cut short here.
+        Ok(raw::wait_readable(&fds[..n], timeout)?)
     }
 
     /// Sends `msg` to the partner, or before one has written, to the configured remote.

@@ -144,6 +144,56 @@ fn poll_respects_its_timeout() {
 }
 
 #[test]
+fn a_wait_on_time_ends_on_time_not_on_a_scheduler_tick() {
+    // A read's SO_RCVTIMEO counts ticks: at 250 Hz a 2 ms wait takes 8 ms. ppoll keeps to
+    // the clock, so of five 2 ms waits the middle one ends well before a tick's rounding.
+    let (mut l, _) = link(1);
+    let mut waits: Vec<Duration> = (0..5)
+        .map(|_| {
+            let t0 = Instant::now();
+            let got = l.poll_one_on_time(Duration::from_millis(2), &mut |_, _, _| {});
+            assert_eq!(got.unwrap(), 0);
+            t0.elapsed()
+        })
+        .collect();
+    waits.sort();
+    assert!(waits[0] >= Duration::from_millis(2), "{waits:?}");
+    assert!(waits[2] < Duration::from_millis(6), "{waits:?}");
+    // What comes within the wait is read at once.
+    let (mut peer, _) = link(2);
+    peer.send_to(l.local_addr().unwrap(), &hil_sensor(4000, 0))
+        .unwrap();
+    let mut frames = Vec::new();
+    let n = l
+        .poll_one_on_time(WAIT, &mut |_, _, m| frames.push(m))
+        .unwrap();
+    assert_eq!((n, frames), (1, vec![hil_sensor(4000, 0)]));
+}
+
+#[test]
+fn a_wait_on_several_links_says_which_spoke() {
+    let (a, _) = link(1);
+    let (mut b, _) = link(2);
+    let (mut peer, _) = link(3);
+    // Nothing comes: the wait ends after its time-out with no link named.
+    let t0 = Instant::now();
+    assert_eq!(
+        UdpLink::wait_any([&a, &b], Duration::from_millis(20)).unwrap(),
+        0
+    );
+    assert!(t0.elapsed() >= Duration::from_millis(20));
+    // A datagram to the second link: bit 1, and it is there to read.
+    peer.send_to(b.local_addr().unwrap(), &hil_sensor(8000, 0))
+        .unwrap();
+    assert_eq!(UdpLink::wait_any([&a, &b], WAIT).unwrap(), 0b10);
+    let (_, _, m) = b.recv(Duration::ZERO).unwrap().expect("the frame");
+    assert_eq!(m, hil_sensor(8000, 0));
+    // More links than one wait takes: an error, not a wait on some of them.
+    let many: Vec<UdpLink> = (0..9).map(|i| link(10 + i).0).collect();
+    assert!(UdpLink::wait_any(&many, Duration::ZERO).is_err());
+}
+
+#[test]
 fn unknown_command_gets_unsupported_ack_to_its_sender() {
     let (mut vehicle, addr) = link(1);
     let raw = UdpSocket::bind("127.0.0.1:0").unwrap();

@@ -117,6 +117,11 @@ impl GcsLink {
         }
     }
 
+    /// The link's socket (to wait on it with others).
+    pub fn socket(&self) -> &UdpLink {
+        &self.link
+    }
+
     /// Hands every datagram of this link to `tap` too (a `.tlog` recorder).
     pub fn set_tap(&mut self, tap: Option<Box<dyn mavlink_io::Tap>>) {
         self.link.set_tap(tap);

@@ -103,6 +103,11 @@ impl Gcs {
         effects
     }
 
+    /// Every link's socket, for a wait on all of them at once.
+    pub fn sockets(&self) -> impl Iterator<Item = &mavlink_io::UdpLink> {
+        self.links.iter().map(|l| l.socket())
+    }
+
     /// After every stepped frame: the telemetry due and the navigator's events on every
     /// link.
     pub fn after_frame(&mut self, status: &VehicleStatus, events: &[NavEvent], now: WallTime) {

@@ -5,7 +5,8 @@
 use std::io;
 use std::mem;
 use std::net::{Ipv4Addr, Ipv6Addr, SocketAddr, SocketAddrV4, SocketAddrV6, UdpSocket};
-use std::os::fd::AsRawFd;
+use std::os::fd::{AsRawFd, RawFd};
+use std::time::Duration;
 
 /// Receives one datagram into `buf`; with `dontwait`, fails with `WouldBlock` at once when
 /// none is waiting, else blocks up to the socket's `SO_RCVTIMEO`. On a socket `connected`
@@ -47,6 +48,62 @@ pub(super) fn recv_from(
     };
     // Without MSG_TRUNC the count never exceeds the buffer; clamp anyway, it is cheap.
     Ok((n.min(buf.len()), from))
+}
+
+/// Sockets one [`wait_readable`] watches at most.
+pub(super) const MAX_WAIT_SOCKETS: usize = 8;
+
+/// Waits up to `timeout` until any of `sockets` has a datagram to read, with the clock's
+/// precision: `ppoll` sleeps on a high-resolution timer, where a read's `SO_RCVTIMEO` counts
+/// scheduler ticks and rounds a short wait up to two of them (8 ms at 250 Hz). Returns which
+/// are readable, bit `i` for `sockets[i]` (their fds); 0 when none became readable in time (or a signal
+/// woke the wait: the caller's loop looks again).
+pub(super) fn wait_readable(sockets: &[RawFd], timeout: Duration) -> io::Result<u64> {
+    if sockets.len() > MAX_WAIT_SOCKETS {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!("at most {MAX_WAIT_SOCKETS} sockets in one wait"),
+        ));
+    }
+    let mut fds = [libc::pollfd {
+        fd: -1,
+        events: libc::POLLIN,
+        revents: 0,
+    }; MAX_WAIT_SOCKETS];
+    for (fd, &socket) in fds.iter_mut().zip(sockets) {
+        fd.fd = socket;
+    }
+    let ts = libc::timespec {
+        tv_sec: libc::time_t::try_from(timeout.as_secs()).unwrap_or(libc::time_t::MAX),
+        // Below 10⁹: fits any `c_long`.
+        tv_nsec: timeout.subsec_nanos() as libc::c_long,
+    };
+    // SAFETY: `fds` holds `sockets.len()` initialised pollfds (read and written by the call)
+    // and `ts` is only read; a null signal mask leaves the mask as it is. A closed fd would
+    // only be reported as such (POLLNVAL), never written through.
+    let ret = unsafe {
+        libc::ppoll(
+            fds.as_mut_ptr(),
+            sockets.len() as libc::nfds_t,
+            &raw const ts,
+            std::ptr::null(),
+        )
+    };
+    if ret < 0 {
+        let err = io::Error::last_os_error();
+        return if err.kind() == io::ErrorKind::Interrupted {
+            Ok(0)
+        } else {
+            Err(err)
+        };
+    }
+    // Readable, or an error pending on the socket (the next read reports it).
+    let ready = libc::POLLIN | libc::POLLERR | libc::POLLHUP;
+    Ok(fds[..sockets.len()]
+        .iter()
+        .enumerate()
+        .filter(|(_, fd)| fd.revents & ready != 0)
+        .fold(0, |bits, (i, _)| bits | 1 << i))
 }
 
 /// Sends one datagram without ever blocking (a full send buffer is `WouldBlock`): to `to`,
