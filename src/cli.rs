@@ -240,6 +240,12 @@ pub struct FlyArgs {
     /// Instance of the two-process SITL (its ports per SPEC §2).
     #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=199))]
     pub instance: u16,
+    /// Simulated second to arm at (or once the vehicle is ready, if later): a flight over
+    /// two processes arms when its client hears that time, a little later at `--speed max`;
+    /// an in-process flight given that time flies the same sensor noise.
+    #[arg(long = "arm-at", value_name = "S", default_value_t = crate::fly::ARM_AT_S,
+          value_parser = parse_arm_at)]
+    pub arm_at_s: f64,
     /// Write the flight's ULog (and, over MAVLink, the links' `.tlog`s) into DIR, as
     /// `sitl --log` does.
     #[arg(long, value_name = "DIR")]
@@ -862,6 +868,15 @@ fn parse_time_limit(s: &str) -> Result<f64, String> {
         Ok(v) if v > 0.0 && v <= 86_400.0 => Ok(v),
         _ => Err(format!(
             "{s:?}: the time limit is a number of simulated seconds in 0 < s ≤ 86400"
+        )),
+    }
+}
+
+fn parse_arm_at(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if (0.0..=86_400.0).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "{s:?}: the arming time is a number of simulated seconds in 0 ≤ s ≤ 86400"
         )),
     }
 }

@@ -27,8 +27,8 @@ pub const EXIT_NOT_COMPLETED: i32 = 1;
 pub const EXIT_BAD_INPUT: i32 = 2;
 pub const EXIT_NO_SITL: i32 = 3;
 
-/// Both flights arm at this simulated time (or once the vehicle is ready, if later), so a
-/// seed flies the same sensor noise in process and over MAVLink, s.
+/// Both flights arm at this simulated time by default (or once the vehicle is ready, if
+/// later), so a seed flies the same sensor noise in process and over MAVLink, s.
 pub const ARM_AT_S: f64 = 5.0;
 
 /// Everything a flight needs, from the command line and the plan.
@@ -43,6 +43,8 @@ pub struct Flight {
     pub planned: Vec<PlannedPoint>,
     pub seed: u64,
     pub time_limit_s: f64,
+    /// `--arm-at S`.
+    pub arm_at_s: f64,
     /// `--log DIR`.
     pub log: Option<std::path::PathBuf>,
     pub instance: u16,
@@ -111,6 +113,7 @@ pub fn prepare(args: &FlyArgs, mut plan: Plan) -> Result<Flight, String> {
         planned,
         seed: args.seed,
         time_limit_s: args.time_limit_s.unwrap_or(needed_s),
+        arm_at_s: args.arm_at_s,
         log: args.log.clone(),
         instance: args.instance,
         controller: args.controller.clone(),

@@ -1,7 +1,7 @@
 //! `quadsitl fly` as a user's CI runs it: the real executable, its exit codes, its JSON
-//! report. Each example plan flies in process and over the two processes, and the two give
-//! the same verdict, the items in the same order and path distances within 10 % of each
-//! other. The instances (180..) are this file's own.
+//! report. Each example plan flies over the two processes and in process, armed when the
+//! first was (`--arm-at`), and the two give the same verdict, the items in the same order and
+//! path distances within 10 % of each other. The instances (180..) are this file's own.
 
 mod common;
 
@@ -46,14 +46,35 @@ fn path_m(r: &Value, what: &str) -> f64 {
     r["path_error"][what].as_f64().expect("path figures")
 }
 
+/// The simulated time the vehicle said "Armed".
+fn armed_s(r: &Value) -> f64 {
+    r["messages"]
+        .as_array()
+        .expect("messages")
+        .iter()
+        .find(|m| m["text"] == "Armed")
+        .and_then(|m| m["t_s"].as_f64())
+        .expect("an Armed message")
+}
+
 #[test]
 fn every_example_completes_the_same_way_in_process_and_over_two_processes() {
     for (k, name) in EXAMPLES.iter().enumerate() {
         let file = format!("missions/examples/{name}.plan");
-        let (code_in, inp, err_in) = fly(&[&file, "--in-process"]);
         let instance = (180 + k).to_string();
         let (code_two, two, err_two) = fly(&[&file, "--instance", &instance]);
-        let (inp, two) = (inp.expect(&err_in), two.expect(&err_two));
+        let two = two.expect(&err_two);
+        // Over MAVLink at `--speed max` the vehicle arms when its client hears the time, a
+        // round trip late, longer on a loaded machine: the flight in process arms then too,
+        // so both fly the same sensor noise.
+        let arm_at = format!("{:.3}", armed_s(&two));
+        let (code_in, inp, err_in) = fly(&[&file, "--in-process", "--arm-at", &arm_at]);
+        let inp = inp.expect(&err_in);
+        let (armed_in, armed_two) = (armed_s(&inp), armed_s(&two));
+        assert!(
+            (armed_in - armed_two).abs() <= 0.1,
+            "{name}: armed at {armed_in:.3} s in process, {armed_two:.3} s over two processes"
+        );
         println!(
             "{name}: in process {} items, {:.2} m at most, {:.2} m RMS, {:.1} s simulated in \
              {:.3} s; two processes {} items, {:.2} m, {:.2} m RMS, {:.1} s in {:.3} s",
@@ -232,6 +253,10 @@ fn bad_files_and_arguments_are_exit_2_with_a_located_line() {
             "time limit",
         ),
         (
+            vec!["missions/examples/square.plan", "--arm-at=-1"],
+            "arming time",
+        ),
+        (
             vec![
                 "missions/examples/square.plan",
                 "--fault",
@@ -275,7 +300,7 @@ fn the_readme_fly_lines_run_as_written() {
         // The flight-log section's line runs with its `plot` line (test_flight_logs.py).
         .filter(|l| !l.contains("--log"))
         .collect();
-    assert_eq!(lines.len(), 3, "{lines:?}");
+    assert_eq!(lines.len(), 4, "{lines:?}");
     for line in lines {
         let command = line.split(['>', ';']).next().unwrap();
         let args: Vec<&str> = command.split_whitespace().skip(2).collect();
@@ -286,6 +311,14 @@ fn the_readme_fly_lines_run_as_written() {
             err.lines().last().unwrap_or("")
         );
         assert_eq!(code, want, "{line}: {err}");
-        assert!(report.is_some(), "{line}: a report");
+        let report = report.unwrap_or_else(|| panic!("{line}: a report"));
+        if let Some(at) = args.iter().position(|a| *a == "--arm-at") {
+            let asked: f64 = args[at + 1].parse().expect("a time");
+            let armed = armed_s(&report);
+            assert!(
+                (asked..asked + 0.1).contains(&armed),
+                "{line}: armed at {armed} s"
+            );
+        }
     }
 }

@@ -105,7 +105,7 @@ pub fn fly(flight: &Flight, plant: Plant, frame_period_us: u64) -> Report {
         rec.armed(t_s, v.armed());
         let now_us = (t_s * 1e6) as u64;
         match phase {
-            Phase::WaitReady if t_s >= super::ARM_AT_S && v.status().health.prearm => {
+            Phase::WaitReady if t_s >= flight.arm_at_s && v.status().health.prearm => {
                 phase = Phase::Arm
             }
             Phase::WaitReady => {}

@@ -213,7 +213,7 @@ fn follow(
                 };
             }
             Phase::Refused { ref why, until } if now >= until => break Some(why.clone()),
-            Phase::WaitArmTime if sim_s >= super::ARM_AT_S => phase = Phase::Arm,
+            Phase::WaitArmTime if sim_s >= flight.arm_at_s => phase = Phase::Arm,
             Phase::Arm | Phase::Start => {
                 let (cmd, params, next) = if phase == Phase::Arm {
                     let mut p = [0.0; 7];

@@ -25,6 +25,7 @@ pub fn fly(run: &TrialRun, file: &Path) -> Result<TrialOutcome, String> {
         faults: setup.faults.clone(),
         seed: run.trial.seed,
         time_limit_s: setup.duration_s,
+        arm_at_s: crate::fly::ARM_AT_S,
         instance: 0,
         log: run.log_dir.map(Path::to_path_buf),
         view: None,
