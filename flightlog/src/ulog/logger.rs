@@ -175,6 +175,7 @@ impl Logger {
     }
 
     /// Encodes one message into the batch; hands the batch over once it is full.
+    #[inline]
     fn push(&mut self, time_us: u64, ty: u8, parts: &[&[u8]]) -> Result<(), Error> {
         if self.tx.is_none() {
             return Err(Error::LoggerStopped);

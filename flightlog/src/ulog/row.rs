@@ -15,8 +15,11 @@ pub struct Row {
     buf: [u8; ROW_BYTES],
 }
 
+// Every method is `#[inline]`: the rows are filled in other crates, field by field, where a
+// call per field (and a copy of a length it cannot see) cost more than the field itself.
 impl Row {
     /// A row starting with its `uint64_t timestamp` field.
+    #[inline]
     pub fn new(timestamp_us: u64) -> Row {
         let mut row = Row {
             len: 0,
@@ -27,6 +30,7 @@ impl Row {
         row
     }
 
+    #[inline]
     fn push_bytes(&mut self, bytes: &[u8]) -> &mut Row {
         match self.buf.get_mut(self.len..self.len + bytes.len()) {
             Some(dst) => {
@@ -39,50 +43,62 @@ impl Row {
     }
 
     /// Appends a `uint8_t`.
+    #[inline]
     pub fn push_u8(&mut self, v: u8) -> &mut Row {
         self.push_bytes(&[v])
     }
     /// Appends an `int8_t`.
+    #[inline]
     pub fn push_i8(&mut self, v: i8) -> &mut Row {
         self.push_bytes(&v.to_le_bytes())
     }
     /// Appends a `uint16_t`.
+    #[inline]
     pub fn push_u16(&mut self, v: u16) -> &mut Row {
         self.push_bytes(&v.to_le_bytes())
     }
     /// Appends an `int16_t`.
+    #[inline]
     pub fn push_i16(&mut self, v: i16) -> &mut Row {
         self.push_bytes(&v.to_le_bytes())
     }
     /// Appends a `uint32_t`.
+    #[inline]
     pub fn push_u32(&mut self, v: u32) -> &mut Row {
         self.push_bytes(&v.to_le_bytes())
     }
     /// Appends an `int32_t`.
+    #[inline]
     pub fn push_i32(&mut self, v: i32) -> &mut Row {
         self.push_bytes(&v.to_le_bytes())
     }
     /// Appends a `uint64_t`.
+    #[inline]
     pub fn push_u64(&mut self, v: u64) -> &mut Row {
         self.push_bytes(&v.to_le_bytes())
     }
     /// Appends an `int64_t`.
+    #[inline]
     pub fn push_i64(&mut self, v: i64) -> &mut Row {
         self.push_bytes(&v.to_le_bytes())
     }
     /// Appends a `float`.
+    #[inline]
     pub fn push_f32(&mut self, v: f32) -> &mut Row {
         self.push_bytes(&v.to_le_bytes())
     }
     /// Appends a `double`.
+    #[inline]
     pub fn push_f64(&mut self, v: f64) -> &mut Row {
         self.push_bytes(&v.to_le_bytes())
     }
     /// Appends a `bool` (one byte, 0 or 1).
+    #[inline]
     pub fn push_bool(&mut self, v: bool) -> &mut Row {
         self.push_u8(u8::from(v))
     }
     /// Appends a `float[n]` array.
+    #[inline]
     pub fn push_f32s(&mut self, vs: &[f32]) -> &mut Row {
         for &v in vs {
             self.push_f32(v);
@@ -90,6 +106,7 @@ impl Row {
         self
     }
     /// Appends a `char[n]` field: `text` cut or zero-padded to `n` bytes.
+    #[inline]
     pub fn push_chars(&mut self, text: &str, n: usize) -> &mut Row {
         for i in 0..n {
             self.push_u8(text.as_bytes().get(i).copied().unwrap_or(0));
@@ -98,31 +115,37 @@ impl Row {
     }
 
     /// The packed bytes so far.
+    #[inline]
     pub fn as_bytes(&self) -> &[u8] {
         &self.buf[..self.len]
     }
 
     /// Bytes pushed so far.
+    #[inline]
     pub fn len(&self) -> usize {
         self.len
     }
 
     /// Whether nothing was pushed (never true: a row starts with its timestamp).
+    #[inline]
     pub fn is_empty(&self) -> bool {
         self.len == 0
     }
 
     /// Whether a push did not fit.
+    #[inline]
     pub fn overflowed(&self) -> bool {
         self.overflowed
     }
 
     /// Whether the row is exactly a `row_bytes` format's row (and nothing overflowed).
+    #[inline]
     pub fn fits(&self, row_bytes: usize) -> bool {
         !self.overflowed && self.len == row_bytes
     }
 
     /// The timestamp the row was made with.
+    #[inline]
     pub fn timestamp_us(&self) -> u64 {
         let mut b = [0; 8];
         b.copy_from_slice(&self.buf[..8]);

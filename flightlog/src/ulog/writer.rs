@@ -217,9 +217,11 @@ impl<W: Write> Writer<W> {
 }
 
 /// Appends one message (`u16 size`, `u8 type`, the parts) to `buf`.
+#[inline]
 pub(crate) fn encode_message(buf: &mut Vec<u8>, ty: u8, parts: &[&[u8]]) -> Result<(), Error> {
     let size: usize = parts.iter().map(|p| p.len()).sum();
     let size16 = u16::try_from(size).map_err(|_| Error::TooLong(size))?;
+    buf.reserve(MSG_HEADER_BYTES + size);
     let start = buf.len();
     buf.extend_from_slice(&size16.to_le_bytes());
     buf.push(ty);
