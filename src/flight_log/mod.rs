@@ -408,10 +408,13 @@ impl FrameSink for FlightLog {
         let input = frame.input;
         let time_us = input.imu.time_us;
         // Most frames have nothing due: they cost a comparison, not a copy of the estimate.
-        // (A new home or mission is looked for with the vehicle's periodic topics.)
-        let sensed = input.gps.is_some() || frame.esc.is_some();
+        // (A new home or mission is looked for with the vehicle's periodic topics; the
+        // diagnostics, each dated when it was said, are drained with the next frame that
+        // writes rows, at most a sensor_combined interval later.)
+        // (An ESC report's row is due by `next_due_us` like any rated topic's; a GPS fix is
+        // logged whenever it comes.)
+        let sensed = input.gps.is_some();
         if time_us < self.next_due_us && !sensed && !self.origin_pending(frame) {
-            self.drain_events();
             return;
         }
         let estimate = frame.core.estimate();
@@ -488,11 +491,14 @@ impl FrameSink for FlightLog {
         if let Some(v) = frame.vehicle {
             self.vehicle_topics(time_us, v);
         }
+        // The next frame with a row due: the truth's topics are due when the truth comes,
+        // not with a frame, and an event's (interval 0) when it happens.
         self.next_due_us = self
             .topics
             .iter()
-            .filter(|s| s.interval_us > 0)
-            .map(|s| s.next_us)
+            .zip(topics::TOPICS)
+            .filter(|(s, (t, _))| s.interval_us > 0 && !t.from_truth())
+            .map(|(s, _)| s.next_us)
             .min()
             .unwrap_or(0);
         self.drain_events();

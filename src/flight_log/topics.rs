@@ -47,6 +47,16 @@ pub enum Topic {
 }
 
 impl Topic {
+    /// Whether the plant's truth brings its rows (when it comes), not the vehicle's frames.
+    pub fn from_truth(self) -> bool {
+        matches!(
+            self,
+            Topic::VehicleLocalPositionGroundtruth
+                | Topic::VehicleAttitudeGroundtruth
+                | Topic::VehicleGlobalPositionGroundtruth
+        )
+    }
+
     /// PX4's uORB name.
     pub fn name(self) -> &'static str {
         match self {
@@ -97,7 +107,7 @@ pub const TOPICS: &[(Topic, u64)] = &[
     (Topic::VehicleLandDetected, 200_000),
     (Topic::EstimatorStatus, 200_000),
     (Topic::EscStatus, 50_000),
-    (Topic::HomePosition, 1_000_000),
+    (Topic::HomePosition, 0),
     (Topic::NavigatorMissionItem, 0),
     (Topic::MissionResult, 0),
     (Topic::VehicleLocalPositionGroundtruth, 20_000),
