@@ -863,22 +863,23 @@ fn parse_hold_s(s: &str) -> Result<f64, String> {
     }
 }
 
-fn parse_time_limit(s: &str) -> Result<f64, String> {
+/// Simulated seconds up to a day: above zero (`zero_allowed` false) or from zero.
+fn parse_sim_seconds(s: &str, what: &str, zero_allowed: bool) -> Result<f64, String> {
     match s.trim().parse::<f64>() {
-        Ok(v) if v > 0.0 && v <= 86_400.0 => Ok(v),
+        Ok(v) if (v > 0.0 || (zero_allowed && v == 0.0)) && v <= 86_400.0 => Ok(v),
         _ => Err(format!(
-            "{s:?}: the time limit is a number of simulated seconds in 0 < s ≤ 86400"
+            "{s:?}: the {what} is a number of simulated seconds in 0 {} s ≤ 86400",
+            if zero_allowed { "≤" } else { "<" }
         )),
     }
 }
 
+fn parse_time_limit(s: &str) -> Result<f64, String> {
+    parse_sim_seconds(s, "time limit", false)
+}
+
 fn parse_arm_at(s: &str) -> Result<f64, String> {
-    match s.trim().parse::<f64>() {
-        Ok(v) if (0.0..=86_400.0).contains(&v) => Ok(v),
-        _ => Err(format!(
-            "{s:?}: the arming time is a number of simulated seconds in 0 ≤ s ≤ 86400"
-        )),
-    }
+    parse_sim_seconds(s, "arming time", true)
 }
 
 fn parse_budget(s: &str) -> Result<f64, String> {

@@ -161,11 +161,17 @@ impl UdpLink {
         timeout: Duration,
         out: &mut impl FnMut(SocketAddr, MavHeader, Message),
     ) -> Result<usize, LinkError> {
-        self.read_one(timeout, false, out)
+        let queued = self.wire.flush_queue(out);
+        if queued > 0 {
+            return Ok(queued);
+        }
+        let frames = self.recv_datagram(timeout, out)?.unwrap_or(0);
+        self.send_refusals();
+        Ok(frames)
     }
 
     /// Like [`poll_one`](Self::poll_one), but a wait ends when `timeout` is over, to the
-    /// clock's precision rather than the socket timeout's ticks (see [`raw::wait_readable`]):
+    /// clock's precision rather than the socket timeout's ticks (see [`UdpLink::wait_any`]):
     /// for a wait on the wall clock (pacing frames), not for the next datagram of a lockstep,
     /// where the extra system call a wait would be paid on every frame.
     pub fn poll_one_on_time(
@@ -173,31 +179,10 @@ impl UdpLink {
         timeout: Duration,
         out: &mut impl FnMut(SocketAddr, MavHeader, Message),
     ) -> Result<usize, LinkError> {
-        self.read_one(timeout, true, out)
-    }
-
-    /// What is queued, else one datagram within `timeout`: waiting in `ppoll` when
-    /// `on_time`, else in the read under the socket's time-out.
-    fn read_one(
-        &mut self,
-        timeout: Duration,
-        on_time: bool,
-        out: &mut impl FnMut(SocketAddr, MavHeader, Message),
-    ) -> Result<usize, LinkError> {
-        let queued = self.wire.flush_queue(out);
-        if queued > 0 {
-            return Ok(queued);
+        if !timeout.is_zero() && Self::wait_any([&*self], timeout)? == 0 {
+            return Ok(0);
         }
-        let mut wait = timeout;
-        if on_time && !wait.is_zero() {
-            if raw::wait_readable(&[self.socket.as_raw_fd()], wait)? == 0 {
-                return Ok(0);
-            }
-            wait = Duration::ZERO;
-        }
-        let frames = self.recv_datagram(wait, out)?.unwrap_or(0);
-        self.send_refusals();
-        Ok(frames)
+        self.poll_one(Duration::ZERO, out)
     }
 
     /// Waits up to `timeout` until any of `links` has something to read, to the clock's
@@ -209,21 +194,17 @@ impl UdpLink {
         links: impl IntoIterator<Item = &'a UdpLink>,
         timeout: Duration,
     ) -> Result<u64, LinkError> {
-        let mut fds = [-1; raw::MAX_WAIT_SOCKETS + 1];
-        let mut n = 0;
-        let mut queued = 0;
-        for (i, l) in links.into_iter().enumerate() {
-            if i > raw::MAX_WAIT_SOCKETS {
-                break;
-            }
-            fds[i] = l.socket.as_raw_fd();
-            queued |= u64::from(!l.wire.queue.is_empty()) << i;
-            n = i + 1;
+        let mut fds = [-1; raw::MAX_WAIT_SOCKETS];
+        let (mut n, mut queued) = (0, 0);
+        for l in links {
+            let fd = fds.get_mut(n).ok_or_else(raw::too_many_sockets)?;
+            *fd = l.socket.as_raw_fd();
+            queued |= u64::from(!l.wire.queue.is_empty()) << n;
+            n += 1;
         }
         if queued != 0 {
             return Ok(queued);
         }
-        // One more than a wait takes, when there are: refused there, not cut short here.
         Ok(raw::wait_readable(&fds[..n], timeout)?)
     }
 

@@ -408,11 +408,10 @@ impl FrameSink for FlightLog {
         let input = frame.input;
         let time_us = input.imu.time_us;
         // Most frames have nothing due: they cost a comparison, not a copy of the estimate.
-        // (A new home or mission is looked for with the vehicle's periodic topics; the
-        // diagnostics, each dated when it was said, are drained with the next frame that
-        // writes rows, at most a sensor_combined interval later.)
-        // (An ESC report's row is due by `next_due_us` like any rated topic's; a GPS fix is
-        // logged whenever it comes.)
+        // A GPS fix is logged whenever it comes; an ESC report's row is due by `next_due_us`
+        // like any rated topic's; a new home or mission is looked for with the vehicle's
+        // periodic topics; the diagnostics, each dated when it was said, are drained with
+        // the next frame that writes rows, at most a sensor_combined interval later.
         let sensed = input.gps.is_some();
         if time_us < self.next_due_us && !sensed && !self.origin_pending(frame) {
             return;

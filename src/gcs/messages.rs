@@ -7,7 +7,7 @@
 //! Every field is set explicitly: the generated `Default` of a bitflag field is its first
 //! flag (HEARTBEAT.base_mode would read SAFETY_ARMED), not the empty set.
 
-use airframe::frames::{Euler, Geodetic};
+use airframe::frames::Euler;
 use autopilot::commander::BatteryLevel;
 use autopilot::status::{LandedState, SystemState, VehicleStatus};
 use mavlink_io::Message;
@@ -47,14 +47,10 @@ fn euler(s: &VehicleStatus) -> Euler {
     Euler::from_quaternion(&s.estimate.attitude)
 }
 
-/// The estimated position on the globe, once the estimator has an origin.
-fn global_position(s: &VehicleStatus) -> Option<Geodetic> {
-    s.estimate.global_position()
-}
-
 /// Estimated altitude AMSL: from the origin when there is one, else the baro's.
 fn alt_amsl_m(s: &VehicleStatus) -> Option<f64> {
-    global_position(s)
+    s.estimate
+        .global_position()
         .map(|g| g.alt_amsl_m)
         .or(s.baro_alt_amsl_m)
 }
@@ -197,7 +193,7 @@ pub fn local_position_ned(s: &VehicleStatus) -> Message {
 /// GLOBAL_POSITION_INT: the estimate on the globe (`None` until the estimator has an
 /// origin, as PX4 sends none without a global position); relative_alt above home.
 pub fn global_position_int(s: &VehicleStatus) -> Option<Message> {
-    let g = global_position(s)?;
+    let g = s.estimate.global_position()?;
     let v = s.estimate.vel_ned_mps;
     Some(Message::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
         time_boot_ms: time_boot_ms(s),

@@ -53,6 +53,14 @@ pub(super) fn recv_from(
 /// Sockets one [`wait_readable`] watches at most.
 pub(super) const MAX_WAIT_SOCKETS: usize = 8;
 
+/// The error of a wait asked to watch more than [`MAX_WAIT_SOCKETS`].
+pub(super) fn too_many_sockets() -> io::Error {
+    io::Error::new(
+        io::ErrorKind::InvalidInput,
+        format!("at most {MAX_WAIT_SOCKETS} sockets in one wait"),
+    )
+}
+
 /// Waits up to `timeout` until any of `sockets` has a datagram to read, with the clock's
 /// precision: `ppoll` sleeps on a high-resolution timer, where a read's `SO_RCVTIMEO` counts
 /// scheduler ticks and rounds a short wait up to two of them (8 ms at 250 Hz). Returns which
@@ -60,10 +68,7 @@ pub(super) const MAX_WAIT_SOCKETS: usize = 8;
 /// woke the wait: the caller's loop looks again).
 pub(super) fn wait_readable(sockets: &[RawFd], timeout: Duration) -> io::Result<u64> {
     if sockets.len() > MAX_WAIT_SOCKETS {
-        return Err(io::Error::new(
-            io::ErrorKind::InvalidInput,
-            format!("at most {MAX_WAIT_SOCKETS} sockets in one wait"),
-        ));
+        return Err(too_many_sockets());
     }
     let mut fds = [libc::pollfd {
         fd: -1,
