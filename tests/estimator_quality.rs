@@ -52,7 +52,7 @@ fn hover_errors(sensors: SensorConfig, seed: u64) -> Errors {
         gps.step(&mut sim);
         let t = sim.truth();
         let e = sim.estimate();
-        let (te, ee) = (t.euler, Euler::from_quaternion(&e.attitude));
+        let (te, ee) = (t.euler(), Euler::from_quaternion(&e.attitude));
         rp.push((te.roll_rad - ee.roll_rad).to_degrees());
         rp.push((te.pitch_rad - ee.pitch_rad).to_degrees());
         yaw.push(wrap(te.yaw_rad - ee.yaw_rad).to_degrees());

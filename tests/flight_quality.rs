@@ -349,7 +349,7 @@ fn roll_attitude_step_settles_in_under_0_6_s() {
         let (mut settle, mut worst_est_err) = (0.0, 0.0f64);
         while sim.time_s() - t0 < 1.5 {
             sim.step();
-            let roll = sim.truth().euler.roll_rad;
+            let roll = sim.truth().euler().roll_rad;
             let est_err = Euler::from_quaternion(&sim.estimate().attitude).roll_rad - roll;
             worst_est_err = worst_est_err.max(est_err.abs());
             if ((roll - target) / target).abs() > 0.02 {

@@ -31,7 +31,7 @@ fn sticks_for(sim: &mut Sim, sticks: Sticks, seconds: f64, mut each: impl FnMut(
 }
 
 fn yaw_error_deg(sim: &Sim) -> f64 {
-    let truth = sim.truth().euler.yaw_rad;
+    let truth = sim.truth().euler().yaw_rad;
     let est = Euler::from_quaternion(&sim.estimate().attitude).yaw_rad;
     let d = (est - truth).to_degrees();
     (d + 180.0).rem_euclid(360.0) - 180.0

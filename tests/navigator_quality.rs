@@ -240,7 +240,7 @@ fn fly_square(wind: WindConfig, name: &str) -> Square {
             let mid = (w[0] + w[1]) / 2.0;
             if heading_err[k].is_nan() && (p - mid).xy().norm() < 0.5 {
                 let bearing = (w[1] - w[0]).y.atan2((w[1] - w[0]).x);
-                let yaw = f.sim.truth().euler.yaw_rad;
+                let yaw = f.sim.truth().euler().yaw_rad;
                 heading_err[k] = wrap(yaw - bearing).to_degrees().abs();
             }
         }

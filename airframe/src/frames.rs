@@ -42,6 +42,14 @@ impl Euler {
     }
 }
 
+/// The ZYX yaw of a body-to-NED quaternion, in (−π, π]: [`Euler::from_quaternion`]'s yaw
+/// (to a few ulps) without its roll and pitch, for a heading logged at every sample.
+pub fn yaw_rad(q: &UnitQuaternion<f64>) -> f64 {
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    // R₁₀ and R₀₀ of the rotation matrix; Euler divides both by cos θ > 0 first.
+    (2.0 * (x * y + w * z)).atan2(w * w + x * x - y * y - z * z)
+}
+
 /// A geodetic position on WGS-84: latitude and longitude in degrees, altitude above mean sea
 /// level in metres (the geoid is taken as the ellipsoid; SITL needs no undulation).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -76,12 +84,45 @@ impl Geodetic {
 
     /// The NED offset of `other` from this point: the inverse of [`Geodetic::offset_ned`].
     pub fn ned_to(&self, other: &Geodetic) -> Vector3<f64> {
+        self.tangent_plane().ned_to(other)
+    }
+
+    /// This point's tangent plane, for many [`ned_to`](Self::ned_to)s from it: its radii
+    /// and cosine computed once.
+    pub fn tangent_plane(&self) -> TangentPlane {
         let (rm, rn) = self.radii_m();
-        let lat_rad = self.lat_deg.to_radians();
+        TangentPlane {
+            origin: *self,
+            north_m_per_rad: rm + self.alt_amsl_m,
+            east_m_per_rad: rn + self.alt_amsl_m,
+            cos_lat: self.lat_deg.to_radians().cos(),
+        }
+    }
+}
+
+/// The local tangent plane at a [`Geodetic`] origin (see [`Geodetic::tangent_plane`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TangentPlane {
+    origin: Geodetic,
+    north_m_per_rad: f64,
+    /// Along the prime vertical; times the latitude's cosine, along a parallel.
+    east_m_per_rad: f64,
+    cos_lat: f64,
+}
+
+impl TangentPlane {
+    /// The plane's origin.
+    pub fn origin(&self) -> &Geodetic {
+        &self.origin
+    }
+
+    /// The NED offset of `other` from the origin, as [`Geodetic::ned_to`] gives it.
+    pub fn ned_to(&self, other: &Geodetic) -> Vector3<f64> {
+        let o = &self.origin;
         Vector3::new(
-            (other.lat_deg - self.lat_deg).to_radians() * (rm + self.alt_amsl_m),
-            (other.lon_deg - self.lon_deg).to_radians() * (rn + self.alt_amsl_m) * lat_rad.cos(),
-            self.alt_amsl_m - other.alt_amsl_m,
+            (other.lat_deg - o.lat_deg).to_radians() * self.north_m_per_rad,
+            (other.lon_deg - o.lon_deg).to_radians() * self.east_m_per_rad * self.cos_lat,
+            o.alt_amsl_m - other.alt_amsl_m,
         )
     }
 }
@@ -130,11 +171,26 @@ mod tests {
     }
 
     #[test]
+    fn yaw_alone_is_the_euler_yaw() {
+        for (roll, pitch) in [(0.0, 0.0), (0.3, -0.2), (-2.5, 1.4), (3.0, -1.5)] {
+            for i in -8..=8 {
+                let yaw = f64::from(i) * 0.39;
+                let q = UnitQuaternion::from_euler_angles(roll, pitch, yaw);
+                let want = Euler::from_quaternion(&q).yaw_rad;
+                assert!((yaw_rad(&q) - want).abs() < 1e-12, "{roll} {pitch} {yaw}");
+            }
+        }
+    }
+
+    #[test]
     fn geodetic_round_trip() {
         let ned = Vector3::new(1234.5, -987.25, -30.0);
         let p = DEFAULT_HOME.offset_ned(&ned);
         assert!((p.alt_amsl_m - 518.0).abs() < 1e-12);
         assert!((DEFAULT_HOME.ned_to(&p) - ned).norm() < 1e-9);
+        let plane = DEFAULT_HOME.tangent_plane();
+        assert_eq!(plane.ned_to(&p), DEFAULT_HOME.ned_to(&p));
+        assert_eq!(plane.origin(), &DEFAULT_HOME);
         // One degree of latitude is about 111.2 km here.
         let north = DEFAULT_HOME.offset_ned(&Vector3::new(111_200.0, 0.0, 0.0));
         assert!((north.lat_deg - DEFAULT_HOME.lat_deg - 1.0).abs() < 0.01);

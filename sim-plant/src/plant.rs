@@ -130,7 +130,6 @@ pub struct Touchdown {
 pub struct Truth {
     pub time_us: u64,
     pub state: State,
-    pub euler: Euler,
     pub vel_ned_mps: Vector3<f64>,
     pub accel_ned_mps2: Vector3<f64>,
     pub specific_force_body_mps2: Vector3<f64>,
@@ -138,6 +137,14 @@ pub struct Truth {
     pub battery: BatteryState,
     pub in_contact: bool,
     pub last_touchdown: Option<Touchdown>,
+}
+
+impl Truth {
+    /// The attitude as ZYX Euler angles (worked out on demand: the truth streamed at 50 Hz
+    /// for logs carries the quaternion alone).
+    pub fn euler(&self) -> Euler {
+        Euler::from_quaternion(&self.state.attitude())
+    }
 }
 
 /// Sensor frames further apart than this are not one interval of the accelerometers'
@@ -497,7 +504,6 @@ impl Plant {
         Truth {
             time_us: self.time_us,
             state: self.state,
-            euler: Euler::from_quaternion(&att),
             vel_ned_mps: att * self.state.vel_body_mps,
             accel_ned_mps2: att * specific + Vector3::new(0.0, 0.0, GRAVITY_MPS2),
             specific_force_body_mps2: specific,

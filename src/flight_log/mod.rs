@@ -14,7 +14,7 @@ pub mod topics;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, Sender, channel};
 
-use airframe::frames::Geodetic;
+use airframe::frames::{Geodetic, TangentPlane};
 use autopilot::params::{ParamStore, ParamType};
 use autopilot::status::Home;
 use flightlog::ulog::{Format, Level, Logger, MsgId, ParamValue, Row, Stats, Writer};
@@ -93,7 +93,7 @@ pub struct FlightLog {
     /// The truth's local frame: horizontally the estimator's origin; vertically where the
     /// vehicle truly was when the estimator set it (its local z is zero there, while the
     /// origin's altitude carries that GPS fix's error). The first truth's position until then.
-    reference: Option<Geodetic>,
+    reference: Option<TangentPlane>,
     /// Whether `reference` is the estimator's origin yet.
     referenced_to_origin: bool,
     last_truth: Option<Geodetic>,
@@ -245,7 +245,9 @@ impl FlightLog {
             },
         };
         self.last_truth = Some(sample.position);
-        let reference = *self.reference.get_or_insert(sample.position);
+        let reference = *self
+            .reference
+            .get_or_insert_with(|| sample.position.tangent_plane());
         let t = sample.time_us;
         let ids = [
             self.due(Topic::VehicleLocalPositionGroundtruth, t),
@@ -422,10 +424,13 @@ impl FrameSink for FlightLog {
             (self.referenced_to_origin, estimate.origin, self.last_truth)
         {
             self.referenced_to_origin = true;
-            self.reference = Some(Geodetic {
-                alt_amsl_m: truth.alt_amsl_m,
-                ..o
-            });
+            self.reference = Some(
+                Geodetic {
+                    alt_amsl_m: truth.alt_amsl_m,
+                    ..o
+                }
+                .tangent_plane(),
+            );
         }
         self.write_if_due(Topic::SensorCombined, time_us, || {
             Some(topics::sensor_combined(input, 4000))

@@ -11,7 +11,7 @@ use autopilot::status::{Home, LandedState, MissionStatus, SystemState, VehicleSt
 use flightlog::ulog::{Format, Row, Type};
 use nalgebra::{UnitQuaternion, Vector3};
 
-use airframe::frames::Geodetic;
+use airframe::frames::{Geodetic, TangentPlane, yaw_rad};
 
 /// Channels `actuator_motors` carries (PX4's).
 pub const MOTOR_CHANNELS: usize = 12;
@@ -396,8 +396,7 @@ pub fn local_position(e: &Estimate) -> Row {
         .push_bool(e.flags.velocity_valid);
     vec3(&mut row, &e.pos_ned_m);
     vec3(&mut row, &e.vel_ned_mps);
-    let (_, _, yaw) = e.attitude.euler_angles();
-    row.push_f32(f(yaw));
+    row.push_f32(f(yaw_rad(&e.attitude)));
     let origin = e.origin;
     row.push_bool(origin.is_some()).push_bool(origin.is_some());
     let o = origin.unwrap_or(Geodetic {
@@ -611,7 +610,7 @@ pub struct TruthSample {
 
 /// `vehicle_local_position_groundtruth`: the truth in the frame of `reference` (the
 /// estimator's origin once it has one, so truth and estimate compare in one frame).
-pub fn local_position_truth(t: &TruthSample, reference: &Geodetic) -> Row {
+pub fn local_position_truth(t: &TruthSample, reference: &TangentPlane) -> Row {
     let mut row = Row::new(t.time_us);
     row.push_u64(t.time_us)
         .push_bool(true)
@@ -620,11 +619,13 @@ pub fn local_position_truth(t: &TruthSample, reference: &Geodetic) -> Row {
         .push_bool(true);
     vec3(&mut row, &reference.ned_to(&t.position));
     vec3(&mut row, &t.vel_ned_mps);
-    let (_, _, yaw) = t.attitude.euler_angles();
-    row.push_f32(f(yaw)).push_bool(true).push_bool(true);
-    row.push_f64(reference.lat_deg)
-        .push_f64(reference.lon_deg)
-        .push_f32(f(reference.alt_amsl_m));
+    row.push_f32(f(yaw_rad(&t.attitude)))
+        .push_bool(true)
+        .push_bool(true);
+    let o = reference.origin();
+    row.push_f64(o.lat_deg)
+        .push_f64(o.lon_deg)
+        .push_f32(f(o.alt_amsl_m));
     row.push_f32s(&[0.0; 4]).push_bool(false);
     row
 }

@@ -4,16 +4,21 @@
 //! as the ULog message it will be, into a batch of bytes; a full batch goes through
 //! `try_send` on a `sync_channel`, and the thread writes it out whole and hands the emptied
 //! buffer back for reuse. Rows take only their own bytes (no fixed-size slots, so the flight
-//! loop's caches are not flooded), and one hand-over per [`BATCH_BYTES`] keeps the thread's
-//! wake-ups off the loop's cost. A batch that finds the queue full is dropped and counted;
+//! loop's caches are not flooded). The thread is not woken per batch: it sleeps
+//! [`WRITER_SLEEP`] at a time and is woken early only once half the queue waits, so a flight
+//! at `--speed max` pays a wake-up (tens of µs of CPU on a virtual machine) per half queue,
+//! not per batch, and one at real time a few a second. A batch that finds the queue full is dropped and counted;
 //! a dropout ('O') for the gap goes ahead of the next batch that gets through, so every drop
 //! shows in the file.
 
 use std::io::Write;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, Sender, SyncSender, TrySendError, channel, sync_channel};
+use std::sync::mpsc::{
+    Receiver, Sender, SyncSender, TryRecvError, TrySendError, channel, sync_channel,
+};
 use std::thread::JoinHandle;
+use std::time::Duration;
 
 use super::writer::{dropout_message, encode_message, param_key};
 use super::{Error, Level, MsgId, ParamValue, Row, Writer, msg};
@@ -24,6 +29,10 @@ pub const TEXT_BYTES: usize = 128;
 
 /// Bytes gathered before a hand-over to the thread (some hundreds of rows).
 pub const BATCH_BYTES: usize = 16 * 1024;
+
+/// How long the writer thread sleeps between looks at the queue, unless woken (wall clock):
+/// how far the file may lag the flight once the batch being gathered is handed over.
+pub const WRITER_SLEEP: Duration = Duration::from_millis(250);
 
 /// Records written and dropped.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -125,6 +134,9 @@ pub struct Logger {
     spare: Receiver<Batch>,
     batch: Batch,
     thread: Option<JoinHandle<Result<(), Error>>>,
+    /// Batches handed over since the thread was last woken, and how many wake it.
+    unwoken: usize,
+    wake_at: usize,
     written: Arc<AtomicU64>,
     dropouts: Arc<AtomicU64>,
     /// Row size per message id, checked here so a bad row fails at its caller.
@@ -165,6 +177,8 @@ impl Logger {
             spare,
             batch: Batch::with_capacity(BATCH_BYTES + 1024),
             thread: Some(thread),
+            unwoken: 0,
+            wake_at: batches.div_ceil(2),
             written,
             dropouts,
             row_sizes,
@@ -176,7 +190,12 @@ impl Logger {
 
     /// Encodes one message into the batch; hands the batch over once it is full.
     #[inline]
-    fn push(&mut self, time_us: u64, ty: u8, parts: &[&[u8]]) -> Result<(), Error> {
+    fn push<const N: usize>(
+        &mut self,
+        time_us: u64,
+        ty: u8,
+        parts: [&[u8]; N],
+    ) -> Result<(), Error> {
         if self.tx.is_none() {
             return Err(Error::LoggerStopped);
         }
@@ -211,11 +230,27 @@ impl Logger {
             }
         }
         let batch = std::mem::replace(&mut self.batch, next);
-        if let Err(TrySendError::Full(lost) | TrySendError::Disconnected(lost)) = tx.try_send(batch)
-        {
-            self.gap = Some(Gap::add(None, lost.records, lost.first_us, lost.last_us));
-            self.dropped += lost.records;
+        match tx.try_send(batch) {
+            Ok(()) => {
+                self.unwoken += 1;
+                if self.unwoken >= self.wake_at {
+                    self.wake_writer();
+                }
+            }
+            Err(TrySendError::Full(lost) | TrySendError::Disconnected(lost)) => {
+                self.gap = Some(Gap::add(None, lost.records, lost.first_us, lost.last_us));
+                self.dropped += lost.records;
+                self.wake_writer();
+            }
         }
+    }
+
+    /// Wakes the writer thread to drain the queue now (it drains it whole each time).
+    fn wake_writer(&mut self) {
+        if let Some(t) = &self.thread {
+            t.thread().unpark();
+        }
+        self.unwoken = 0;
     }
 
     /// The batch gathering now is lost, and the gap before it still pending.
@@ -232,6 +267,8 @@ impl Logger {
     /// Hands the records gathered so far to the thread now (they are otherwise handed over
     /// a batch at a time), waiting for queue space: not for the flight loop's hot path.
     pub fn flush(&mut self) -> Result<(), Error> {
+        // A send below may wait for space: the thread must be awake to make it.
+        self.wake_writer();
         let tx = self.tx.as_ref().ok_or(Error::LoggerStopped)?;
         if let Some(gap) = self.gap.take() {
             let mut lead = Batch::with_capacity(16);
@@ -246,6 +283,7 @@ impl Logger {
     }
 
     /// Queues a data row; a row whose size is not its format's is refused here.
+    #[inline]
     pub fn data(&mut self, id: MsgId, row: &Row) -> Result<(), Error> {
         let want = *self
             .row_sizes
@@ -261,7 +299,7 @@ impl Logger {
         self.push(
             row.timestamp_us(),
             msg::DATA,
-            &[&id.0.to_le_bytes(), row.as_bytes()],
+            [&id.0.to_le_bytes(), row.as_bytes()],
         )
     }
 
@@ -270,7 +308,7 @@ impl Logger {
         let _ = self.push(
             timestamp_us,
             msg::LOGGING,
-            &[
+            [
                 &[level.to_byte()],
                 &timestamp_us.to_le_bytes(),
                 cut(text).as_bytes(),
@@ -284,7 +322,7 @@ impl Logger {
         let Ok(key_len) = u8::try_from(key.len()) else {
             return;
         };
-        let _ = self.push(time_us, msg::PARAM, &[&[key_len], key.as_bytes(), &bytes]);
+        let _ = self.push(time_us, msg::PARAM, [&[key_len], key.as_bytes(), &bytes]);
     }
 
     /// Subscribes a topic whose format the writer had; waits for queue space, since rows
@@ -305,7 +343,7 @@ impl Logger {
         encode_message(
             &mut b.bytes,
             msg::SUBSCRIBE,
-            &[&[multi_id], &id.to_le_bytes(), cut(topic).as_bytes()],
+            [&[multi_id], &id.to_le_bytes(), cut(topic).as_bytes()],
         )?;
         let tx = self.tx.as_ref().ok_or(Error::LoggerStopped)?;
         tx.send(b).map_err(|_| Error::LoggerStopped)?;
@@ -334,8 +372,10 @@ impl Logger {
             // Blocking: closing may wait for the queue, the gap must reach the file.
             let mut last = Batch::with_capacity(0);
             last.close = true;
+            self.wake_writer();
             let _ = tx.send(last);
         }
+        self.wake_writer();
         let result = match self.thread.take() {
             Some(t) => t.join().unwrap_or(Err(Error::LoggerStopped)),
             None => Ok(()),
@@ -357,14 +397,21 @@ fn run<W: Write>(
     written: &AtomicU64,
     dropouts: &AtomicU64,
 ) -> Result<(), Error> {
-    for batch in rx {
-        writer.raw(&batch.bytes)?;
-        written.fetch_add(batch.records, Ordering::Relaxed);
-        dropouts.fetch_add(batch.dropouts, Ordering::Relaxed);
-        if batch.close {
-            break;
+    loop {
+        match rx.try_recv() {
+            Ok(batch) => {
+                writer.raw(&batch.bytes)?;
+                written.fetch_add(batch.records, Ordering::Relaxed);
+                dropouts.fetch_add(batch.dropouts, Ordering::Relaxed);
+                if batch.close {
+                    break;
+                }
+                let _ = give_back.send(batch);
+            }
+            // Drained: sleep until woken (see `Logger::wake_writer`) or the time is up.
+            Err(TryRecvError::Empty) => std::thread::park_timeout(WRITER_SLEEP),
+            Err(TryRecvError::Disconnected) => break,
         }
-        let _ = give_back.send(batch);
     }
     writer.flush()
 }

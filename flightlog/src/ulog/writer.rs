@@ -36,11 +36,11 @@ impl<W: Write> Writer<W> {
             scratch: Vec::with_capacity(1024),
         };
         // Flag bits must directly follow the header: 8 compat, 8 incompat, 3 u64 offsets.
-        w.message(msg::FLAG_BITS, &[&[0u8; 40]])?;
+        w.message(msg::FLAG_BITS, [&[0u8; 40][..]])?;
         Ok(w)
     }
 
-    fn message(&mut self, ty: u8, parts: &[&[u8]]) -> Result<(), Error> {
+    fn message<const N: usize>(&mut self, ty: u8, parts: [&[u8]; N]) -> Result<(), Error> {
         self.scratch.clear();
         encode_message(&mut self.scratch, ty, parts)?;
         self.out.write_all(&self.scratch)?;
@@ -57,7 +57,7 @@ impl<W: Write> Writer<W> {
     /// A key-value message ('I' or 'P'): `u8 key_len`, `type name` key, value bytes.
     fn key_value(&mut self, ty: u8, key: &str, value: &[u8]) -> Result<(), Error> {
         let key_len = u8::try_from(key.len()).map_err(|_| Error::TooLong(key.len()))?;
-        self.message(ty, &[&[key_len], key.as_bytes(), value])
+        self.message(ty, [&[key_len], key.as_bytes(), value])
     }
 
     fn definition(&self, what: &'static str, name: &str) -> Result<(), Error> {
@@ -70,7 +70,7 @@ impl<W: Write> Writer<W> {
     /// Writes a topic's format; all formats come before the first subscription.
     pub fn format(&mut self, format: &Format) -> Result<(), Error> {
         self.definition("format", format.name())?;
-        self.message(msg::FORMAT, &[format.to_ulog_string().as_bytes()])?;
+        self.message(msg::FORMAT, [format.to_ulog_string().as_bytes()])?;
         self.formats.retain(|f| f.name() != format.name());
         self.formats.push(format.clone());
         Ok(())
@@ -148,7 +148,7 @@ impl<W: Write> Writer<W> {
         self.in_data = true;
         self.message(
             msg::SUBSCRIBE,
-            &[&[multi_id], &id.0.to_le_bytes(), topic.as_bytes()],
+            [&[multi_id], &id.0.to_le_bytes(), topic.as_bytes()],
         )?;
         self.subscriptions.push(index);
         Ok(())
@@ -179,14 +179,14 @@ impl<W: Write> Writer<W> {
                 want,
             });
         }
-        self.message(msg::DATA, &[&id.0.to_le_bytes(), row.as_bytes()])
+        self.message(msg::DATA, [&id.0.to_le_bytes(), row.as_bytes()])
     }
 
     /// Writes a logged string ('L').
     pub fn log(&mut self, level: Level, timestamp_us: u64, text: &str) -> Result<(), Error> {
         self.message(
             msg::LOGGING,
-            &[
+            [
                 &[level.to_byte()],
                 &timestamp_us.to_le_bytes(),
                 text.as_bytes(),
@@ -218,7 +218,14 @@ impl<W: Write> Writer<W> {
 
 /// Appends one message (`u16 size`, `u8 type`, the parts) to `buf`.
 #[inline]
-pub(crate) fn encode_message(buf: &mut Vec<u8>, ty: u8, parts: &[&[u8]]) -> Result<(), Error> {
+///
+/// The parts come as an array, so the compiler knows how many there are and how long the
+/// fixed ones are: a data row's message id is two stores, not a call to copy two bytes.
+pub(crate) fn encode_message<const N: usize>(
+    buf: &mut Vec<u8>,
+    ty: u8,
+    parts: [&[u8]; N],
+) -> Result<(), Error> {
     let size: usize = parts.iter().map(|p| p.len()).sum();
     let size16 = u16::try_from(size).map_err(|_| Error::TooLong(size))?;
     buf.reserve(MSG_HEADER_BYTES + size);
@@ -239,7 +246,7 @@ pub(crate) fn dropout_message(buf: &mut Vec<u8>, duration_ms: u32) -> u64 {
     while left > 0 {
         let part = left.min(u32::from(u16::MAX));
         // Two bytes of body always fit a message.
-        let _ = encode_message(buf, msg::DROPOUT, &[&(part as u16).to_le_bytes()]);
+        let _ = encode_message(buf, msg::DROPOUT, [&(part as u16).to_le_bytes()]);
         left -= part;
         n += 1;
     }
