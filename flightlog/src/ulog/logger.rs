@@ -7,9 +7,9 @@
 //! loop's caches are not flooded). The thread is not woken per batch: it sleeps
 //! [`WRITER_SLEEP`] at a time and is woken early only once half the queue waits, so a flight
 //! at `--speed max` pays a wake-up (tens of µs of CPU on a virtual machine) per half queue,
-//! not per batch, and one at real time a few a second. A batch that finds the queue full is dropped and counted;
-//! a dropout ('O') for the gap goes ahead of the next batch that gets through, so every drop
-//! shows in the file.
+//! not per batch, and one at real time one a second. A batch that finds the queue full is
+//! dropped and counted; a dropout ('O') for the gap goes ahead of the next batch that gets
+//! through, so every drop shows in the file.
 
 use std::io::Write;
 use std::sync::Arc;
@@ -32,7 +32,7 @@ pub const BATCH_BYTES: usize = 16 * 1024;
 
 /// How long the writer thread sleeps between looks at the queue, unless woken (wall clock):
 /// how far the file may lag the flight once the batch being gathered is handed over.
-pub const WRITER_SLEEP: Duration = Duration::from_millis(250);
+pub const WRITER_SLEEP: Duration = Duration::from_secs(1);
 
 /// Records written and dropped.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
