@@ -85,6 +85,11 @@ pub struct Server {
     last_frame_at: Option<Instant>,
     last_gap_at: Option<Instant>,
     paced_until: Option<Instant>,
+    /// Frames since the latest gap, and how many the run before it held: in a paced run, a
+    /// burst is as long as the one before (see [`crate::pacing`]), and until it is over the
+    /// next frame is a hand-over away.
+    run_frames: u32,
+    last_run_frames: u32,
     hil_frames: Vec<(MavHeader, Message)>,
     /// With `--log`: the ULog, and when the plant's truth last came for it.
     log: Option<FlightLog>,
@@ -230,6 +235,8 @@ impl Server {
             next_gcs_poll: now,
             last_frame_at: None,
             last_gap_at: None,
+            run_frames: 0,
+            last_run_frames: 0,
             paced_until: None,
             hil_frames: Vec::with_capacity(16),
             log,
@@ -295,8 +302,9 @@ impl Server {
     /// Waits for the next frame, or for anything, and reads the HIL link into `hil_frames`;
     /// says whether a ground station's socket has something to read. While frames stream
     /// back to back, the wait is on the HIL socket alone (one system call a frame); after a
-    /// pass that brought nothing, or in a paced run (see [`PACED_GAPS`]), it is on every
-    /// socket at once, until one speaks, the next heartbeat or [`IDLE_WAIT`].
+    /// pass that brought nothing, or in a paced run (see [`PACED_GAPS`]) once a burst is as
+    /// long as the one before, it is on every socket at once, until one speaks, the next
+    /// heartbeat or [`IDLE_WAIT`].
     fn wait_and_read(
         &mut self,
         idle: bool,
@@ -304,11 +312,15 @@ impl Server {
     ) -> (Result<usize, mavlink_io::LinkError>, bool) {
         let mut frames = std::mem::take(&mut self.hil_frames);
         let mut take = |_from, header, msg| frames.push((header, msg));
-        let paced = idle || self.paced_until.is_some_and(|t| now < t);
+        // Inside a burst shorter yet than the last, the next frame comes at once: wait for
+        // it on the HIL socket alone, as at `--speed max` (one system call, not two). Should
+        // the burst end early, the wait's time-out ends it.
+        let in_burst = self.run_frames < self.last_run_frames;
+        let every_socket = idle || (self.paced_until.is_some_and(|t| now < t) && !in_burst);
         let until_heartbeat = self.next_heartbeat.saturating_duration_since(now);
         let mut gcs_spoke = false;
         let result = match self.hil.as_udp() {
-            Some(hil) if paced => {
+            Some(hil) if every_socket => {
                 let sockets = std::iter::once(hil).chain(self.gcs.sockets());
                 mavlink_io::UdpLink::wait_any(sockets, IDLE_WAIT.min(until_heartbeat)).and_then(
                     |ready| {
@@ -358,7 +370,10 @@ impl Server {
                         self.paced_until = Some(now + PACED_GAPS);
                     }
                     self.last_gap_at = Some(now);
+                    self.last_run_frames = self.run_frames;
+                    self.run_frames = 0;
                 }
+                self.run_frames = self.run_frames.saturating_add(1);
                 self.last_frame_at = Some(now);
                 let wall_us = self.wall_us_at(now);
                 crate::diagnostics::set_sim_time_us(time_us);
