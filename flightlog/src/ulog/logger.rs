@@ -7,9 +7,10 @@
 //! loop's caches are not flooded). The thread is not woken per batch: it sleeps
 //! [`WRITER_SLEEP`] at a time and is woken early only once half the queue waits, so a flight
 //! at `--speed max` pays a wake-up (tens of µs of CPU on a virtual machine) per half queue,
-//! not per batch, and one at real time one a second. A batch that finds the queue full is
-//! dropped and counted; a dropout ('O') for the gap goes ahead of the next batch that gets
-//! through, so every drop shows in the file.
+//! not per batch, and one at real time one a second (the price: up to half the queue's
+//! buffers, 512 KB, are out at once before they come back). A batch that finds the queue
+//! full is dropped and counted; a dropout ('O') for the gap goes ahead of the next batch that
+//! gets through, so every drop shows in the file.
 
 use std::io::Write;
 use std::sync::Arc;
