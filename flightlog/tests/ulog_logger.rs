@@ -5,7 +5,9 @@ use std::io::{self, Write};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
-use flightlog::ulog::{Error, Format, Level, Log, Logger, ParamValue, Row, Type, Writer};
+use flightlog::ulog::{
+    BATCH_BYTES, Error, Format, Level, Log, Logger, ParamValue, Row, Type, WRITER_SLEEP, Writer,
+};
 
 /// A sink the test can read after the logger owns it; `delay` slows each write down so a
 /// small queue fills.
@@ -77,6 +79,39 @@ fn roomy_queue_writes_everything_in_order() {
         [15.9f32 as f64]
     );
     assert!(log.dropouts.is_empty());
+}
+
+#[test]
+fn a_batch_handed_over_reaches_the_file_within_the_writers_sleep_unwoken() {
+    let sink = Shared::default();
+    let (w, id) = writer(sink.clone());
+    let mut logger = Logger::spawn(w, 4096).unwrap();
+    // The thread has found the queue empty and sleeps.
+    std::thread::sleep(Duration::from_millis(100));
+    let before = sink.bytes.lock().unwrap().len();
+    // One batch's worth of rows (25 bytes each as messages) and a little: one hand-over, far
+    // from the half queue that wakes the thread, and no flush.
+    for i in 0..(BATCH_BYTES / 25 + 10) as u64 {
+        logger.data(id, &row(i * 1000)).unwrap();
+    }
+    let start = std::time::Instant::now();
+    while sink.bytes.lock().unwrap().len() == before {
+        assert!(
+            start.elapsed() < WRITER_SLEEP + Duration::from_millis(500),
+            "nothing written after {:?}",
+            start.elapsed()
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert!(sink.bytes.lock().unwrap().len() >= before + BATCH_BYTES);
+    // Not woken for it: the batch waited for the thread's own look.
+    assert!(
+        start.elapsed() > WRITER_SLEEP / 4,
+        "written after {:?}",
+        start.elapsed()
+    );
+    let stats = logger.close().unwrap();
+    assert_eq!(stats.dropped, 0);
 }
 
 #[test]

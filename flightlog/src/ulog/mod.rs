@@ -14,7 +14,7 @@ mod writer;
 
 pub use dataset::Dataset;
 pub use format::{Field, FieldType, Format, FormatField, Type};
-pub use logger::{Logger, Stats};
+pub use logger::{BATCH_BYTES, Logger, Stats, WRITER_SLEEP};
 pub use reader::{ChangedParam, Damage, Dropout, Log, Logged, Value};
 pub use row::{ROW_BYTES, Row};
 pub use writer::Writer;
