@@ -46,6 +46,10 @@ impl Euler {
 /// (to a few ulps) without its roll and pitch, for a heading logged at every sample.
 pub fn yaw_rad(q: &UnitQuaternion<f64>) -> f64 {
     let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    // Pitched to ±90° (|R₂₀| = 1) Euler puts the whole turn in roll, as here.
+    if (2.0 * (x * z - w * y)).abs() >= 1.0 {
+        return 0.0;
+    }
     // R₁₀ and R₀₀ of the rotation matrix; Euler divides both by cos θ > 0 first.
     (2.0 * (x * y + w * z)).atan2(w * w + x * x - y * y - z * z)
 }
@@ -180,6 +184,23 @@ mod tests {
                 assert!((yaw_rad(&q) - want).abs() < 1e-12, "{roll} {pitch} {yaw}");
             }
         }
+        // Pitched straight up or down: the yaw Euler gives (all of the turn in roll).
+        for pitch in [std::f64::consts::FRAC_PI_2, -std::f64::consts::FRAC_PI_2] {
+            let q = UnitQuaternion::from_euler_angles(0.3, pitch, 0.7);
+            let want = Euler::from_quaternion(&q).yaw_rad;
+            assert!(
+                (yaw_rad(&q) - want).abs() < 1e-9,
+                "{pitch}: {} {want}",
+                yaw_rad(&q)
+            );
+        }
+        // Exactly up, |R₂₀| rounding to 1 or more: Euler's yaw is 0, whatever the turn.
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let (s, c) = 0.5f64.sin_cos();
+        let up = nalgebra::Quaternion::new(c * h, -s * h, c * h, s * h);
+        let up = UnitQuaternion::new_unchecked(up);
+        assert_eq!(Euler::from_quaternion(&up).yaw_rad, 0.0);
+        assert_eq!(yaw_rad(&up), 0.0);
     }
 
     #[test]

@@ -268,19 +268,29 @@ impl Logger {
     /// Hands the records gathered so far to the thread now (they are otherwise handed over
     /// a batch at a time), waiting for queue space: not for the flight loop's hot path.
     pub fn flush(&mut self) -> Result<(), Error> {
-        // A send below may wait for space: the thread must be awake to make it.
-        self.wake_writer();
-        let tx = self.tx.as_ref().ok_or(Error::LoggerStopped)?;
+        if self.tx.is_none() {
+            return Err(Error::LoggerStopped);
+        }
         if let Some(gap) = self.gap.take() {
             let mut lead = Batch::with_capacity(16);
             lead.dropouts = dropout_message(&mut lead.bytes, gap.duration_ms());
-            tx.send(lead).map_err(|_| Error::LoggerStopped)?;
+            self.send_waiting(lead)?;
         }
         if !self.batch.bytes.is_empty() {
             let batch = std::mem::replace(&mut self.batch, Batch::with_capacity(BATCH_BYTES));
-            tx.send(batch).map_err(|_| Error::LoggerStopped)?;
+            self.send_waiting(batch)?;
         }
         Ok(())
+    }
+
+    /// Sends `batch`, waiting for queue space: the thread is woken before (a full queue
+    /// empties only while it is awake) and after (the batch is for the file now).
+    fn send_waiting(&mut self, batch: Batch) -> Result<(), Error> {
+        self.wake_writer();
+        let tx = self.tx.as_ref().ok_or(Error::LoggerStopped)?;
+        let sent = tx.send(batch).map_err(|_| Error::LoggerStopped);
+        self.wake_writer();
+        sent
     }
 
     /// Queues a data row; a row whose size is not its format's is refused here.
@@ -346,8 +356,7 @@ impl Logger {
             msg::SUBSCRIBE,
             [&[multi_id], &id.to_le_bytes(), cut(topic).as_bytes()],
         )?;
-        let tx = self.tx.as_ref().ok_or(Error::LoggerStopped)?;
-        tx.send(b).map_err(|_| Error::LoggerStopped)?;
+        self.send_waiting(b)?;
         self.row_sizes.push(size);
         Ok(MsgId(id))
     }
@@ -369,14 +378,13 @@ impl Logger {
 
     fn shutdown(&mut self) -> Result<Stats, Error> {
         let _ = self.flush();
-        if let Some(tx) = self.tx.take() {
+        if self.tx.is_some() {
             // Blocking: closing may wait for the queue, the gap must reach the file.
             let mut last = Batch::with_capacity(0);
             last.close = true;
-            self.wake_writer();
-            let _ = tx.send(last);
+            let _ = self.send_waiting(last);
+            self.tx = None;
         }
-        self.wake_writer();
         let result = match self.thread.take() {
             Some(t) => t.join().unwrap_or(Err(Error::LoggerStopped)),
             None => Ok(()),
