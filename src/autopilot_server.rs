@@ -21,6 +21,7 @@ use crate::flight_log::tlog::TlogTap;
 use crate::flight_log::{FlightLog, LogStart};
 use crate::gcs::link::GcsLink;
 use crate::gcs::{AUTOPILOT_COMPONENT_ID, Effects, Gcs, WallTime};
+use crate::pacing::FrameRuns;
 use crate::{params_file, ports};
 
 /// Heartbeats go out at 1 Hz of wall-clock time, also while the simulation holds (SPEC §4).
@@ -38,15 +39,6 @@ const IDLE_HIL_WAIT: Duration = Duration::from_millis(20);
 /// bursts at `--speed N` (see [`crate::pacing`]), so an autopilot in a paced run wakes
 /// only for frames and for what its ground stations send.
 const IDLE_WAIT: Duration = Duration::from_millis(50);
-/// Frames closer together than this stream back to back (`--speed max`, and inside a
-/// burst).
-const BACK_TO_BACK: Duration = Duration::from_millis(1);
-/// Gaps between frames that come again within this long mark a paced run (`--speed N`,
-/// a gap every burst): waits are then on every socket for this long after the latest, since
-/// a wait on the HIL socket alone, whose time-out counts scheduler ticks (8 ms at least at
-/// 250 Hz), would wake between bursts for nothing. A lone gap at `--speed max` (the host
-/// busy elsewhere) changes nothing.
-const PACED_GAPS: Duration = Duration::from_millis(250);
 
 /// The telemetry streams of the view link (`--view-link`): what the page draws of them.
 const VIEW_STREAMS: [u32; 2] = [SERVO_OUTPUT_RAW_DATA::ID, MISSION_CURRENT_DATA::ID];
@@ -80,16 +72,8 @@ pub struct Server {
         autopilot::status::SystemState,
     )>,
     next_gcs_poll: Instant,
-    /// When the latest frame was stepped, when the latest gap before a frame ended, and until
-    /// when waits are on every socket (see [`PACED_GAPS`]).
-    last_frame_at: Option<Instant>,
-    last_gap_at: Option<Instant>,
-    paced_until: Option<Instant>,
-    /// Frames since the latest gap, and how many the run before it held: in a paced run, a
-    /// burst is as long as the one before (see [`crate::pacing`]), and until it is over the
-    /// next frame is a hand-over away.
-    run_frames: u32,
-    last_run_frames: u32,
+    /// How the frames arrive: back to back, or in bursts (see [`Server::wait_and_read`]).
+    runs: FrameRuns,
     hil_frames: Vec<(MavHeader, Message)>,
     /// With `--log`: the ULog, and when the plant's truth last came for it.
     log: Option<FlightLog>,
@@ -233,11 +217,7 @@ impl Server {
             next_heartbeat: now,
             last_heartbeat_state: None,
             next_gcs_poll: now,
-            last_frame_at: None,
-            last_gap_at: None,
-            run_frames: 0,
-            last_run_frames: 0,
-            paced_until: None,
+            runs: FrameRuns::default(),
             hil_frames: Vec::with_capacity(16),
             log,
             truth_heard: None,
@@ -301,10 +281,11 @@ impl Server {
 
     /// Waits for the next frame, or for anything, and reads the HIL link into `hil_frames`;
     /// says whether a ground station's socket has something to read. While frames stream
-    /// back to back, the wait is on the HIL socket alone (one system call a frame); after a
-    /// pass that brought nothing, or in a paced run (see [`PACED_GAPS`]) once a burst is as
-    /// long as the one before, it is on every socket at once, until one speaks, the next
-    /// heartbeat or [`IDLE_WAIT`].
+    /// back to back and inside a burst, the wait is on the HIL socket alone (one system call
+    /// a frame); after a pass that brought nothing, or between a paced run's bursts (see
+    /// [`FrameRuns`]), it is on every socket at once, until one speaks, the next heartbeat or
+    /// [`IDLE_WAIT`]: a wait on the HIL socket alone, whose time-out counts scheduler ticks
+    /// (8 ms at least at 250 Hz), would wake between bursts for nothing.
     fn wait_and_read(
         &mut self,
         idle: bool,
@@ -312,11 +293,8 @@ impl Server {
     ) -> (Result<usize, mavlink_io::LinkError>, bool) {
         let mut frames = std::mem::take(&mut self.hil_frames);
         let mut take = |_from, header, msg| frames.push((header, msg));
-        // Inside a burst shorter yet than the last, the next frame comes at once: wait for
-        // it on the HIL socket alone, as at `--speed max` (one system call, not two). Should
-        // the burst end early, the wait's time-out ends it.
-        let in_burst = self.run_frames < self.last_run_frames;
-        let every_socket = idle || (self.paced_until.is_some_and(|t| now < t) && !in_burst);
+        // Should a burst end early, the HIL wait's time-out ends the wait.
+        let every_socket = idle || self.runs.between_bursts(now);
         let until_heartbeat = self.next_heartbeat.saturating_duration_since(now);
         let mut gcs_spoke = false;
         let result = match self.hil.as_udp() {
@@ -365,16 +343,7 @@ impl Server {
                 if let Some(e) = frame.esc {
                     self.vehicle.on_esc(&e);
                 }
-                if self.last_frame_at.is_some_and(|t| now - t >= BACK_TO_BACK) {
-                    if self.last_gap_at.is_some_and(|t| now - t < PACED_GAPS) {
-                        self.paced_until = Some(now + PACED_GAPS);
-                    }
-                    self.last_gap_at = Some(now);
-                    self.last_run_frames = self.run_frames;
-                    self.run_frames = 0;
-                }
-                self.run_frames = self.run_frames.saturating_add(1);
-                self.last_frame_at = Some(now);
+                self.runs.on_frame(now);
                 let wall_us = self.wall_us_at(now);
                 crate::diagnostics::set_sim_time_us(time_us);
                 let out = self.vehicle.step(&frame.input, wall_us);

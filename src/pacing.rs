@@ -146,6 +146,49 @@ impl LagHistogram {
     }
 }
 
+/// Frames closer together than this stream back to back (`--speed max`, and inside a
+/// burst).
+const BACK_TO_BACK: Duration = Duration::from_millis(1);
+/// Gaps between frames that come again within this long mark a paced run (`--speed N`,
+/// a gap every burst), which lasts this long after the latest gap. A lone gap at `--speed
+/// max` (the host busy elsewhere) changes nothing.
+const PACED_GAPS: Duration = Duration::from_millis(250);
+
+/// The plant's pacing as the autopilot sees it, from when its frames arrive: runs of frames
+/// back to back, and whether the gaps between them recur (a paced run, in bursts).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FrameRuns {
+    last_frame_at: Option<Instant>,
+    last_gap_at: Option<Instant>,
+    paced_until: Option<Instant>,
+    /// Frames since the latest gap, and how many the run before it held.
+    frames: u32,
+    last_frames: u32,
+}
+
+impl FrameRuns {
+    /// A frame arrived at `now`.
+    pub fn on_frame(&mut self, now: Instant) {
+        if self.last_frame_at.is_some_and(|t| now - t >= BACK_TO_BACK) {
+            if self.last_gap_at.is_some_and(|t| now - t < PACED_GAPS) {
+                self.paced_until = Some(now + PACED_GAPS);
+            }
+            self.last_gap_at = Some(now);
+            self.last_frames = self.frames;
+            self.frames = 0;
+        }
+        self.frames = self.frames.saturating_add(1);
+        self.last_frame_at = Some(now);
+    }
+
+    /// Whether, in a paced run, the burst is over: it is as long as the one before (the
+    /// plant's bursts hold the same number of frames while it keeps up). Inside a burst, and
+    /// whenever frames stream back to back, the next frame is a hand-over away.
+    pub fn between_bursts(&self, now: Instant) -> bool {
+        self.paced_until.is_some_and(|t| now < t) && self.frames >= self.last_frames
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -251,5 +294,65 @@ mod tests {
         // 32 ms of wall at 2 × is 64 ms simulated: sixteen frames a burst.
         let starts: Vec<usize> = (0..32).filter(|&k| first_wait[k]).collect();
         assert_eq!(starts, vec![0, 16]);
+    }
+
+    /// Frames in bursts of `per_burst`, 10 µs apart inside one, `gap` between bursts' first
+    /// frames, from `t0`: whether the burst is over after each frame.
+    fn runs(bursts: u32, per_burst: u32, gap: Duration, t0: Instant) -> (FrameRuns, Vec<bool>) {
+        let mut runs = FrameRuns::default();
+        let mut over = Vec::new();
+        for b in 0..bursts {
+            for k in 0..per_burst {
+                let at = t0 + gap * b + Duration::from_micros(10) * k;
+                runs.on_frame(at);
+                over.push(runs.between_bursts(at));
+            }
+        }
+        (runs, over)
+    }
+
+    #[test]
+    fn a_paced_runs_bursts_end_when_as_long_as_the_last() {
+        let t0 = Instant::now();
+        let (_, over) = runs(4, 8, BURST, t0);
+        // The first two bursts show the gaps recur; from the third on, each is over at its
+        // eighth frame, and not before.
+        assert!(over[..16].iter().all(|&o| !o), "{over:?}");
+        for burst in over[16..].chunks(8) {
+            assert_eq!(
+                burst,
+                [false, false, false, false, false, false, false, true]
+            );
+        }
+    }
+
+    #[test]
+    fn frames_back_to_back_or_a_lone_gap_are_no_paced_run() {
+        let t0 = Instant::now();
+        // `--speed max`: one long run.
+        let (_, over) = runs(1, 1000, BURST, t0);
+        assert!(over.iter().all(|&o| !o));
+        // A lone gap of the host's: a second apart, no run of bursts.
+        let (runs, over) = runs(3, 100, Duration::from_secs(1), t0);
+        assert!(over.iter().all(|&o| !o));
+        assert!(!runs.between_bursts(t0 + Duration::from_secs(3)));
+    }
+
+    #[test]
+    fn a_shorter_burst_is_over_at_the_next_gap() {
+        let t0 = Instant::now();
+        let (mut runs, _) = runs(3, 8, BURST, t0);
+        // The plant's next burst holds five frames: the autopilot still expects more...
+        let start = t0 + BURST * 3;
+        for k in 0..5 {
+            runs.on_frame(start + Duration::from_micros(10) * k);
+        }
+        assert!(!runs.between_bursts(start + Duration::from_micros(50)));
+        // ... and the burst after it, as long as that one, ends at its fifth.
+        let next = start + BURST;
+        for k in 0..5 {
+            runs.on_frame(next + Duration::from_micros(10) * k);
+        }
+        assert!(runs.between_bursts(next + Duration::from_micros(40)));
     }
 }

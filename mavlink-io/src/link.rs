@@ -59,7 +59,7 @@ impl Link {
     }
 
     /// Like [`poll_one`](Self::poll_one), but UDP ends the wait on time (see
-    /// [`UdpLink::poll_one_on_time`]); TCP waits as `poll` does.
+    /// [`UdpLink::poll_one_on_time`]); TCP waits as `poll_one` does.
     pub fn poll_one_on_time(
         &mut self,
         timeout: Duration,
@@ -67,8 +67,7 @@ impl Link {
     ) -> Result<usize, LinkError> {
         match self {
             Link::Udp(l) => l.poll_one_on_time(timeout, out),
-            Link::TcpServer(l) => l.poll(timeout, out),
-            Link::TcpClient(l) => l.poll(timeout, out),
+            _ => self.poll_one(timeout, out),
         }
     }
 

@@ -217,10 +217,10 @@ impl<W: Write> Writer<W> {
 }
 
 /// Appends one message (`u16 size`, `u8 type`, the parts) to `buf`.
-#[inline]
 ///
 /// The parts come as an array, so the compiler knows how many there are and how long the
 /// fixed ones are: a data row's message id is two stores, not a call to copy two bytes.
+#[inline]
 pub(crate) fn encode_message<const N: usize>(
     buf: &mut Vec<u8>,
     ty: u8,
